@@ -1,0 +1,42 @@
+# All targets create .venv and install into it with the pinned constraints.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip
+STAMP := $(VENV)/.installed
+
+.PHONY: install test lint format demo reproduce benchmark clean
+
+$(STAMP): pyproject.toml constraints.txt
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+	$(PIP) install --quiet -c constraints.txt torch==2.13.0
+	$(PIP) install --quiet -c constraints.txt -e ".[dev]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+	$(PY) -m pytest -n 2 -q
+
+lint: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+format: $(STAMP)
+	$(PY) -m ruff format .
+	$(PY) -m ruff check --fix .
+
+reproduce: $(STAMP)
+	$(PY) -m training.reproduce_paper
+
+demo: $(STAMP)
+	$(PY) -m training.demo
+
+benchmark: $(STAMP)
+	$(PY) -m training.benchmark
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache .ruff_cache

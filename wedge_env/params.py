@@ -1,0 +1,198 @@
+"""Frozen, validated parameter sets of the wedge-turn model.
+
+SI units and radians inside; ``from_deg`` constructors and ``*_deg`` properties are the
+user boundary.  Every dataclass validates itself in ``__post_init__`` (which also runs on
+``dataclasses.replace``), and a bad value raises a ``ValueError`` naming the field and its
+allowed range.  Derived quantities (Ψ_m of Eq. 29, A_m of Eq. 31) are properties, so they
+can never go stale.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+#: Gravitational acceleration [m/s²].
+GRAVITY = 9.81
+
+#: The paper starts and ends each β-integration at ±0.9999 β_m, because F(±β_m) = 0
+#: (Eq. 21) makes Eqs. 15–18 singular there (Section 3).
+TURN_END_FRACTION = 0.9999
+
+
+def _check_range(
+    name: str,
+    value: float,
+    lo: float | None,
+    hi: float | None,
+    *,
+    lo_open: bool = True,
+    hi_open: bool = False,
+    unit: str = "",
+    scale: float = 1.0,
+) -> None:
+    """Raise ValueError naming ``name`` unless ``value`` lies in the interval."""
+    shown = value / scale
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    ok = True
+    if lo is not None:
+        ok &= value > lo if lo_open else value >= lo
+    if hi is not None:
+        ok &= value < hi if hi_open else value <= hi
+    if not ok:
+        left = "-inf" if lo is None else f"{lo / scale:g}"
+        right = "inf" if hi is None else f"{hi / scale:g}"
+        interval = f"{'(' if lo_open else '['}{left}{unit}, {right}{unit}{')' if hi_open else ']'}"
+        raise ValueError(f"{name} must be in {interval}, got {shown:g}{unit}")
+
+
+_DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class Slope:
+    """A plane ski slope of inclination ``alpha`` [rad], α ∈ (0°, 45°]."""
+
+    alpha: float
+
+    def __post_init__(self) -> None:
+        _check_range("slope alpha", self.alpha, 0.0, 45 * _DEG, unit="°", scale=_DEG)
+
+    @classmethod
+    def from_deg(cls, alpha_deg: float) -> Slope:
+        return cls(alpha=math.radians(alpha_deg))
+
+    @property
+    def alpha_deg(self) -> float:
+        return math.degrees(self.alpha)
+
+
+@dataclass(frozen=True)
+class ControlParams:
+    """Parameters of the paper's control functions (Section 2.2).
+
+    Attributes:
+        beta_m: turn amplitude β_m [rad], the extreme traverse angle, in (0°, 90°).
+        gamma_w: wedge angle γ_w = γ^(r) − γ^(l) [rad] (Eq. 22), in (0°, 90°).
+        kappa: edging factor κ of Eq. 29, Ψ_m = κ γ_w, κ > 0 (and Ψ_m < 180°).
+        a0: load of the outside ski at the fall line A_0 (Eq. 32), in [0, 1].
+    """
+
+    beta_m: float
+    gamma_w: float
+    kappa: float
+    a0: float
+
+    def __post_init__(self) -> None:
+        _check_range("beta_m", self.beta_m, 0.0, 90 * _DEG, hi_open=True, unit="°", scale=_DEG)
+        _check_range("gamma_w", self.gamma_w, 0.0, 90 * _DEG, hi_open=True, unit="°", scale=_DEG)
+        _check_range("kappa", self.kappa, 0.0, None)
+        _check_range("a0", self.a0, 0.0, 1.0, lo_open=False)
+        _check_range(
+            "psi_m = kappa*gamma_w", self.psi_m, 0.0, 180 * _DEG, hi_open=True, unit="°", scale=_DEG
+        )
+
+    @classmethod
+    def from_deg(
+        cls,
+        beta_m_deg: float = 40.0,
+        gamma_w_deg: float = 20.0,
+        kappa: float = 1.67,
+        a0: float = 0.8,
+    ) -> ControlParams:
+        """The paper's reference set-up by default (Section 3)."""
+        return cls(math.radians(beta_m_deg), math.radians(gamma_w_deg), kappa, a0)
+
+    @property
+    def psi_m(self) -> float:
+        """Leg angle Ψ_m = κ γ_w [rad] (Eq. 29)."""
+        return self.kappa * self.gamma_w
+
+    @property
+    def beta_m_deg(self) -> float:
+        return math.degrees(self.beta_m)
+
+    @property
+    def gamma_w_deg(self) -> float:
+        return math.degrees(self.gamma_w)
+
+    @property
+    def psi_m_deg(self) -> float:
+        return math.degrees(self.psi_m)
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Initial state of a run: speed ``v0`` [m/s] > 0, traverse angle ``beta0`` [rad] in
+    (−90°, 90°), and position ``x0``, ``y0`` [m]."""
+
+    v0: float
+    beta0: float = 0.0
+    x0: float = 0.0
+    y0: float = 0.0
+
+    def __post_init__(self) -> None:
+        _check_range("v0", self.v0, 0.0, None, unit=" m/s")
+        _check_range("beta0", self.beta0, -90 * _DEG, 90 * _DEG, hi_open=True, unit="°", scale=_DEG)
+        _check_range("x0", self.x0, None, None)
+        _check_range("y0", self.y0, None, None)
+
+
+def a_m(alpha: float, control: ControlParams) -> float:
+    """Load of the left ski at β = +β_m that makes F(±β_m) = 0 (Eq. 31)."""
+    return 0.5 * (
+        1.0
+        - math.tan(alpha)
+        * math.sin(control.beta_m)
+        / (math.cos(control.gamma_w / 2.0) * math.tan(control.psi_m / 2.0))
+    )
+
+
+@dataclass(frozen=True)
+class PaperSetup:
+    """A complete set-up of the paper's model: slope, control functions and initial state.
+
+    Refuses parameter sets whose A_m (Eq. 31) lies outside [0, 1], because the transition
+    condition of Eq. 30 can then not be met with a load share in [0, 1].
+    """
+
+    slope: Slope = field(default_factory=lambda: Slope.from_deg(7.0))
+    control: ControlParams = field(default_factory=ControlParams.from_deg)
+    initial: InitialState = field(
+        default_factory=lambda: InitialState(v0=3.0, beta0=-TURN_END_FRACTION * math.radians(40.0))
+    )
+
+    def __post_init__(self) -> None:
+        am = self.a_m
+        if not 0.0 <= am <= 1.0:
+            raise ValueError(
+                f"A_m (Eq. 31) = {am:.4g} lies outside [0, 1] for slope "
+                f"{self.slope.alpha_deg:g}°, beta_m {self.control.beta_m_deg:g}°, "
+                f"gamma_w {self.control.gamma_w_deg:g}°, kappa {self.control.kappa:g}: "
+                "the transition condition of Eq. 30 cannot be met; use a gentler slope, "
+                "a smaller beta_m or a larger wedge/edge angle"
+            )
+
+    @classmethod
+    def paper(
+        cls,
+        slope_deg: float = 7.0,
+        beta_m_deg: float = 40.0,
+        gamma_w_deg: float = 20.0,
+        kappa: float = 1.67,
+        a0: float = 0.8,
+        v0: float = 3.0,
+    ) -> PaperSetup:
+        """The paper's set-up (Section 3); the run starts at β = −0.9999 β_m, x = y = 0."""
+        control = ControlParams.from_deg(beta_m_deg, gamma_w_deg, kappa, a0)
+        return cls(
+            slope=Slope.from_deg(slope_deg),
+            control=control,
+            initial=InitialState(v0=v0, beta0=-TURN_END_FRACTION * control.beta_m),
+        )
+
+    @property
+    def a_m(self) -> float:
+        """A_m of Eq. 31."""
+        return a_m(self.slope.alpha, self.control)
