@@ -10,6 +10,7 @@ can never go stale.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 #: Gravitational acceleration [m/s²].
@@ -32,9 +33,10 @@ def _check_range(
     scale: float = 1.0,
 ) -> None:
     """Raise ValueError naming ``name`` unless ``value`` lies in the interval."""
-    shown = value / scale
-    if not isinstance(value, (int, float)) or not math.isfinite(value):
+    # numbers.Real admits NumPy scalars (np.float32 is no float subclass); bool is refused.
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
+    shown = value / scale
     ok = True
     if lo is not None:
         ok &= value > lo if lo_open else value >= lo

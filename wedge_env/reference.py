@@ -8,7 +8,8 @@ solver is an oracle for the time-stepped RK4 (its own error is far below 1e-8).
 A turn that cannot finish raises :class:`TurnFailedError` naming the turn and β: F = 0
 inside (−β_m, β_m) means a stationary traverse (β never reaches β_m), and V → 0 means the
 skier stops.  Both are detected as terminal events, so the solver never hangs and never
-returns NaN.
+returns NaN.  A turn lasting longer than :data:`T_TURN_MAX` also counts as a stationary
+traverse: where F → 0 only asymptotically, t and V would otherwise grow until they overflow.
 """
 
 from __future__ import annotations
@@ -29,6 +30,11 @@ ATOL = 1e-12
 V_STOP = 1e-2
 #: |F| below this inside a turn counts as a stationary traverse (Eq. 35 with K = 0).
 F_STATIONARY = 1e-9
+#: A turn lasting longer than this [s] counts as a stationary traverse.  Where F → 0 only
+#: asymptotically (F ∝ β − β*), dt/dβ ∝ 1/F is not integrable and t, V grow without bound
+#: while F stays above F_STATIONARY.  The paper's turns last about 1.7 s: an hour-long
+#: "turn" is a traverse.
+T_TURN_MAX = 3600.0
 
 COLUMNS = (
     "turn",
@@ -93,7 +99,7 @@ class ReferenceSolution:
         return records
 
 
-def _turn_rhs(setup: PaperSetup, direction: int):
+def _turn_rhs(setup: PaperSetup, direction: int, t_start: float = 0.0):
     alpha, control = setup.slope.alpha, setup.control
 
     def rhs(beta: float, u: np.ndarray) -> list[float]:
@@ -114,9 +120,13 @@ def _turn_rhs(setup: PaperSetup, direction: int):
     def v_event(beta: float, u: np.ndarray) -> float:
         return u[0] - V_STOP
 
+    def t_event(beta: float, u: np.ndarray) -> float:
+        return t_start + T_TURN_MAX - u[1]
+
     f_event.terminal = True  # type: ignore[attr-defined]
     v_event.terminal = True  # type: ignore[attr-defined]
-    return rhs, f_event, v_event
+    t_event.terminal = True  # type: ignore[attr-defined]
+    return rhs, f_event, v_event, t_event
 
 
 def solve_reference(
@@ -148,7 +158,7 @@ def solve_reference(
     start = beta0
     for k in range(n_turns):
         stop = direction * b_end
-        rhs, f_event, v_event = _turn_rhs(setup, direction)
+        rhs, f_event, v_event, t_event = _turn_rhs(setup, direction, float(u[1]))
         if f_event(start, u) < 0.0:
             raise TurnFailedError(
                 k, start, "F has the wrong sign at the turn start: the skier turns the other way"
@@ -162,11 +172,18 @@ def solve_reference(
             t_eval=betas,
             rtol=RTOL,
             atol=ATOL,
-            events=(f_event, v_event),
+            events=(f_event, v_event, t_event),
         )
         if sol.status == 1:
             if sol.t_events[1].size:
                 raise TurnFailedError(k, float(sol.t_events[1][0]), "the speed falls to zero")
+            if sol.t_events[2].size:
+                raise TurnFailedError(
+                    k,
+                    float(sol.t_events[2][0]),
+                    f"the turn lasts longer than {T_TURN_MAX:g} s: F -> 0 inside "
+                    "(-beta_m, beta_m), a stationary traverse is approached",
+                )
             raise TurnFailedError(
                 k,
                 float(sol.t_events[0][0]),
