@@ -1,0 +1,480 @@
+"""The WedgeTurn task: action mapping, one task step, reward, termination and observation.
+
+Pure functions of (state, action, params), shared by the scalar env (:mod:`wedge_env.env`)
+and the batched env (:mod:`wedge_env.vector`).  A :class:`TaskState` holds Python floats
+for one skier, or NumPy arrays of shape ``(N,)`` for N skiers (component-first); the same
+code runs on both.  The physics comes from :mod:`wedge_env.physics` only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from wedge_env.params import GRAVITY, TURN_END_FRACTION, _check_range
+from wedge_env.physics import (
+    V_FLOOR,
+    Scalar,
+    SkiControls,
+    State,
+    force_coefficients,
+    rk4,
+)
+
+_DEG = math.pi / 180.0
+
+ACTION_MODES = ("physical", "paper")
+
+#: Termination reasons, by code (0 = not terminated).  Checked in this order.
+TERMINATION_REASONS = ("", "stopped", "turned_uphill", "left_corridor", "too_fast")
+STOPPED, TURNED_UPHILL, LEFT_CORRIDOR, TOO_FAST = 1, 2, 3, 4
+
+OBS_NAMES = (
+    "speed",
+    "speed_error",
+    "sin_beta",
+    "cos_beta",
+    "beta_dot",
+    "lateral_position",
+    "turn_direction",
+    "target_amplitude",
+    "slope",
+)
+
+REWARD_COMPONENTS = ("speed", "progress", "amplitude", "symmetry", "smoothness", "termination")
+
+#: A turn that reverses before |β| reaches this fraction of the target amplitude does not
+#: count as a turn: small wiggles near the fall line must not collect turn rewards.
+MIN_TURN_FRACTION = 0.5
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the named reward components (see the env docstring for the formula)."""
+
+    speed: float = 1.0
+    progress: float = 1.0
+    amplitude: float = 1.0
+    symmetry: float = 1.0
+    smoothness: float = 0.1
+    termination: float = 10.0
+    #: Width σ_v [m/s] of the speed-tracking kernel exp(−((V − V*)/σ_v)²).
+    speed_sigma: float = 0.5
+    #: Width σ_β [rad] of the amplitude and symmetry kernels.
+    amplitude_sigma: float = 5.0 * _DEG
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name.endswith("sigma"):
+                _check_range(f"reward_weights['{f.name}']", value, 0.0, None)
+            else:
+                _check_range(f"reward_weights['{f.name}']", value, 0.0, None, lo_open=False)
+
+
+@dataclass(frozen=True)
+class TaskParams:
+    """Fixed configuration of the task (SI units, radians).  Validated on construction.
+
+    Per-episode quantities (slope, target speed, target amplitude, initial state) live in
+    :class:`TaskState`, so that reset options can randomise them per env; the values here
+    are their defaults.
+    """
+
+    slope: float = 7.0 * _DEG
+    target_speed: float = 3.0
+    initial_speed: float = 3.0
+    target_amplitude: float = 40.0 * _DEG
+    #: None: β0 drawn uniformly in ±0.9999·target amplitude at reset.
+    initial_beta: float | None = None
+    dt: float = 0.02
+    n_substeps: int = 1
+    corridor_half_width: float = 6.0
+    stop_speed: float = 0.3
+    max_speed: float = 15.0
+    action_mode: str = "physical"
+    max_attack: float = 30.0 * _DEG
+    max_edge: float = 45.0 * _DEG
+    wedge: float = 20.0 * _DEG
+    leg_angle: float = 1.67 * 20.0 * _DEG
+    reward: RewardWeights = field(default_factory=RewardWeights)
+
+    def __post_init__(self) -> None:
+        deg = {"unit": "°", "scale": _DEG}
+        _check_range("slope_deg", self.slope, 0.0, 45 * _DEG, **deg)
+        _check_range("target_speed", self.target_speed, 0.0, self.max_speed, hi_open=True)
+        _check_range("initial_speed", self.initial_speed, self.stop_speed, self.max_speed)
+        _check_range("target_amplitude_deg", self.target_amplitude, 0.0, 85 * _DEG, **deg)
+        if self.initial_beta is not None:
+            _check_range(
+                "initial_beta_deg", self.initial_beta, -90 * _DEG, 90 * _DEG, hi_open=True, **deg
+            )
+        _check_range("dt", self.dt, 0.0, 1.0)
+        if not isinstance(self.n_substeps, int) or self.n_substeps < 1:
+            raise ValueError(f"n_substeps must be an integer >= 1, got {self.n_substeps!r}")
+        _check_range("corridor_half_width", self.corridor_half_width, 0.0, 1000.0)
+        _check_range("stop_speed", self.stop_speed, V_FLOOR, None)
+        _check_range("max_speed", self.max_speed, self.stop_speed, 100.0)
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
+        _check_range("max_attack_deg", self.max_attack, 0.0, 90 * _DEG, hi_open=True, **deg)
+        _check_range("max_edge_deg", self.max_edge, 0.0, 80 * _DEG, **deg)
+        _check_range("wedge_deg", self.wedge, 0.0, 90 * _DEG, hi_open=True, **deg)
+        _check_range("leg_angle_deg", self.leg_angle, 0.0, 160 * _DEG, **deg)
+        if not isinstance(self.reward, RewardWeights):
+            raise ValueError(f"reward must be RewardWeights, got {type(self.reward).__name__}")
+
+    @property
+    def action_dim(self) -> int:
+        return 5 if self.action_mode == "physical" else 3
+
+    @property
+    def max_turn_coefficient(self) -> float:
+        """Upper bound of |T| of Eq. 12 (and of μ_eff) over the action space."""
+        if self.action_mode == "physical":
+            return math.tan(self.max_edge)
+        return math.tan(self.leg_angle)
+
+    @property
+    def max_beta_rate(self) -> float:
+        """Bound of |dβ/dt| = g|F|/V (Eq. 12) while the episode runs (V ≥ stop_speed)."""
+        return GRAVITY * (1.0 + self.max_turn_coefficient) / self.stop_speed
+
+
+class TaskState(NamedTuple):
+    """Everything the task evolves; floats (one skier) or ``(N,)`` arrays (N skiers)."""
+
+    t: Scalar
+    v: Scalar
+    beta: Scalar
+    x: Scalar
+    y: Scalar
+    beta_dot: Scalar
+    #: +1 while turning left (β increasing), −1 while turning right.
+    direction: Scalar
+    # per-episode task
+    slope: Scalar
+    target_speed: Scalar
+    target_amplitude: Scalar
+    # the current turn
+    turn_t0: Scalar
+    turn_x0: Scalar
+    turn_y_min: Scalar
+    turn_y_max: Scalar
+    turn_distance: Scalar  # ∫V dt over the turn, for its mean speed
+    turn_extreme: Scalar  # max of direction·β over the turn
+    turn_full: Scalar  # 1.0 if the turn started from an extreme, else 0.0
+    # the previous completed turn (amplitude < 0: none yet)
+    prev_amplitude: Scalar
+    prev_duration: Scalar
+    prev_span: Scalar
+    turns: Scalar
+    #: The previous (clipped) action: a k-tuple of floats, or a (k, N) array.
+    prev_action: Any
+
+
+class StepOutput(NamedTuple):
+    """Result of :func:`task_step`.  ``turn_done`` marks a completed turn, whose metrics are
+    in the ``turn_*`` fields (meaningless where ``turn_done`` is false)."""
+
+    state: TaskState
+    reward: Scalar
+    components: dict[str, Scalar]
+    reason: Scalar  # int code into TERMINATION_REASONS
+    controls: SkiControls
+    mu_eff: Scalar
+    turn_done: Scalar
+    turn_direction: Scalar
+    turn_amplitude: Scalar
+    turn_duration: Scalar
+    turn_dx: Scalar
+    turn_span: Scalar
+    turn_mean_speed: Scalar
+
+
+def _where(cond, a, b):
+    if isinstance(cond, np.ndarray):
+        return np.where(cond, a, b)
+    return a if cond else b
+
+
+def _exp(v):
+    return np.exp(v) if isinstance(v, np.ndarray) else math.exp(v)
+
+
+def action_to_controls(action: Any, params: TaskParams) -> SkiControls:
+    """Map a clipped action in [−1, 1]^k to the physical controls (see the env docstring).
+
+    ``action`` is a length-k sequence of floats or a ``(k, N)`` array.
+    """
+    if params.action_mode == "physical":
+        a0, a1, a2, a3, a4 = action[0], action[1], action[2], action[3], action[4]
+        return SkiControls(
+            load_left=0.5 * (a0 + 1.0),
+            gamma_left=-0.5 * (a1 + 1.0) * params.max_attack,
+            gamma_right=0.5 * (a2 + 1.0) * params.max_attack,
+            psi_left=0.5 * (a3 + 1.0) * params.max_edge,
+            psi_right=0.5 * (a4 + 1.0) * params.max_edge,
+        )
+    a0, a1, a2 = action[0], action[1], action[2]
+    share_gamma = 0.5 * (a1 + 1.0)  # A_γ^(l) of Eq. 22
+    share_psi = 0.5 * (a2 + 1.0)  # A_Ψ^(l) of Eq. 26
+    return SkiControls(
+        load_left=0.5 * (a0 + 1.0),
+        gamma_left=-share_gamma * params.wedge,  # Eq. (22)
+        gamma_right=(1.0 - share_gamma) * params.wedge,  # Eqs. (22, 23)
+        psi_left=share_psi * params.leg_angle,  # Eq. (26)
+        psi_right=(1.0 - share_psi) * params.leg_angle,  # Eqs. (26, 27)
+    )
+
+
+def controls_to_action(controls: SkiControls, params: TaskParams) -> np.ndarray:
+    """Inverse of :func:`action_to_controls` (unclipped), shape (k,) or (k, N).
+
+    In ``"paper"`` mode only the left ski's shares are used; the right ski is implied.
+    """
+    if params.action_mode == "physical":
+        parts = [
+            2.0 * controls.load_left - 1.0,
+            -2.0 * controls.gamma_left / params.max_attack - 1.0,
+            2.0 * controls.gamma_right / params.max_attack - 1.0,
+            2.0 * controls.psi_left / params.max_edge - 1.0,
+            2.0 * controls.psi_right / params.max_edge - 1.0,
+        ]
+    else:
+        parts = [
+            2.0 * controls.load_left - 1.0,
+            -2.0 * controls.gamma_left / params.wedge - 1.0,
+            2.0 * controls.psi_left / params.leg_angle - 1.0,
+        ]
+    return np.array(parts, dtype=np.float64)
+
+
+def initial_state(
+    params: TaskParams,
+    slope: Scalar,
+    target_speed: Scalar,
+    target_amplitude: Scalar,
+    initial_speed: Scalar,
+    initial_beta: Scalar,
+    n: int | None = None,
+) -> TaskState:
+    """The state at reset.  The first turn goes away from the side β0 lies on."""
+    zero = 0.0 if n is None else np.zeros(n)
+    direction = _where(initial_beta > 0.0, -1.0, 1.0)
+    full = _where(-direction * initial_beta >= MIN_TURN_FRACTION * target_amplitude, 1.0, 0.0)
+    prev_action = (0.0,) * params.action_dim if n is None else np.zeros((params.action_dim, n))
+    return TaskState(
+        t=zero,
+        v=initial_speed + zero,
+        beta=initial_beta + zero,
+        x=zero,
+        y=zero,
+        beta_dot=zero,
+        direction=direction + zero,
+        slope=slope + zero,
+        target_speed=target_speed + zero,
+        target_amplitude=target_amplitude + zero,
+        turn_t0=zero,
+        turn_x0=zero,
+        turn_y_min=zero,
+        turn_y_max=zero,
+        turn_distance=zero,
+        turn_extreme=direction * initial_beta + zero,
+        turn_full=full + zero,
+        prev_amplitude=zero - 1.0,
+        prev_duration=zero,
+        prev_span=zero,
+        turns=zero,
+        prev_action=prev_action,
+    )
+
+
+def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
+    """Advance the task by one control interval with ``action`` (already clipped to [−1, 1]).
+
+    ``action`` is a length-k float sequence (scalar state) or a ``(k, N)`` array.
+    """
+    array = isinstance(state.v, np.ndarray)
+    w = params.reward
+    dt = params.dt
+    controls = action_to_controls(action, params)
+    mu_eff, turn_coef = force_coefficients(controls)  # Eqs. (37), (12): held over the step
+    res = rk4(
+        State(state.v, state.beta, state.x, state.y),
+        state.slope,
+        mu_eff,
+        turn_coef,
+        dt,
+        params.n_substeps,
+    )
+    v, beta, x, y = res.state
+    t = state.t + dt
+    # dβ/dt (Eq. 12) at the new state under the controls just applied: what the skier feels.
+    if array:
+        sin_b = np.sin(beta)
+        sin_a, cos_a = np.sin(state.slope), np.cos(state.slope)
+        v_safe = np.maximum(v, V_FLOOR)
+    else:
+        sin_b = math.sin(beta)
+        sin_a, cos_a = math.sin(state.slope), math.cos(state.slope)
+        v_safe = v if v > V_FLOOR else V_FLOOR
+    beta_dot = GRAVITY * (cos_a * turn_coef - sin_a * sin_b) / v_safe  # Eqs. (12, 20)
+
+    # Termination, detected at every RK4 stage inside the step.
+    reason = _where(
+        res.v_min < params.stop_speed,
+        STOPPED,
+        _where(
+            res.abs_beta_max >= 0.5 * math.pi,
+            TURNED_UPHILL,
+            _where(
+                abs(y) > params.corridor_half_width,
+                LEFT_CORRIDOR,
+                _where(v > params.max_speed, TOO_FAST, 0),
+            ),
+        ),
+    )
+    terminated = reason > 0
+
+    # Turn bookkeeping.  A turn ends when β reaches ±0.9999 of the target amplitude, or
+    # when β reverses after passing MIN_TURN_FRACTION of it.
+    d = state.direction
+    amp_t = state.target_amplitude
+    extreme = _where(d * beta > state.turn_extreme, d * beta, state.turn_extreme)
+    y_min = _where(y < state.turn_y_min, y, state.turn_y_min)
+    y_max = _where(y > state.turn_y_max, y, state.turn_y_max)
+    distance = state.turn_distance + 0.5 * (state.v + v) * dt
+    reached = d * beta >= TURN_END_FRACTION * amp_t
+    reversed_ = (d * (beta - state.beta) < 0.0) & (extreme >= MIN_TURN_FRACTION * amp_t)
+    done = (reached | reversed_) & (reason == 0)
+    duration = t - state.turn_t0
+    span = y_max - y_min
+    mean_speed = distance / duration
+
+    # Reward components (see the env docstring).
+    r_speed = w.speed * dt * _exp(-(((v - state.target_speed) / w.speed_sigma) ** 2))
+    r_progress = w.progress * d * (beta - state.beta) / amp_t
+    amp_err = (extreme - amp_t) / w.amplitude_sigma
+    r_amplitude = _where(done, w.amplitude * _exp(-(amp_err**2)), 0.0)
+    has_prev = (state.prev_amplitude >= 0.0) & (state.turn_full > 0.5)
+    mean_dur = 0.5 * (duration + state.prev_duration)
+    mean_span = 0.5 * (span + state.prev_span)
+    sym = (
+        ((extreme - state.prev_amplitude) / w.amplitude_sigma) ** 2
+        + ((duration - state.prev_duration) / (0.15 * mean_dur + 1e-9)) ** 2
+        + ((span - state.prev_span) / (0.15 * mean_span + 0.05)) ** 2
+    )
+    r_symmetry = _where(done & has_prev, w.symmetry * _exp(-sym), 0.0)
+    if array:
+        r_smooth = -w.smoothness * np.mean((action - state.prev_action) ** 2, axis=0)
+    else:
+        r_smooth = (
+            -w.smoothness
+            * sum((a - p) ** 2 for a, p in zip(action, state.prev_action, strict=True))
+            / len(action)
+        )
+    r_term = _where(terminated, -w.termination, 0.0)
+    reward = r_speed + r_progress + r_amplitude + r_symmetry + r_smooth + r_term
+    components = {
+        "speed": r_speed,
+        "progress": r_progress,
+        "amplitude": r_amplitude,
+        "symmetry": r_symmetry,
+        "smoothness": r_smooth,
+        "termination": r_term,
+    }
+
+    new_d = _where(done, -d, d)
+    new_state = TaskState(
+        t=t,
+        v=v,
+        beta=beta,
+        x=x,
+        y=y,
+        beta_dot=beta_dot,
+        direction=new_d,
+        slope=state.slope,
+        target_speed=state.target_speed,
+        target_amplitude=amp_t,
+        turn_t0=_where(done, t, state.turn_t0),
+        turn_x0=_where(done, x, state.turn_x0),
+        turn_y_min=_where(done, y, y_min),
+        turn_y_max=_where(done, y, y_max),
+        turn_distance=_where(done, 0.0, distance),
+        turn_extreme=_where(done, new_d * beta, extreme),
+        turn_full=_where(done, 1.0, state.turn_full),
+        prev_amplitude=_where(
+            done, _where(state.turn_full > 0.5, extreme, -1.0), state.prev_amplitude
+        ),
+        prev_duration=_where(done, duration, state.prev_duration),
+        prev_span=_where(done, span, state.prev_span),
+        turns=state.turns + _where(done, 1.0, 0.0),
+        prev_action=action.copy() if array else tuple(action),
+    )
+    return StepOutput(
+        state=new_state,
+        reward=reward,
+        components=components,
+        reason=reason,
+        controls=controls,
+        mu_eff=mu_eff,
+        turn_done=done,
+        turn_direction=d,
+        turn_amplitude=extreme,
+        turn_duration=duration,
+        turn_dx=x - state.turn_x0,
+        turn_span=span,
+        turn_mean_speed=mean_speed,
+    )
+
+
+def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the observation, in the order of :data:`OBS_NAMES`."""
+    vmax = params.max_speed
+    w = params.corridor_half_width
+    rate = params.max_beta_rate
+    low = np.array([0.0, -vmax, -1.0, -1.0, -rate, -w, -1.0, 0.0, 0.0], dtype=np.float32)
+    high = np.array(
+        [vmax, vmax, 1.0, 1.0, rate, w, 1.0, 0.5 * math.pi, 0.25 * math.pi], dtype=np.float32
+    )
+    return low, high
+
+
+def observe(state: TaskState, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Observation (float32, clipped to [low, high]); shape (9,) or (N, 9)."""
+    if isinstance(state.v, np.ndarray):
+        obs = np.stack(
+            [
+                state.v,
+                state.v - state.target_speed,
+                np.sin(state.beta),
+                np.cos(state.beta),
+                state.beta_dot,
+                state.y,
+                state.direction,
+                state.target_amplitude,
+                state.slope,
+            ],
+            axis=1,
+        )
+        return np.clip(obs, low, high).astype(np.float32)
+    b = state.beta
+    obs = np.array(
+        [
+            state.v,
+            state.v - state.target_speed,
+            math.sin(b),
+            math.cos(b),
+            state.beta_dot,
+            state.y,
+            state.direction,
+            state.target_amplitude,
+            state.slope,
+        ],
+        dtype=np.float32,
+    )
+    return np.minimum(np.maximum(obs, low), high)
