@@ -129,6 +129,18 @@ def _turn_rhs(setup: PaperSetup, direction: int, t_start: float = 0.0):
     return rhs, f_event, v_event, t_event
 
 
+def _first_zero_of_f(setup: PaperSetup, direction: int, start: float, stop: float) -> float:
+    """The first β after ``start`` where direction·F ≤ F_STATIONARY, to 1e-4 of the interval
+    (``start`` itself when there is none): the traverse the turn creeps towards."""
+    alpha = setup.slope.alpha
+    betas = np.linspace(start, stop, 10001)
+    _, turn = force_coefficients(
+        control_functions(betas, np.full_like(betas, direction), setup.control, alpha)
+    )
+    hit = np.flatnonzero(direction * F(alpha, betas, turn) <= F_STATIONARY)
+    return float(betas[hit[0]]) if hit.size else start
+
+
 def solve_reference(
     setup: PaperSetup | None = None,
     n_turns: int = 6,
@@ -178,11 +190,13 @@ def solve_reference(
             if sol.t_events[1].size:
                 raise TurnFailedError(k, float(sol.t_events[1][0]), "the speed falls to zero")
             if sol.t_events[2].size:
+                b_cap = float(sol.t_events[2][0])
                 raise TurnFailedError(
                     k,
-                    float(sol.t_events[2][0]),
-                    f"the turn lasts longer than {T_TURN_MAX:g} s: F -> 0 inside "
-                    "(-beta_m, beta_m), a stationary traverse is approached",
+                    _first_zero_of_f(setup, direction, b_cap, stop),
+                    f"the turn lasts longer than {T_TURN_MAX:g} s (at beta = "
+                    f"{math.degrees(b_cap):.4f}°): F -> 0 inside (-beta_m, beta_m), "
+                    "a stationary traverse is approached",
                 )
             raise TurnFailedError(
                 k,
