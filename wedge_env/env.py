@@ -249,26 +249,32 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Rewards
 
-    Each step returns the sum of named components (weights in ``reward_weights``):
+    Each step returns the sum of named components (weights in ``reward_weights``).  With
+    k_v(V) = exp(−((V − V*)/σ_v)²) the speed match (σ_v = 0.75 m/s) and d the turn
+    direction:
 
-    | Component  | Per step                                                     |
-    |------------|--------------------------------------------------------------|
-    | speed      | w_speed · dt · exp(−((V − V*)/σ_v)²), σ_v = 0.5 m/s         |
-    | progress   | w_progress · d · Δβ / β*  (d the turn direction)             |
-    | amplitude  | on each completed turn: w_amplitude · exp(−((β_ext − β*)/σ_β)²), σ_β = 5° |
-    | symmetry   | on each completed full turn after another: w_symmetry · exp(−S) |
-    | smoothness | −w_smoothness · mean((u_t − u_{t−1})²), on the clipped action |
-    | termination| −w_termination on termination                               |
+    | Component  | Per step                                                       |
+    |------------|----------------------------------------------------------------|
+    | speed      | w_speed · dt · k_v(V)                                          |
+    | progress   | w_progress · k_v(V) · d · Δβ / β*                              |
+    | amplitude  | on a completed turn: w_amplitude · k_v(V̄) · exp(−((β_ext − β*)/σ_β)²) |
+    | symmetry   | on a completed full turn after another: w_symmetry · k_v(V̄) · exp(−S) |
+    | smoothness | −w_smoothness · mean((u_t − u_{t−1})²), on the clipped action  |
+    | termination| −w_termination on termination                                 |
 
-    with S = (Δβ_ext/σ_β)² + (ΔT/(0.15 T̄))² + (Δspan/(0.15 s̄ + 0.05 m))², the differences
-    taken between this turn and the previous one (extreme |β|, duration T, lateral span)
-    and T̄, s̄ their means.
+    V̄ is the turn's mean speed, β_ext its extreme |β|, σ_β = 5°, and
+    S = (Δβ_ext/σ_β)² + (ΔT/(0.15 T̄))² + (Δspan/(0.15 s̄ + 0.05 m))², the differences taken
+    between this turn and the previous one (extreme |β|, duration T, lateral span) and T̄,
+    s̄ their means.  Defaults: w_speed = w_progress = 1, w_amplitude = w_symmetry = 2,
+    w_smoothness = 0.1, w_termination = 10.
 
-    Defaults w_speed = w_progress = w_amplitude = w_symmetry = 1, w_smoothness = 0.1,
-    w_termination = 10.  Holding the target speed earns 1 per second; a full turn from
-    −β* to +β* earns 2 in progress plus up to 1 for its amplitude and 1 for matching the
-    previous turn's amplitude, duration and lateral span.  Going straight down earns only
-    the speed term; stopping, turning uphill or leaving the corridor costs 10.
+    Holding the target speed earns 1 per second.  A full turn from −β* to +β* at the target
+    speed earns 2 in progress, up to 2 for its amplitude and up to 2 for matching the
+    previous turn.  Turning only pays at the target speed (k_v), so slow, quick turns or
+    turns that let the speed run away score little; going straight down earns only the
+    speed term; stopping, turning uphill or leaving the corridor costs 10.  Measured over a
+    1500-step episode: the paper's textbook control ≈ 85, a speed-holding scripted turner
+    ≈ 144, a straight symmetric wedge ≈ 30, neutral actions ≈ 3, random actions ≈ −73.
 
     ## Starting State
 

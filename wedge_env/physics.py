@@ -62,9 +62,9 @@ class State(NamedTuple):
 
 def ski_braking(load: Scalar, gamma: Scalar, psi: Scalar) -> Scalar:
     """Braking coefficient of one ski, A_N |sin γ| tan Ψ (the summand of Eqs. 10 and 37)."""
-    if _is_array(gamma) or _is_array(psi) or _is_array(load):
-        return load * np.abs(np.sin(gamma)) * np.tan(psi)
-    return load * abs(math.sin(gamma)) * math.tan(psi)
+    if type(gamma) is float and type(psi) is float:
+        return load * abs(math.sin(gamma)) * math.tan(psi)
+    return load * np.abs(np.sin(gamma)) * np.tan(psi)
 
 
 def ski_turning(load: Scalar, gamma: Scalar, psi: Scalar) -> Scalar:
@@ -73,10 +73,9 @@ def ski_turning(load: Scalar, gamma: Scalar, psi: Scalar) -> Scalar:
     sgn γ comes from the edge normal n̂_s of Eq. 5; a ski with γ = 0 does not side-slip
     and so neither cuts snow nor turns (sgn 0 = 0).
     """
-    if _is_array(gamma) or _is_array(psi) or _is_array(load):
-        return load * np.sign(gamma) * np.cos(gamma) * np.tan(psi)
-    sgn = (gamma > 0.0) - (gamma < 0.0)
-    return load * sgn * math.cos(gamma) * math.tan(psi)
+    if type(gamma) is float and type(psi) is float:
+        return load * ((gamma > 0.0) - (gamma < 0.0)) * math.cos(gamma) * math.tan(psi)
+    return load * np.sign(gamma) * np.cos(gamma) * np.tan(psi)
 
 
 def force_coefficients(controls: SkiControls) -> tuple[Scalar, Scalar]:
@@ -129,8 +128,9 @@ def _rhs(
     mu_eff: Scalar,
     turn: Scalar,
     g: float,
+    array: bool,
 ) -> tuple[Scalar, Scalar, Scalar, Scalar]:
-    if _is_array(beta):
+    if array:
         cos_b, sin_b = np.cos(beta), np.sin(beta)
         v_safe = np.maximum(v, V_FLOOR)
     else:
@@ -150,7 +150,8 @@ def rhs(state: State, alpha: float, mu_eff: Scalar, turn: Scalar, g: float = GRA
         sin_a, cos_a = np.sin(alpha), np.cos(alpha)
     else:
         sin_a, cos_a = math.sin(alpha), math.cos(alpha)
-    return State(*_rhs(state[0], state[1], sin_a, cos_a, mu_eff, turn, g))
+    array = _is_array(state[0]) or _is_array(state[1])
+    return State(*_rhs(state[0], state[1], sin_a, cos_a, mu_eff, turn, g, array))
 
 
 def beta_rate(v: Scalar, alpha: float, beta: Scalar, turn: Scalar, g: float = GRAVITY) -> Scalar:
@@ -195,30 +196,31 @@ def rk4(
     else:
         sin_a, cos_a = math.sin(alpha), math.cos(alpha)
     array = _is_array(state[0]) or _is_array(state[1])
-    minimum = np.minimum if array else min
-    maximum = np.maximum if array else max
-    absolute = np.abs if array else abs
     v, b, x, y = state
     v_min = v
-    b_max = absolute(b)
+    b_max = np.abs(b) if array else abs(b)
     h = dt / n_sub
     h2 = 0.5 * h
     h6 = h / 6.0
     for _ in range(n_sub):
-        k1v, k1b, k1x, k1y = _rhs(v, b, sin_a, cos_a, mu_eff, turn, g)
+        k1v, k1b, k1x, k1y = _rhs(v, b, sin_a, cos_a, mu_eff, turn, g, array)
         v2, b2 = v + h2 * k1v, b + h2 * k1b
-        k2v, k2b, k2x, k2y = _rhs(v2, b2, sin_a, cos_a, mu_eff, turn, g)
+        k2v, k2b, k2x, k2y = _rhs(v2, b2, sin_a, cos_a, mu_eff, turn, g, array)
         v3, b3 = v + h2 * k2v, b + h2 * k2b
-        k3v, k3b, k3x, k3y = _rhs(v3, b3, sin_a, cos_a, mu_eff, turn, g)
+        k3v, k3b, k3x, k3y = _rhs(v3, b3, sin_a, cos_a, mu_eff, turn, g, array)
         v4, b4 = v + h * k3v, b + h * k3b
-        k4v, k4b, k4x, k4y = _rhs(v4, b4, sin_a, cos_a, mu_eff, turn, g)
+        k4v, k4b, k4x, k4y = _rhs(v4, b4, sin_a, cos_a, mu_eff, turn, g, array)
         v = v + h6 * (k1v + 2.0 * (k2v + k3v) + k4v)
         b = b + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
         x = x + h6 * (k1x + 2.0 * (k2x + k3x) + k4x)
         y = y + h6 * (k1y + 2.0 * (k2y + k3y) + k4y)
-        v_min = minimum(minimum(minimum(v_min, v2), minimum(v3, v4)), v)
-        b_max = maximum(
-            maximum(maximum(b_max, absolute(b2)), maximum(absolute(b3), absolute(b4))),
-            absolute(b),
-        )
+        if array:
+            v_min = np.minimum(np.minimum(np.minimum(v_min, v2), np.minimum(v3, v4)), v)
+            b_max = np.maximum(
+                np.maximum(np.maximum(b_max, np.abs(b2)), np.maximum(np.abs(b3), np.abs(b4))),
+                np.abs(b),
+            )
+        else:
+            v_min = min(v_min, v2, v3, v4, v)
+            b_max = max(b_max, abs(b2), abs(b3), abs(b4), abs(b))
     return StepResult(State(v, b, x, y), v_min, b_max)

@@ -17,6 +17,7 @@ import numpy as np
 from wedge_env.params import GRAVITY, TURN_END_FRACTION, _check_range
 from wedge_env.physics import (
     V_FLOOR,
+    F,
     Scalar,
     SkiControls,
     State,
@@ -57,12 +58,12 @@ class RewardWeights:
 
     speed: float = 1.0
     progress: float = 1.0
-    amplitude: float = 1.0
-    symmetry: float = 1.0
+    amplitude: float = 2.0
+    symmetry: float = 2.0
     smoothness: float = 0.1
     termination: float = 10.0
     #: Width σ_v [m/s] of the speed-tracking kernel exp(−((V − V*)/σ_v)²).
-    speed_sigma: float = 0.5
+    speed_sigma: float = 0.75
     #: Width σ_β [rad] of the amplitude and symmetry kernels.
     amplitude_sigma: float = 5.0 * _DEG
 
@@ -195,16 +196,6 @@ class StepOutput(NamedTuple):
     turn_mean_speed: Scalar
 
 
-def _where(cond, a, b):
-    if isinstance(cond, np.ndarray):
-        return np.where(cond, a, b)
-    return a if cond else b
-
-
-def _exp(v):
-    return np.exp(v) if isinstance(v, np.ndarray) else math.exp(v)
-
-
 def action_to_controls(action: Any, params: TaskParams) -> SkiControls:
     """Map a clipped action in [−1, 1]^k to the physical controls (see the env docstring).
 
@@ -264,8 +255,9 @@ def initial_state(
 ) -> TaskState:
     """The state at reset.  The first turn goes away from the side β0 lies on."""
     zero = 0.0 if n is None else np.zeros(n)
-    direction = _where(initial_beta > 0.0, -1.0, 1.0)
-    full = _where(-direction * initial_beta >= MIN_TURN_FRACTION * target_amplitude, 1.0, 0.0)
+    where = np.where if n is not None else _select_scalar
+    direction = where(initial_beta > 0.0, -1.0, 1.0)
+    full = where(-direction * initial_beta >= MIN_TURN_FRACTION * target_amplitude, 1.0, 0.0)
     prev_action = (0.0,) * params.action_dim if n is None else np.zeros((params.action_dim, n))
     return TaskState(
         t=zero,
@@ -293,12 +285,18 @@ def initial_state(
     )
 
 
+def _select_scalar(cond: bool, a: float, b: float) -> float:
+    return a if cond else b
+
+
 def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     """Advance the task by one control interval with ``action`` (already clipped to [−1, 1]).
 
     ``action`` is a length-k float sequence (scalar state) or a ``(k, N)`` array.
     """
     array = isinstance(state.v, np.ndarray)
+    where = np.where if array else _select_scalar
+    exp = np.exp if array else math.exp
     w = params.reward
     dt = params.dt
     controls = action_to_controls(action, params)
@@ -313,53 +311,53 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     )
     v, beta, x, y = res.state
     t = state.t + dt
-    # dβ/dt (Eq. 12) at the new state under the controls just applied: what the skier feels.
-    if array:
-        sin_b = np.sin(beta)
-        sin_a, cos_a = np.sin(state.slope), np.cos(state.slope)
-        v_safe = np.maximum(v, V_FLOOR)
-    else:
-        sin_b = math.sin(beta)
-        sin_a, cos_a = math.sin(state.slope), math.cos(state.slope)
-        v_safe = v if v > V_FLOOR else V_FLOOR
-    beta_dot = GRAVITY * (cos_a * turn_coef - sin_a * sin_b) / v_safe  # Eqs. (12, 20)
+    # dβ/dt = g F / V (Eq. 12) at the new state under the controls just applied: what the
+    # skier feels.  V is floored as in the RK4 stages; below stop_speed the episode ends.
+    v_safe = np.maximum(v, V_FLOOR) if array else (v if v > V_FLOOR else V_FLOOR)
+    beta_dot = GRAVITY * F(state.slope, beta, turn_coef) / v_safe
 
-    # Termination, detected at every RK4 stage inside the step.
-    reason = _where(
+    # Termination, detected at every RK4 stage inside the step (first match wins).
+    reason = where(
         res.v_min < params.stop_speed,
         STOPPED,
-        _where(
+        where(
             res.abs_beta_max >= 0.5 * math.pi,
             TURNED_UPHILL,
-            _where(
+            where(
                 abs(y) > params.corridor_half_width,
                 LEFT_CORRIDOR,
-                _where(v > params.max_speed, TOO_FAST, 0),
+                where(v > params.max_speed, TOO_FAST, 0),
             ),
         ),
     )
-    terminated = reason > 0
+    running = reason == 0
 
     # Turn bookkeeping.  A turn ends when β reaches ±0.9999 of the target amplitude, or
     # when β reverses after passing MIN_TURN_FRACTION of it.
     d = state.direction
     amp_t = state.target_amplitude
-    extreme = _where(d * beta > state.turn_extreme, d * beta, state.turn_extreme)
-    y_min = _where(y < state.turn_y_min, y, state.turn_y_min)
-    y_max = _where(y > state.turn_y_max, y, state.turn_y_max)
+    d_beta = d * beta
+    extreme = where(d_beta > state.turn_extreme, d_beta, state.turn_extreme)
+    y_min = where(y < state.turn_y_min, y, state.turn_y_min)
+    y_max = where(y > state.turn_y_max, y, state.turn_y_max)
     distance = state.turn_distance + 0.5 * (state.v + v) * dt
-    reached = d * beta >= TURN_END_FRACTION * amp_t
-    reversed_ = (d * (beta - state.beta) < 0.0) & (extreme >= MIN_TURN_FRACTION * amp_t)
-    done = (reached | reversed_) & (reason == 0)
+    progress = d * (beta - state.beta)
+    reached = d_beta >= TURN_END_FRACTION * amp_t
+    reversed_ = (progress < 0.0) & (extreme >= MIN_TURN_FRACTION * amp_t)
+    done = (reached | reversed_) & running
     duration = t - state.turn_t0
     span = y_max - y_min
-    mean_speed = distance / duration
 
-    # Reward components (see the env docstring).
-    r_speed = w.speed * dt * _exp(-(((v - state.target_speed) / w.speed_sigma) ** 2))
-    r_progress = w.progress * d * (beta - state.beta) / amp_t
+    # Reward components (formulas in the env docstring).  Boolean masks multiply, so the
+    # same expressions serve floats and arrays.
+    speed_match = exp(-(((v - state.target_speed) / w.speed_sigma) ** 2))
+    r_speed = w.speed * dt * speed_match
+    # Turning only counts at the target speed: slow, quick turns must not pay.
+    r_progress = w.progress * speed_match * progress / amp_t
+    mean_speed = distance / duration
+    turn_speed_match = exp(-(((mean_speed - state.target_speed) / w.speed_sigma) ** 2))
     amp_err = (extreme - amp_t) / w.amplitude_sigma
-    r_amplitude = _where(done, w.amplitude * _exp(-(amp_err**2)), 0.0)
+    r_amplitude = done * (w.amplitude * turn_speed_match * exp(-(amp_err * amp_err)))
     has_prev = (state.prev_amplitude >= 0.0) & (state.turn_full > 0.5)
     mean_dur = 0.5 * (duration + state.prev_duration)
     mean_span = 0.5 * (span + state.prev_span)
@@ -368,16 +366,16 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         + ((duration - state.prev_duration) / (0.15 * mean_dur + 1e-9)) ** 2
         + ((span - state.prev_span) / (0.15 * mean_span + 0.05)) ** 2
     )
-    r_symmetry = _where(done & has_prev, w.symmetry * _exp(-sym), 0.0)
+    r_symmetry = (done & has_prev) * (w.symmetry * turn_speed_match * exp(-sym))
     if array:
         r_smooth = -w.smoothness * np.mean((action - state.prev_action) ** 2, axis=0)
     else:
         r_smooth = (
             -w.smoothness
-            * sum((a - p) ** 2 for a, p in zip(action, state.prev_action, strict=True))
+            * sum((a - p) * (a - p) for a, p in zip(action, state.prev_action, strict=True))
             / len(action)
         )
-    r_term = _where(terminated, -w.termination, 0.0)
+    r_term = (~running if array else not running) * -w.termination
     reward = r_speed + r_progress + r_amplitude + r_symmetry + r_smooth + r_term
     components = {
         "speed": r_speed,
@@ -388,7 +386,8 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         "termination": r_term,
     }
 
-    new_d = _where(done, -d, d)
+    # On a completed turn the direction flips and the turn trackers restart.
+    new_d = where(done, -d, d)
     new_state = TaskState(
         t=t,
         v=v,
@@ -400,19 +399,19 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         slope=state.slope,
         target_speed=state.target_speed,
         target_amplitude=amp_t,
-        turn_t0=_where(done, t, state.turn_t0),
-        turn_x0=_where(done, x, state.turn_x0),
-        turn_y_min=_where(done, y, y_min),
-        turn_y_max=_where(done, y, y_max),
-        turn_distance=_where(done, 0.0, distance),
-        turn_extreme=_where(done, new_d * beta, extreme),
-        turn_full=_where(done, 1.0, state.turn_full),
-        prev_amplitude=_where(
-            done, _where(state.turn_full > 0.5, extreme, -1.0), state.prev_amplitude
+        turn_t0=where(done, t, state.turn_t0),
+        turn_x0=where(done, x, state.turn_x0),
+        turn_y_min=where(done, y, y_min),
+        turn_y_max=where(done, y, y_max),
+        turn_distance=where(done, 0.0, distance),
+        turn_extreme=where(done, new_d * beta, extreme),
+        turn_full=where(done, 1.0, state.turn_full),
+        prev_amplitude=where(
+            done, where(state.turn_full > 0.5, extreme, -1.0), state.prev_amplitude
         ),
-        prev_duration=_where(done, duration, state.prev_duration),
-        prev_span=_where(done, span, state.prev_span),
-        turns=state.turns + _where(done, 1.0, 0.0),
+        prev_duration=where(done, duration, state.prev_duration),
+        prev_span=where(done, span, state.prev_span),
+        turns=state.turns + done,
         prev_action=action.copy() if array else tuple(action),
     )
     return StepOutput(
