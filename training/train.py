@@ -33,11 +33,13 @@ import pickle
 import platform
 import re
 import shlex
+import shutil
 import sys
 import tempfile
 import time
+import warnings
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -174,11 +176,8 @@ def check_env_id(env_id: str) -> gym.envs.registration.EnvSpec:
         ) from None
 
 
-def make_native_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> VecEnv:
-    """The SB3 VecEnv adapter over the native batched env of `wedge_env.vector` (`--vec native`).
-
-    This is the only place that knows the adapter's name and signature.
-    """
+def native_vec_env_factory() -> Callable[..., VecEnv]:
+    """The SB3 VecEnv adapter of the native batched env (`wedge_env.vector`), or a `ConfigError`."""
     try:
         from wedge_env.vector import make_sb3_vec_env  # type: ignore[attr-defined]
     except ImportError as exc:
@@ -186,7 +185,12 @@ def make_native_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[st
             "--vec native needs wedge_env.vector.make_sb3_vec_env, which is not available "
             f"({exc}); use --vec dummy or --vec subproc"
         ) from None
-    return make_sb3_vec_env(env_id, num_envs=n_envs, seed=seed, **env_kwargs)
+    return make_sb3_vec_env
+
+
+def make_native_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> VecEnv:
+    """`--vec native`: the only place that knows the adapter's name and signature."""
+    return native_vec_env_factory()(env_id, num_envs=n_envs, seed=seed, **env_kwargs)
 
 
 def build_vec_env(
@@ -356,6 +360,8 @@ def check_args(args: TrainArgs) -> None:
     if args.run_name is not None and not re.fullmatch(r"[\w.\-]+", args.run_name):
         raise ConfigError(f"run_name must be a plain folder name, got {args.run_name!r}")
     check_env_id(args.env_id)
+    if args.vec == "native":
+        native_vec_env_factory()
 
 
 def make_run_dir(args: TrainArgs) -> Path:
@@ -404,23 +410,31 @@ def train(
             monitor_dir=run_dir / "monitor",
             vec=args.vec,
         )
-        if args.trained_agent is not None:
-            model = _continue_from(args, hp, venv, run_dir)
-        else:
-            venv = _finish_env(venv, hp, eval_env=False)
-            model = _new_model(algo_cls, args, hp, venv, run_dir)
-        venv = model.get_env()
-        run_callbacks, eval_venv = _callbacks(args, hp, run_dir, hp.n_envs)
+        try:
+            if args.trained_agent is not None:
+                model = _continue_from(args, hp, venv, run_dir)
+            else:
+                venv = _finish_env(venv, hp, eval_env=False)
+                model = _new_model(algo_cls, args, hp, venv, run_dir)
+            venv = model.get_env()
+            run_callbacks, eval_venv = _callbacks(args, hp, run_dir, hp.n_envs)
+        except TrainingError:
+            # Nothing was trained: leave no run directory behind.
+            shutil.rmtree(run_dir, ignore_errors=True)
+            raise
         all_callbacks = [*run_callbacks, *callbacks]
         start = time.perf_counter()
         interrupted = False
         try:
-            model.learn(
-                total_timesteps=total_timesteps,
-                callback=all_callbacks,
-                tb_log_name=args.algo.upper(),
-                reset_num_timesteps=args.trained_agent is None,
-            )
+            with warnings.catch_warnings():
+                # SB3's bar is tqdm.rich, which warns that it is experimental on every run.
+                warnings.filterwarnings("ignore", message="rich is experimental")
+                model.learn(
+                    total_timesteps=total_timesteps,
+                    callback=all_callbacks,
+                    tb_log_name=args.algo.upper(),
+                    reset_num_timesteps=args.trained_agent is None,
+                )
         except KeyboardInterrupt:
             interrupted = True
             _close_progress_bars(all_callbacks)
