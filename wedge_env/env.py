@@ -309,7 +309,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | render_mode | None | "human" (pygame window) or "rgb_array" |
     | slope_deg | 7.0 | slope inclination α, (0°, 45°] |
     | target_speed | 3.0 | V* [m/s], (0, max_speed) |
-    | initial_speed | 3.0 | V0 [m/s], [stop_speed, max_speed] |
+    | initial_speed | 3.0 | V0 [m/s], (stop_speed, max_speed] |
     | target_amplitude_deg | 40.0 | β* (the paper's β_m), (0°, 85°] |
     | initial_beta_deg | None | β0, None: random in ±0.9999 β* |
     | dt | 0.02 | control interval [s], (0, 1] |

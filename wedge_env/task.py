@@ -105,6 +105,8 @@ class TaskParams:
 
     def __post_init__(self) -> None:
         deg = {"unit": "°", "scale": _DEG}
+        _check_range("stop_speed", self.stop_speed, V_FLOOR, None)
+        _check_range("max_speed", self.max_speed, self.stop_speed, 100.0)
         _check_range("slope_deg", self.slope, 0.0, 45 * _DEG, **deg)
         _check_range("target_speed", self.target_speed, 0.0, self.max_speed, hi_open=True)
         _check_range("initial_speed", self.initial_speed, self.stop_speed, self.max_speed)
@@ -117,8 +119,6 @@ class TaskParams:
         if not isinstance(self.n_substeps, int) or self.n_substeps < 1:
             raise ValueError(f"n_substeps must be an integer >= 1, got {self.n_substeps!r}")
         _check_range("corridor_half_width", self.corridor_half_width, 0.0, 1000.0)
-        _check_range("stop_speed", self.stop_speed, V_FLOOR, None)
-        _check_range("max_speed", self.max_speed, self.stop_speed, 100.0)
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
         _check_range("max_attack_deg", self.max_attack, 0.0, 90 * _DEG, hi_open=True, **deg)

@@ -1,0 +1,85 @@
+"""The reward ranks policies the way a ski instructor would (hand-written policies)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _policies import drifting_turner, speed_holding_turner, straight_wedge
+
+from wedge_env.env import WedgeTurnEnv
+from wedge_env.task import REWARD_COMPONENTS, RewardWeights
+
+SEEDS = (0, 1, 2)
+
+
+def mean_return(make_policy, **env_kwargs) -> float:
+    env = WedgeTurnEnv(**env_kwargs)
+    returns = []
+    for seed in SEEDS:
+        obs, _ = env.reset(seed=seed)
+        policy = make_policy(env.params, np.random.default_rng(seed))
+        total = 0.0
+        for _ in range(1500):  # the registered time limit
+            obs, reward, terminated, truncated, _ = env.step(policy(obs))
+            total += reward
+            if terminated or truncated:
+                break
+        returns.append(total)
+    return float(np.mean(returns))
+
+
+@pytest.fixture(scope="module")
+def returns() -> dict[str, float]:
+    return {
+        "turner": mean_return(lambda p, rng: speed_holding_turner(p)),
+        "drifting_turner": mean_return(lambda p, rng: drifting_turner(p)),
+        "straight": mean_return(lambda p, rng: straight_wedge(p)),
+        "neutral": mean_return(lambda p, rng: lambda obs: np.zeros(5, np.float32)),
+        "random": mean_return(lambda p, rng: lambda obs: rng.uniform(-1, 1, 5).astype(np.float32)),
+    }
+
+
+def test_linked_turns_far_above_straight_wedge(returns):
+    assert returns["turner"] > 2.0 * returns["straight"]
+
+
+def test_straight_wedge_far_above_neutral_and_random(returns):
+    assert returns["straight"] > returns["neutral"] + 20.0
+    assert returns["neutral"] > returns["random"]
+
+
+def test_holding_speed_beats_drifting(returns):
+    assert returns["turner"] > returns["drifting_turner"] + 20.0
+
+
+def test_reward_is_sum_of_weighted_components():
+    env = WedgeTurnEnv(initial_beta_deg=-39.99)
+    obs, _ = env.reset(seed=0)
+    policy = speed_holding_turner(env.params)
+    for _ in range(300):
+        obs, reward, terminated, _, info = env.step(policy(obs))
+        assert reward == pytest.approx(sum(info[f"reward_{c}"] for c in REWARD_COMPONENTS))
+        assert not terminated
+
+
+def test_weights_scale_components():
+    base = WedgeTurnEnv(initial_beta_deg=-39.99)
+    double = WedgeTurnEnv(
+        initial_beta_deg=-39.99, reward_weights={"speed": 2.0, "progress": 0.0, "amplitude": 4.0}
+    )
+    pb, pd = speed_holding_turner(base.params), speed_holding_turner(double.params)
+    ob, _ = base.reset(seed=0)
+    od, _ = double.reset(seed=0)
+    for _ in range(200):
+        ob, _, _, _, ib = base.step(pb(ob))
+        od, _, _, _, id_ = double.step(pd(od))
+        assert id_["reward_speed"] == pytest.approx(2.0 * ib["reward_speed"])
+        assert id_["reward_progress"] == 0.0
+        assert id_["reward_amplitude"] == pytest.approx(2.0 * ib["reward_amplitude"])
+
+
+def test_reward_weights_defaults_documented():
+    w = RewardWeights()
+    doc = WedgeTurnEnv.__doc__
+    assert f"w_amplitude = w_symmetry = {w.amplitude:g}" in doc
+    assert f"σ_v = {w.speed_sigma:g} m/s" in doc
