@@ -443,37 +443,27 @@ def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
     return low, high
 
 
+def _obs_components(state: TaskState, sin_b: Scalar, cos_b: Scalar) -> list[Scalar]:
+    """The observation entries in the order of :data:`OBS_NAMES` (one definition for both
+    paths)."""
+    return [
+        state.v,
+        state.v - state.target_speed,
+        sin_b,
+        cos_b,
+        state.beta_dot,
+        state.y,
+        state.direction,
+        state.target_amplitude,
+        state.slope,
+    ]
+
+
 def observe(state: TaskState, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     """Observation (float32, clipped to [low, high]); shape (9,) or (N, 9)."""
-    if isinstance(state.v, np.ndarray):
-        obs = np.stack(
-            [
-                state.v,
-                state.v - state.target_speed,
-                np.sin(state.beta),
-                np.cos(state.beta),
-                state.beta_dot,
-                state.y,
-                state.direction,
-                state.target_amplitude,
-                state.slope,
-            ],
-            axis=1,
-        )
-        return np.clip(obs, low, high).astype(np.float32)
     b = state.beta
-    obs = np.array(
-        [
-            state.v,
-            state.v - state.target_speed,
-            math.sin(b),
-            math.cos(b),
-            state.beta_dot,
-            state.y,
-            state.direction,
-            state.target_amplitude,
-            state.slope,
-        ],
-        dtype=np.float32,
-    )
+    if isinstance(b, np.ndarray):
+        obs = np.stack(_obs_components(state, np.sin(b), np.cos(b)), axis=1)
+        return np.clip(obs, low, high).astype(np.float32)
+    obs = np.array(_obs_components(state, math.sin(b), math.cos(b)), dtype=np.float32)
     return np.minimum(np.maximum(obs, low), high)
