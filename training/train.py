@@ -190,7 +190,9 @@ def native_vec_env_factory() -> Callable[..., VecEnv]:
 
 def make_native_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any]) -> VecEnv:
     """`--vec native`: the only place that knows the adapter's name and signature."""
-    return native_vec_env_factory()(env_id, num_envs=n_envs, seed=seed, **env_kwargs)
+    # Unmonitored: build_vec_env adds the VecMonitor with the run's CSV file.
+    factory = native_vec_env_factory()
+    return factory(n_envs, seed=seed, env_kwargs=env_kwargs, monitor=False, env_id=env_id)
 
 
 def build_vec_env(
@@ -687,7 +689,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=(
             "A run writes LOG_DIR/{env}_{algo}_s{seed}_{YYYYmmdd-HHMMSS}/ with config.yaml, "
             "model.zip, vecnormalize.pkl, best_model.zip, checkpoints/, eval/, monitor CSVs and "
-            "tb/. Ctrl-C stops training and still saves a loadable model."
+            "tb/. Ctrl-C stops training and still saves a loadable model (exit status 130); "
+            "bad input exits with status 2 and a message naming the file and the problem."
         ),
         formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
@@ -805,7 +808,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"VecNormalize:  {result.vecnormalize_path}")
     if result.best_model_path is not None:
         print(f"best model:    {result.best_model_path}")
-    return 0
+    return 130 if result.interrupted else 0  # 128 + SIGINT, the shell's code for Ctrl-C
 
 
 def cli() -> None:
