@@ -258,7 +258,7 @@ def test_native_vec_env_hook(tmp_path, tiny_file) -> None:
         result = train(args)
         assert result.num_timesteps == 256 and result.best_model_path is not None
         assert (result.run_dir / "monitor" / "vec.monitor.csv").is_file()
-        model, vec_normalize = load_model(result.model_path)
+        _, vec_normalize = load_model(result.model_path)
         assert vec_normalize is not None and vec_normalize.obs_rms.count > 200
 
 
