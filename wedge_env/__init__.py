@@ -20,6 +20,7 @@ if "WedgeTurn-v0" not in registry:
     register(
         id="WedgeTurn-v0",
         entry_point="wedge_env.env:WedgeTurnEnv",
+        vector_entry_point="wedge_env.vector:WedgeTurnVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )
 

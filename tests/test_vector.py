@@ -1,0 +1,370 @@
+"""Tests of the native batched env (wedge_env.vector) and its SB3 adapter.
+
+The oracle is the scalar env: N scalar envs (Gymnasium's SyncVectorEnv, SB3's
+DummyVecEnv) given the same seeds and actions must produce the same observations,
+rewards, terminations, truncations and infos as the native vector env, across autoresets.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import wedge_env
+from wedge_env.vector import DEFAULT_MAX_EPISODE_STEPS, WedgeTurnVectorEnv, make_sb3_vec_env
+
+ATOL = 1e-12
+
+
+def assert_infos_equal(expected: dict[str, Any], actual: dict[str, Any], path: str = "") -> None:
+    """Batched infos agree: same keys and masks, same dtypes, values to ATOL."""
+    assert set(expected) == set(actual), (path, sorted(set(expected) ^ set(actual)))
+    for key, want in expected.items():
+        got = actual[key]
+        if isinstance(want, dict):
+            assert_infos_equal(want, got, f"{path}{key}.")
+            continue
+        assert got.dtype == want.dtype, (path + key, want.dtype, got.dtype)
+        assert got.shape == want.shape, (path + key, want.shape, got.shape)
+        if want.dtype == object:
+            for w, g in zip(want, got, strict=True):
+                if isinstance(w, np.ndarray):
+                    np.testing.assert_array_equal(g, w, err_msg=path + key)
+                else:
+                    assert g == w, (path + key, w, g)
+        elif want.dtype.kind in "biu":
+            np.testing.assert_array_equal(got, want, err_msg=path + key)
+        else:
+            np.testing.assert_allclose(got, want, rtol=0, atol=ATOL, err_msg=path + key)
+
+
+def stress_actions(rng: np.random.Generator, n: int, k: int, steps: int) -> np.ndarray:
+    """Random actions, out of range too, and in half the envs sticky extreme actions
+    (|u| = 3, clipped to ±1) that turn skiers uphill or out of the corridor."""
+    sticky = rng.choice([-3.0, 3.0], (n, k))
+    out = np.empty((steps, n, k))
+    for t in range(steps):
+        a = rng.uniform(-1.3, 1.3, (n, k))
+        flip = rng.random(n) < 0.02
+        sticky[flip] = rng.choice([-3.0, 3.0], (int(flip.sum()), k))
+        a[::2] = sticky[::2]
+        out[t] = a
+    return out.astype(np.float32)
+
+
+def run_pair(ref, nat, actions, reset_kwargs) -> Counter:
+    obs_r, info_r = ref.reset(**reset_kwargs)
+    obs_n, info_n = nat.reset(**reset_kwargs)
+    np.testing.assert_array_equal(obs_n, obs_r)
+    assert_infos_equal(info_r, info_n)
+    seen: Counter = Counter()
+    for a in actions:
+        o_r, r_r, te_r, tr_r, i_r = ref.step(a)
+        o_n, r_n, te_n, tr_n, i_n = nat.step(a)
+        assert o_n.dtype == np.float32 and o_n.shape == o_r.shape
+        np.testing.assert_allclose(o_n, o_r, rtol=0, atol=ATOL)
+        assert r_n.dtype == r_r.dtype
+        np.testing.assert_allclose(r_n, r_r, rtol=0, atol=ATOL)
+        np.testing.assert_array_equal(te_n, te_r)
+        np.testing.assert_array_equal(tr_n, tr_r)
+        assert_infos_equal(i_r, i_n)
+        seen["terminated"] += int(te_r.sum())
+        seen["truncated"] += int(tr_r.sum())
+        if "_turn_duration" in i_r:
+            seen["turns"] += int(i_r["_turn_duration"].sum())
+        if "final_info" in i_r and "_turn_duration" in i_r["final_info"]:
+            seen["turns"] += int(i_r["final_info"]["_turn_duration"].sum())
+    return seen
+
+
+def test_make_vec_returns_native_env():
+    env = gym.make_vec("WedgeTurn-v0", num_envs=3)
+    assert isinstance(env, WedgeTurnVectorEnv)
+    assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert env.max_episode_steps == wedge_env.MAX_EPISODE_STEPS == DEFAULT_MAX_EPISODE_STEPS
+    assert env.observation_space.shape == (3, 9) and env.action_space.shape == (3, 5)
+    env2 = gym.make_vec("WedgeTurn-v0", num_envs=2, max_episode_steps=7, action_mode="paper")
+    assert env2.max_episode_steps == 7 and env2.single_action_space.shape == (3,)
+    same = gym.make_vec("WedgeTurn-v0", num_envs=2, autoreset_mode="same_step")
+    assert same.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+@pytest.mark.parametrize("action_mode", ["physical", "paper"])
+def test_equivalence_with_sync_vector_env(mode, action_mode):
+    n, steps, limit = 8, 600, 150
+    kw = {"max_episode_steps": limit, "action_mode": action_mode}
+    ref = gym.make_vec(
+        "WedgeTurn-v0",
+        num_envs=n,
+        vectorization_mode="sync",
+        vector_kwargs={"autoreset_mode": mode},
+        **kw,
+    )
+    nat = gym.make_vec("WedgeTurn-v0", num_envs=n, autoreset_mode=mode, **kw)
+    k = nat.single_action_space.shape[0]
+    actions = stress_actions(np.random.default_rng(1), n, k, steps)
+    reset = {"seed": 11, "options": {"slope_deg": (5.0, 20.0), "target_speed": (2.0, 4.0)}}
+    seen = run_pair(ref, nat, actions, reset)
+    # The run must exercise what it claims to test.
+    assert seen["terminated"] > 0 and seen["truncated"] > 0 and seen["turns"] > 0, seen
+
+
+def test_per_env_option_arrays_match_scalar_envs():
+    n = 5
+    speeds = np.linspace(2.0, 5.0, n)
+    amps = np.array([20.0, 30.0, 40.0, 50.0, 60.0])
+    nat = WedgeTurnVectorEnv(num_envs=n)
+    opts = {"initial_speed": speeds, "target_amplitude_deg": amps, "slope_deg": (4.0, 12.0)}
+    obs, info = nat.reset(seed=100, options=opts)
+    rng = np.random.default_rng(5)
+    actions = rng.uniform(-1, 1, (20, n, 5))
+    scalar_obs = []
+    for i in range(n):
+        env = gym.make("WedgeTurn-v0")
+        o, inf = env.reset(
+            seed=100 + i,
+            options={
+                "initial_speed": speeds[i],
+                "target_amplitude_deg": amps[i],
+                "slope_deg": (4.0, 12.0),
+            },
+        )
+        np.testing.assert_array_equal(obs[i], o)
+        assert info["slope"][i] == inf["slope"] and info["beta"][i] == inf["beta"]
+        scalar_obs.append([env.step(a[i])[0] for a in actions])
+    got = np.stack([nat.step(a)[0] for a in actions], axis=1)
+    np.testing.assert_allclose(got, np.array(scalar_obs), rtol=0, atol=ATOL)
+    assert len(set(info["slope"].tolist())) == n  # drawn per env
+
+
+def test_per_env_arrays_survive_a_two_env_reset_mask():
+    nat = WedgeTurnVectorEnv(num_envs=4)
+    nat.reset(seed=0)
+    mask = np.array([True, False, True, False])
+    speeds = np.array([2.0, 3.0, 4.0, 5.0])
+    nat.reset(options={"initial_speed": speeds, "reset_mask": mask})
+    np.testing.assert_array_equal(nat.state.v, [2.0, 3.0, 4.0, 3.0])
+
+
+def test_reset_mask_resets_only_selected_envs():
+    nat = WedgeTurnVectorEnv(num_envs=3)
+    nat.reset(seed=0)
+    for _ in range(5):
+        nat.step(np.zeros((3, 5)))
+    before = nat.state.t.copy()
+    obs, info = nat.reset(seed=50, options={"reset_mask": np.array([False, True, False])})
+    np.testing.assert_array_equal(nat.state.t, [before[0], 0.0, before[2]])
+    np.testing.assert_array_equal(info["_t"], [False, True, False])
+    ref = gym.make("WedgeTurn-v0")
+    o, _ = ref.reset(seed=51)
+    np.testing.assert_array_equal(obs[1], o)
+    with pytest.raises(ValueError, match="reset_mask"):
+        nat.reset(options={"reset_mask": np.zeros(3, dtype=bool)})
+
+
+def test_seeding_is_reproducible_and_per_env():
+    a, b = WedgeTurnVectorEnv(num_envs=4), WedgeTurnVectorEnv(num_envs=4)
+    np.testing.assert_array_equal(a.reset(seed=9)[0], b.reset(seed=9)[0])
+    assert len(set(a.state.beta.tolist())) == 4
+    c = WedgeTurnVectorEnv(num_envs=4)
+    c.reset(seed=[9, 10, 11, 12])
+    np.testing.assert_array_equal(c.state.beta, a.state.beta)
+    assert not np.array_equal(a.reset(seed=10)[0], b.reset(seed=9)[0])
+    with pytest.raises(ValueError, match="length must match"):
+        a.reset(seed=[1, 2])
+
+
+def test_invalid_actions_raise_and_leave_state_unchanged():
+    nat = WedgeTurnVectorEnv(num_envs=4)
+    nat.reset(seed=0)
+    nat.step(np.zeros((4, 5)))
+    before = [np.copy(f) for f in nat.state]
+    bad = np.zeros((4, 5))
+    bad[2, 3] = np.nan
+    with pytest.raises(ValueError, match=r"actions\[2, 3\] \(env 2, edge_left\) is nan"):
+        nat.step(bad)
+    bad[2, 3] = np.inf
+    with pytest.raises(ValueError, match="env 2, edge_left"):
+        nat.step(bad)
+    with pytest.raises(ValueError, match=r"shape \(4, 5\)"):
+        nat.step(np.zeros((4, 3)))
+    with pytest.raises(ValueError, match="numeric"):
+        nat.step([["a"] * 5] * 4)
+    for f, g in zip(before, nat.state, strict=True):
+        np.testing.assert_array_equal(f, g)
+    with pytest.raises(gym.error.ResetNeeded):
+        WedgeTurnVectorEnv(num_envs=2).step(np.zeros((2, 5)))
+
+
+def test_next_step_ignores_the_action_of_an_autoresetting_env():
+    nat = WedgeTurnVectorEnv(num_envs=2, max_episode_steps=3)
+    nat.reset(seed=0)
+    for _ in range(3):
+        _, _, _, trunc, _ = nat.step(np.zeros((2, 5)))
+    assert trunc.all()
+    bad = np.full((2, 5), np.nan)
+    _, rew, term, trunc, info = nat.step(bad)  # both envs reset: actions unused
+    np.testing.assert_array_equal(rew, 0.0)
+    assert not term.any() and not trunc.any() and info["_slope"].all()
+
+
+def test_time_limit_none_and_constructor_errors():
+    nat = WedgeTurnVectorEnv(num_envs=2, max_episode_steps=None)
+    nat.reset(seed=0)
+    assert not nat.step(np.zeros((2, 5)))[3].any()
+    for kwargs, match in [
+        ({"num_envs": 0}, "num_envs"),
+        ({"max_episode_steps": 0}, "max_episode_steps"),
+        ({"render_mode": "human"}, "render_mode"),
+        ({"autoreset_mode": "disabled"}, "autoreset_mode"),
+        ({"slope_deg": 60.0}, "slope_deg"),
+        ({"num_envs": 2, "render_envs": 3}, "render_envs"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            WedgeTurnVectorEnv(**kwargs)
+    with pytest.raises(ValueError, match="unknown reset option"):
+        nat.reset(options={"bogus": 1.0})
+
+
+def test_render_env0_matches_scalar_and_grid():
+    pytest.importorskip("pygame")
+    nat = WedgeTurnVectorEnv(num_envs=4, render_mode="rgb_array", render_envs=3)
+    ref = gym.make("WedgeTurn-v0", render_mode="rgb_array")
+    nat.reset(seed=4)
+    ref.reset(seed=4)
+    for a in np.random.default_rng(0).uniform(-1, 1, (10, 4, 5)):
+        nat.step(a)
+        ref.step(a[0])
+    grid = nat.render()
+    frame = ref.render()
+    assert grid.shape == (2 * frame.shape[0], 2 * frame.shape[1], 3)
+    np.testing.assert_array_equal(grid[: frame.shape[0], : frame.shape[1]], frame)
+    assert not np.array_equal(grid[: frame.shape[0], frame.shape[1] :], frame)  # env 1 differs
+    assert not grid[frame.shape[0] :, frame.shape[1] :].any()  # blank tile
+    single = WedgeTurnVectorEnv(num_envs=2, render_mode="rgb_array")
+    single.reset(seed=0)
+    assert single.render().shape == frame.shape
+    nat.close()
+    single.close()
+    ref.close()
+
+
+# -- SB3 adapter -------------------------------------------------------------------------------
+
+sb3 = pytest.importorskip("stable_baselines3")
+from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor  # noqa: E402
+
+
+def _dummy(n: int, limit: int, **kwargs: Any) -> DummyVecEnv:
+    return DummyVecEnv(
+        [lambda: gym.make("WedgeTurn-v0", max_episode_steps=limit, **kwargs) for _ in range(n)]
+    )
+
+
+def test_sb3_adapter_matches_dummy_vec_env():
+    n, limit, steps = 6, 80, 400
+    ref = _dummy(n, limit)
+    nat = make_sb3_vec_env(
+        n, env_kwargs={"max_episode_steps": limit}, monitor=False, full_info=True
+    )
+    ref.seed(21)
+    nat.seed(21)
+    ref.set_options({"slope_deg": (6.0, 15.0)})
+    nat.set_options({"slope_deg": (6.0, 15.0)})
+    np.testing.assert_array_equal(nat.reset(), ref.reset())
+    for want, got in zip(ref.reset_infos, nat.reset_infos, strict=True):
+        assert want == pytest.approx(got, abs=ATOL)
+    ends = Counter()
+    for a in stress_actions(np.random.default_rng(2), n, 5, steps):
+        o_r, r_r, d_r, i_r = ref.step(a)
+        o_n, r_n, d_n, i_n = nat.step(a)
+        np.testing.assert_allclose(o_n, o_r, rtol=0, atol=ATOL)
+        assert r_n.dtype == r_r.dtype == np.float32
+        np.testing.assert_array_equal(r_n, r_r)
+        np.testing.assert_array_equal(d_n, d_r)
+        for want, got in zip(i_r, i_n, strict=True):
+            assert set(want) == set(got)
+            for key, value in want.items():
+                if key == "terminal_observation":
+                    np.testing.assert_array_equal(got[key], value)
+                elif isinstance(value, str | bool):
+                    assert got[key] == value
+                else:
+                    assert got[key] == pytest.approx(value, abs=ATOL)
+        for i in np.flatnonzero(d_r):
+            assert nat.reset_infos[i] == pytest.approx(ref.reset_infos[i], abs=ATOL)
+            ends["truncated" if i_r[i]["TimeLimit.truncated"] else "terminated"] += 1
+    assert ends["truncated"] > 0 and ends["terminated"] > 0, ends
+
+
+def test_sb3_adapter_light_infos_and_vec_monitor():
+    n, limit = 4, 50
+    ref = VecMonitor(_dummy(n, limit))
+    nat = make_sb3_vec_env(n, seed=3, env_kwargs={"max_episode_steps": limit})
+    assert isinstance(nat, VecMonitor)
+    ref.seed(3)
+    ref.reset()
+    nat.reset()
+    episodes = 0
+    for a in stress_actions(np.random.default_rng(3), n, 5, 200):
+        _, _, d_r, i_r = ref.step(a)
+        _, _, d_n, i_n = nat.step(a)
+        np.testing.assert_array_equal(d_n, d_r)
+        for i in range(n):
+            if d_r[i]:
+                episodes += 1
+                assert i_n[i]["episode"]["l"] == i_r[i]["episode"]["l"]
+                assert i_n[i]["episode"]["r"] == pytest.approx(i_r[i]["episode"]["r"], abs=1e-5)
+                assert "terminal_observation" in i_n[i] and "speed" in i_n[i]
+            else:
+                assert i_n[i] == {"TimeLimit.truncated": False}  # light infos by default
+    assert episodes >= n
+
+
+def test_sb3_adapter_attributes_and_methods():
+    nat = make_sb3_vec_env(3, seed=0, monitor=False)
+    nat.reset()
+    assert nat.get_attr("dt") == [0.02] * 3
+    assert nat.get_attr("render_mode", indices=[1]) == [None]
+    gens = nat.get_attr("np_random")
+    assert len(gens) == 3 and len({id(g) for g in gens}) == 3
+    states = nat.get_attr("state", indices=[2])
+    assert states[0].v == pytest.approx(3.0)
+    nat.set_attr("reset_options", {"initial_speed": 4.0})
+    assert nat.venv.reset_options == {"initial_speed": 4.0}
+    with pytest.raises(ValueError, match="all envs"):
+        nat.set_attr("reset_options", None, indices=[0])
+    assert nat.env_is_wrapped(gym.Wrapper) == [False] * 3
+    assert nat.env_method("env_state", 1, indices=[0, 1]) == [nat.venv.env_state(1)] * 2
+    with pytest.raises(ValueError, match="no native"):
+        make_sb3_vec_env(2, env_id="Pendulum-v1")
+
+
+def test_sb3_adapter_per_env_options():
+    n = 3
+    ref, nat = _dummy(n, 100), make_sb3_vec_env(n, monitor=False)
+    opts = [{"initial_speed": 2.0}, {}, {"initial_speed": 5.0, "slope_deg": (5.0, 9.0)}]
+    for venv in (ref, nat):
+        venv.seed(7)
+        venv.set_options(opts)
+    np.testing.assert_array_equal(nat.reset(), ref.reset())
+
+
+def test_ppo_trains_through_the_adapter():
+    from stable_baselines3 import PPO
+
+    venv = make_sb3_vec_env(8, seed=0, env_kwargs={"max_episode_steps": 100})
+    model = PPO("MlpPolicy", venv, n_steps=128, batch_size=256, n_epochs=2, seed=0, device="cpu")
+    model.learn(total_timesteps=3072)
+    assert model.num_timesteps >= 3072
+    assert len(model.ep_info_buffer) > 0  # VecMonitor reported finished episodes
+    obs = venv.reset()
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == (8, 5)
+    venv.close()

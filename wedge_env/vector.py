@@ -1,0 +1,787 @@
+"""Native NumPy-batched WedgeTurn-v0 and its Stable-Baselines3 ``VecEnv`` adapter.
+
+:class:`WedgeTurnVectorEnv` runs N skiers at once with the task functions of
+:mod:`wedge_env.task` (which call :mod:`wedge_env.physics`) on ``(N,)`` arrays: the same
+code as the scalar env, with no second copy of any formula.  The state is component-first
+(a :class:`~wedge_env.task.TaskState` of ``(N,)`` arrays, ``prev_action`` of shape
+``(k, N)``).  ``gym.make_vec("WedgeTurn-v0", num_envs=N)`` returns it (it is the
+``vector_entry_point`` of the registration).
+
+:func:`make_sb3_vec_env` wraps it in an SB3 ``VecEnv`` (:class:`SB3VecEnvAdapter`, built
+lazily so that importing this module does not import torch).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.error import ResetNeeded
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from wedge_env.env import ACTION_NAMES, make_task_params
+from wedge_env.env import draw_reset_values as _draw_reset_values
+from wedge_env.task import (
+    REWARD_COMPONENTS,
+    TERMINATION_REASONS,
+    StepOutput,
+    TaskState,
+    initial_state,
+    observation_bounds,
+    observe,
+    task_step,
+)
+
+#: The registration's time limit (30 s at dt = 0.02 s); kept equal to
+#: ``wedge_env.MAX_EPISODE_STEPS`` (a test checks it) without importing the package here.
+DEFAULT_MAX_EPISODE_STEPS = 1500
+
+_REASONS = np.array(TERMINATION_REASONS, dtype=object)
+
+
+class _EnvRngs:
+    """Duck-typed ``np.random.Generator`` for :func:`draw_reset_values` with ``n`` envs.
+
+    ``uniform(low, high, size=n)`` draws one value from *each env's own* generator, in env
+    order, by the scalar call a scalar env makes, so env i sees exactly the draws that a
+    scalar env seeded like it would see.
+    """
+
+    def __init__(self, generators: Sequence[np.random.Generator]):
+        self.generators = generators
+
+    def uniform(self, low: float = 0.0, high: float = 1.0, size: int | None = None) -> np.ndarray:
+        if size != len(self.generators):
+            raise AssertionError(f"expected size={len(self.generators)}, got {size}")
+        return np.array([g.uniform(low, high) for g in self.generators], dtype=np.float64)
+
+
+def _column(value: Any, n: int) -> np.ndarray:
+    """``value`` as a fresh float64 array of shape (n,) (broadcasting constants)."""
+    arr = np.asarray(value, dtype=np.float64)
+    return np.full(n, float(arr)) if arr.ndim == 0 else arr
+
+
+def _masked(value: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
+    """A copy of ``value`` with the entries outside ``mask`` zeroed (Gymnasium's fill)."""
+    if mask is None:
+        return value.copy()
+    return np.where(mask, value, np.zeros((), dtype=value.dtype))
+
+
+def _add_columns(
+    info: dict[str, Any], columns: dict[str, np.ndarray], mask: np.ndarray | None, n: int
+) -> None:
+    """Merge ``columns`` (valid where ``mask``; None: everywhere) into a batched info dict.
+
+    The result is what ``VectorEnv._add_info`` builds from the per-env dicts: each key
+    maps to an (n,) array, zero (or None for objects) where the env lacks the key, and
+    ``_key`` to the boolean mask of the envs that have it.  A key already in ``info`` keeps
+    its values outside ``mask``.
+    """
+    if mask is not None and not mask.any():
+        return
+    full = np.ones(n, dtype=np.bool_) if mask is None else mask
+    for key, value in columns.items():
+        if key in info:
+            where = full if mask is not None else slice(None)
+            info[key][where] = value[where]
+            info["_" + key] = info["_" + key] | full
+        else:
+            if value.dtype == object:
+                arr = np.full(n, None, dtype=object)
+                arr[full] = value[full]
+                info[key] = arr
+            else:
+                info[key] = _masked(value, mask)
+            info["_" + key] = full.copy()
+
+
+def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:
+    """An AutoresetMode from itself, its value ("NextStep") or its name ("next_step")."""
+    if isinstance(value, AutoresetMode):
+        return value
+    by_name = {m.name.lower(): m for m in AutoresetMode}
+    if isinstance(value, str) and value.lower() in by_name:
+        return by_name[value.lower()]
+    try:
+        return AutoresetMode(value)
+    except ValueError:
+        raise ValueError(
+            f"autoreset_mode must be an AutoresetMode or one of "
+            f"{[m.value for m in AutoresetMode]}, got {value!r}"
+        ) from None
+
+
+class WedgeTurnVectorEnv(VectorEnv):
+    """
+    ## Description
+
+    N independent copies of :class:`wedge_env.env.WedgeTurnEnv` (see its docstring for
+    the dynamics, spaces, rewards and episode ends) stepped together with NumPy.  Env i
+    reset with seed ``s + i`` behaves exactly like a scalar ``gym.make("WedgeTurn-v0")``
+    reset with seed ``s + i``: observations, rewards, terminations, truncations and infos
+    agree to floating-point round-off (a test asserts 1e-12), across autoresets.
+
+    ## Spaces
+
+    ``single_observation_space`` and ``single_action_space`` are the scalar env's;
+    ``observation_space`` is ``(N, 9)`` float32 and ``action_space`` ``(N, k)`` float32.
+    Finite actions are clipped to [−1, 1]; NaN/inf or a wrong shape raise ``ValueError``
+    naming the env index and action component, and leave every env's state unchanged.
+
+    ## Autoreset
+
+    ``autoreset_mode`` (``metadata["autoreset_mode"]``) is ``AutoresetMode.NEXT_STEP``
+    by default, Gymnasium's convention: the step after an env terminates or truncates
+    resets it, ignores its action, returns reward 0, ``terminated = truncated = False``
+    and its reset info.  ``AutoresetMode.SAME_STEP`` resets a finished env within the
+    step: its returned observation is the new first one, and ``info["final_obs"]`` (object
+    array) and ``info["final_info"]`` (a batched info dict) hold the finished episode's
+    last observation and info, as in ``SyncVectorEnv``.  Autoresets use ``reset_options``
+    (default None: the constructor's values, as a scalar env's ``reset()`` without
+    options).
+
+    ## Time limit
+
+    ``max_episode_steps`` (``gym.make_vec`` passes the registration's 1500; None: no
+    limit) truncates an episode after that many steps, as ``TimeLimit`` does.
+
+    ## Seeding and reset options
+
+    ``reset(seed=s)`` seeds env i with ``s + i`` (a list gives one seed per env; None
+    keeps each env's generator, seeding unseeded ones randomly).  Each env owns a
+    ``np.random.Generator`` used only for its own reset draws.  ``options`` takes every
+    reset option of the scalar env, each a number (all envs), a ``(low, high)`` pair
+    drawn per env, or an array of N values (one per env; with N = 2 a pair is read as a
+    range), plus ``reset_mask``, a boolean (N,) array of the envs to reset (the others
+    keep running).
+
+    ## Info
+
+    Gymnasium's vector format: for every key of the scalar env's info, an (N,) array
+    (float64, int64, or object for ``termination_reason``) and a boolean ``_key`` mask of
+    the envs that report it this step, exactly what ``SyncVectorEnv`` builds from the
+    scalar infos.
+
+    ## Rendering
+
+    ``render_mode="rgb_array"`` only.  ``render()`` returns env 0's frame, or with
+    ``render_envs = m > 1`` a grid (⌈√m⌉ columns) of the frames of envs 0..m−1.
+
+    ## Arguments
+
+    ``num_envs``, ``max_episode_steps``, ``render_mode``, ``autoreset_mode``,
+    ``reset_options``, ``render_envs``, and every keyword argument of the scalar env.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 50,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
+        render_mode: str | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        reset_options: dict[str, Any] | None = None,
+        render_envs: int = 1,
+        **kwargs: Any,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs}")
+        if max_episode_steps is not None and (
+            not isinstance(max_episode_steps, int | np.integer) or max_episode_steps < 1
+        ):
+            raise ValueError(
+                f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}"
+            )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r} (the vector env renders RGB arrays only)"
+            )
+        mode = _autoreset_mode(autoreset_mode)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
+        if not isinstance(render_envs, int) or not 1 <= render_envs <= num_envs:
+            raise ValueError(
+                f"render_envs must be an integer in [1, num_envs], got {render_envs!r}"
+            )
+        self.params = make_task_params(**kwargs)
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.render_mode = render_mode
+        self.autoreset_mode = mode
+        self.reset_options = None if reset_options is None else dict(reset_options)
+        self.render_envs = render_envs
+        self.metadata = {
+            **type(self).metadata,
+            "render_fps": round(1.0 / self.params.dt),
+            "autoreset_mode": mode,
+        }
+        self.dt = self.params.dt
+        k = self.params.action_dim
+        self.action_names = ACTION_NAMES[self.params.action_mode]
+        self.single_action_space = spaces.Box(-1.0, 1.0, (k,), np.float32)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        low, high = observation_bounds(self.params)
+        self._obs_low, self._obs_high = low, high
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+
+        n = self.num_envs
+        self._state: TaskState | None = None
+        self._last: StepOutput | None = None
+        self._generators: list[np.random.Generator | None] = [None] * n
+        self._steps = np.zeros(n, dtype=np.int64)
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._renderers: list[Any] | None = None
+        self._trails: list[list[tuple[float, float]]] = [[] for _ in range(render_envs)]
+
+    # -- Gymnasium API -------------------------------------------------------------------
+    def reset(
+        self,
+        *,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        options = dict(options) if options is not None else None
+        reset_mask = None if options is None else options.pop("reset_mask", None)
+        if reset_mask is not None:
+            reset_mask = np.asarray(reset_mask)
+            if reset_mask.dtype != np.bool_ or reset_mask.shape != (n,):
+                raise ValueError(
+                    f"options['reset_mask'] must be a bool array of shape ({n},), "
+                    f"got dtype {reset_mask.dtype} and shape {reset_mask.shape}"
+                )
+            if not reset_mask.any():
+                raise ValueError("options['reset_mask'] must select at least one env")
+            if self._state is None:
+                raise ResetNeeded("reset_mask needs a full reset() first")
+            idx = np.flatnonzero(reset_mask)
+        else:
+            idx = np.arange(n)
+        seeds = self._seed_list(seed)
+        if isinstance(seed, int | np.integer):
+            super().reset(seed=int(seed))
+        # Validate and draw before any state changes, so a bad option leaves the env as it
+        # was (the generators of the envs drawn so far have advanced, as in a scalar env).
+        generators = list(self._generators)
+        for i in idx:
+            if seeds[i] is not None or generators[i] is None:
+                generators[i] = seeding.np_random(seeds[i])[0]
+        fresh = self._draw_initial(idx, options, generators)
+        self._generators = generators
+        if self._state is None:
+            self._state = fresh
+        else:
+            self._write(idx, fresh)
+        self._steps[idx] = 0
+        self._autoreset[idx] = False
+        if reset_mask is None:
+            self._last = None
+        for j in range(self.render_envs):
+            if reset_mask is None or reset_mask[j]:
+                self._trails[j] = [(0.0, 0.0)]
+        mask = None if reset_mask is None else reset_mask
+        info: dict[str, Any] = {}
+        _add_columns(info, self._reset_columns(self._state), mask, n)
+        return self._observe(), info
+
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        if self._state is None:
+            raise ResetNeeded("Cannot call WedgeTurnVectorEnv.step() before reset().")
+        n = self.num_envs
+        next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP
+        pending = self._autoreset if next_step else None
+        u = self._validated_actions(actions, pending)
+        # The envs that autoreset this step are stepped too (their results are
+        # discarded); they may sit past a termination threshold, so silence NumPy there.
+        with np.errstate(all="ignore"):
+            out = task_step(self._state, u, self.params)
+        steps = self._steps + 1
+        terminated = out.reason > 0
+        if self.max_episode_steps is None:
+            truncated = np.zeros(n, dtype=np.bool_)
+        else:
+            truncated = steps >= self.max_episode_steps
+        reward = out.reward
+        info: dict[str, Any] = {}
+        if next_step:
+            stepped = ~pending if pending.any() else None
+            self._state = out.state
+            if stepped is not None:
+                idx = np.flatnonzero(pending)
+                self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
+                reward = np.where(pending, 0.0, reward)
+                terminated &= stepped
+                truncated &= stepped
+                steps[idx] = 0
+            self._add_step_info(info, out, terminated, stepped)
+            if stepped is not None:
+                _add_columns(info, self._reset_columns(self._state), pending, n)
+            self._autoreset = terminated | truncated
+            obs = self._observe()
+        else:
+            done = terminated | truncated
+            self._state = out.state
+            if done.any():
+                idx = np.flatnonzero(done)
+                final_obs = self._observe()
+                final = np.full(n, None, dtype=object)
+                for i in idx:
+                    final[i] = final_obs[i].copy()
+                final_info: dict[str, Any] = {}
+                self._add_step_info(final_info, out, terminated, done)
+                self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
+                steps[idx] = 0
+                self._add_step_info(info, out, terminated, ~done)
+                _add_columns(info, self._reset_columns(self._state), done, n)
+                info["final_obs"], info["_final_obs"] = final, done.copy()
+                info["final_info"], info["_final_info"] = final_info, done.copy()
+            else:
+                self._add_step_info(info, out, terminated, None)
+            obs = self._observe()
+        self._steps = steps
+        self._last = out
+        if self.render_mode is not None:
+            self._record_trails()
+        return obs, np.asarray(reward, dtype=np.float64), terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                'Set render_mode at initialization, e.g. gym.make_vec("WedgeTurn-v0", '
+                'num_envs=4, render_mode="rgb_array")'
+            )
+            return None
+        if self._renderers is None:
+            from wedge_env.rendering import Renderer
+
+            fps = self.metadata["render_fps"]
+            self._renderers = [
+                Renderer(self.params, self.render_mode, fps) for _ in range(self.render_envs)
+            ]
+        frames = [
+            r.render(self.env_state(j), self._env_last(j), self._trails[j])
+            for j, r in enumerate(self._renderers)
+        ]
+        if len(frames) == 1:
+            return frames[0]
+        cols = math.ceil(math.sqrt(len(frames)))
+        rows = math.ceil(len(frames) / cols)
+        blank = np.zeros_like(frames[0])
+        frames += [blank] * (rows * cols - len(frames))
+        return np.concatenate(
+            [np.concatenate(frames[r * cols : (r + 1) * cols], axis=1) for r in range(rows)],
+            axis=0,
+        )
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._renderers is not None:
+            for r in self._renderers:
+                r.close()
+            self._renderers = None
+
+    # -- per-env views -----------------------------------------------------------------------
+    @property
+    def state(self) -> TaskState | None:
+        """The batched :class:`TaskState` ((N,) arrays; read-only by convention)."""
+        return self._state
+
+    @property
+    def env_generators(self) -> list[np.random.Generator | None]:
+        """Each env's own generator (None before its first reset)."""
+        return list(self._generators)
+
+    def env_state(self, i: int) -> TaskState | None:
+        """The :class:`TaskState` of env ``i`` as Python floats (as the scalar env holds it)."""
+        if self._state is None:
+            return None
+        s = self._state
+        return TaskState(
+            *(float(f[i]) for f in s[:-1]),
+            prev_action=tuple(float(a) for a in s.prev_action[:, i]),
+        )
+
+    def _env_last(self, i: int) -> StepOutput | None:
+        """Env ``i``'s last step output, enough for the renderer (controls)."""
+        if self._last is None or self._steps[i] == 0:
+            return None
+        c = self._last.controls
+        return self._last._replace(
+            controls=type(c)(*(float(_column(f, self.num_envs)[i]) for f in c))
+        )
+
+    # -- helpers ----------------------------------------------------------------------------
+    def _seed_list(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
+        n = self.num_envs
+        if seed is None:
+            return [None] * n
+        if isinstance(seed, int | np.integer):
+            return [int(seed) + i for i in range(n)]
+        seeds = list(seed)
+        if len(seeds) != n:
+            raise ValueError(
+                f"If seeds are passed as a list the length must match num_envs={n} "
+                f"but got length={len(seeds)}."
+            )
+        return seeds
+
+    def _draw_initial(
+        self,
+        idx: np.ndarray,
+        options: dict[str, Any] | None,
+        generators: Sequence[np.random.Generator | None],
+    ) -> TaskState:
+        """Initial states of the envs ``idx``, each drawn with its own generator."""
+        n = self.num_envs
+        options = dict(options or {})
+        per_env = {}
+        for name, raw in options.items():
+            arr = np.asarray(raw) if isinstance(raw, np.ndarray | list | tuple) else None
+            if arr is not None and arr.shape == (n,) and n != 2:
+                per_env[name] = arr
+        m = len(idx)
+        # With 2 envs left, a (2,)-array reads as a (low, high) pair: go one env at a time.
+        chunks = [idx[j : j + 1] for j in range(m)] if per_env and m == 2 else [idx]
+        parts = []
+        for chunk in chunks:
+            opts = {**options, **{k: v[chunk] for k, v in per_env.items()}}
+            rngs = _EnvRngs([generators[i] for i in chunk])
+            values = _draw_reset_values(self.params, opts, rngs, len(chunk))
+            parts.append(
+                initial_state(
+                    self.params,
+                    slope=values["slope"],
+                    target_speed=values["target_speed"],
+                    target_amplitude=values["target_amplitude"],
+                    initial_speed=values["initial_speed"],
+                    initial_beta=values["initial_beta"],
+                    n=len(chunk),
+                )
+            )
+        if len(parts) == 1:
+            return parts[0]
+        return TaskState(*(np.concatenate(f, axis=-1) for f in zip(*parts, strict=True)))
+
+    def _write(self, idx: np.ndarray, fresh: TaskState) -> None:
+        """Overwrite the envs ``idx`` of the current state with ``fresh`` (in place)."""
+        assert self._state is not None
+        for field, value in zip(self._state[:-1], fresh[:-1], strict=True):
+            field[idx] = value
+        self._state.prev_action[:, idx] = fresh.prev_action
+
+    def _observe(self) -> np.ndarray:
+        assert self._state is not None
+        return observe(self._state, self._obs_low, self._obs_high)
+
+    def _validated_actions(self, actions: Any, pending: np.ndarray | None) -> np.ndarray:
+        """Clipped actions as a (k, N) float64 array; raises ValueError on a bad action.
+
+        Envs in ``pending`` autoreset this step and ignore their action (as
+        ``SyncVectorEnv`` does), so only the other envs' actions must be finite.
+        """
+        n, k = self.num_envs, self.params.action_dim
+        try:
+            a = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"actions must be a numeric array of shape ({n}, {k}), got {actions!r}"
+            ) from None
+        if a.shape != (n, k):
+            raise ValueError(f"actions must have shape ({n}, {k}), got shape {a.shape}")
+        finite = np.isfinite(a)
+        if not finite.all():
+            bad = ~finite
+            if pending is not None:
+                bad &= ~pending[:, None]
+            if bad.any():
+                i, j = (int(v) for v in np.argwhere(bad)[0])
+                raise ValueError(
+                    f"actions[{i}, {j}] (env {i}, {self.action_names[j]}) is {a[i, j]}; "
+                    "actions must be finite"
+                )
+            a = np.where(finite, a, 0.0)  # ignored: those envs reset this step
+        u = np.empty((k, n))
+        np.clip(a.T, -1.0, 1.0, out=u)
+        return u
+
+    @staticmethod
+    def _reset_columns(s: TaskState) -> dict[str, np.ndarray]:
+        """The scalar env's reset info, batched (same keys, same types)."""
+        return {
+            "t": s.t,
+            "x": s.x,
+            "y": s.y,
+            "speed": s.v,
+            "beta": s.beta,
+            "turn_direction": s.direction,
+            "slope": s.slope,
+            "target_speed": s.target_speed,
+            "target_amplitude": s.target_amplitude,
+            "turns_completed": s.turns.astype(np.int64),
+        }
+
+    def _add_step_info(
+        self,
+        info: dict[str, Any],
+        out: StepOutput,
+        terminated: np.ndarray,
+        mask: np.ndarray | None,
+    ) -> None:
+        """Add the scalar env's step info (``WedgeTurnEnv._step_info``) for envs ``mask``."""
+        n = self.num_envs
+        s, c = out.state, out.controls
+        columns = {
+            "t": s.t,
+            "x": s.x,
+            "y": s.y,
+            "speed": s.v,
+            "beta": s.beta,
+            "beta_dot": s.beta_dot,
+            "turn_direction": s.direction,
+            "load_left": _column(c.load_left, n),
+            "load_right": _column(c.load_right, n),
+            "gamma_left": _column(c.gamma_left, n),
+            "gamma_right": _column(c.gamma_right, n),
+            "psi_left": _column(c.psi_left, n),
+            "psi_right": _column(c.psi_right, n),
+            "mu_eff": _column(out.mu_eff, n),
+            "turns_completed": s.turns.astype(np.int64),
+        }
+        for name in REWARD_COMPONENTS:
+            columns["reward_" + name] = _column(out.components[name], n)
+        _add_columns(info, columns, mask, n)
+        done = out.turn_done if mask is None else out.turn_done & mask
+        if done.any():
+            turn = {
+                "turn_direction_done": out.turn_direction,
+                "turn_beta_extreme": out.turn_direction * out.turn_amplitude,
+                "turn_duration": out.turn_duration,
+                "turn_dx": out.turn_dx,
+                "turn_lateral_span": out.turn_span,
+                "turn_mean_speed": out.turn_mean_speed,
+            }
+            _add_columns(info, turn, done, n)
+        ended = terminated if mask is None else terminated & mask
+        if ended.any():
+            _add_columns(info, {"termination_reason": _REASONS[out.reason]}, ended, n)
+
+    def _record_trails(self) -> None:
+        assert self._state is not None
+        for j in range(self.render_envs):
+            if self._steps[j] == 0:
+                self._trails[j] = [(0.0, 0.0)]
+            else:
+                self._trails[j].append((float(self._state.x[j]), float(self._state.y[j])))
+
+
+# -- Stable-Baselines3 adapter ------------------------------------------------------------------
+
+
+def _info_dicts(info: dict[str, Any], n: int, envs: Sequence[int] | None = None) -> list[dict]:
+    """Per-env info dicts (Python scalars) from a batched info dict, for ``envs`` (all)."""
+    keys = [k for k in info if not k.startswith("_") and k not in ("final_obs", "final_info")]
+    values = {k: info[k].tolist() for k in keys}
+    masks = {k: info["_" + k].tolist() for k in keys}
+    envs = range(n) if envs is None else envs
+    return [{k: values[k][i] for k in keys if masks[k][i]} for i in envs]
+
+
+def _same_options(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    try:
+        return bool(a == b)
+    except ValueError:  # NumPy arrays inside: compare by identity
+        return a is b
+
+
+@functools.cache
+def _sb3_adapter_class() -> type:
+    """Build :class:`SB3VecEnvAdapter` on first use (SB3 imports torch)."""
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+    class SB3VecEnvAdapter(VecEnv):
+        """An SB3 ``VecEnv`` over :class:`WedgeTurnVectorEnv` (in SAME_STEP autoreset mode).
+
+        ``step_wait`` returns SB3's auto-reset semantics: a finished env's observation is
+        already the next episode's first one, ``info["terminal_observation"]`` holds the
+        last one, ``info["TimeLimit.truncated"]`` is ``truncated and not terminated``, and
+        ``reset_infos[i]`` the reset info.  Rewards are float32, as in ``DummyVecEnv``.
+
+        ``full_info=False`` (default) fills the info dicts of finished envs only (their
+        last step's info, which is what ``VecMonitor`` and SB3's algorithms read); the other
+        envs get ``{"TimeLimit.truncated": False}``, which saves building N dicts of ~30
+        keys per step.  ``full_info=True`` gives every env its full info, exactly like a
+        ``DummyVecEnv`` of scalar envs.
+
+        There is one vector env, not N env objects: ``get_attr`` returns the vector env's
+        attribute for each index (``np_random`` gives each env's generator, ``state`` its
+        :class:`TaskState`), ``set_attr`` sets it for all envs (a subset raises
+        ``ValueError``), and ``env_method`` calls the vector env's method once and returns
+        its result for each index.  ``env_is_wrapped`` is False for every wrapper.
+        """
+
+        def __init__(self, venv: WedgeTurnVectorEnv, full_info: bool = False):
+            if venv.autoreset_mode != AutoresetMode.SAME_STEP:
+                raise ValueError("SB3VecEnvAdapter needs a vector env with SAME_STEP autoreset")
+            self.venv = venv
+            self.full_info = full_info
+            self._actions: np.ndarray | None = None
+            super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+
+        def reset(self) -> np.ndarray:
+            n = self.num_envs
+            seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
+            groups: list[tuple[dict[str, Any], list[int]]] = []
+            for i, opts in enumerate(self._options):
+                for group_opts, members in groups:
+                    if _same_options(group_opts, opts):
+                        members.append(i)
+                        break
+                else:
+                    groups.append((opts, [i]))
+            if len(groups) == 1:
+                obs, info = self.venv.reset(seed=seeds, options=groups[0][0] or None)
+            else:
+                # Different options per env: reset each group by reset_mask, re-seeding it
+                # so that its draws are those of a fresh reset with its seed.
+                if self.venv.state is None:
+                    self.venv.reset(seed=seeds)
+                for opts, members in groups:
+                    mask = np.zeros(n, dtype=np.bool_)
+                    mask[members] = True
+                    obs, _ = self.venv.reset(seed=seeds, options={**opts, "reset_mask": mask})
+                info = {}
+                _add_columns(info, self.venv._reset_columns(self.venv.state), None, n)
+            self.reset_infos = _info_dicts(info, n)
+            self._reset_seeds()
+            self._reset_options()
+            return obs
+
+        def step_async(self, actions: np.ndarray) -> None:
+            self._actions = actions
+
+        def step_wait(self):
+            obs, reward, terminated, truncated, info = self.venv.step(self._actions)
+            n = self.num_envs
+            dones = terminated | truncated
+            timeouts = (truncated & ~terminated).tolist()
+            if self.full_info:
+                infos = _info_dicts(info, n)
+            else:
+                infos = [{} for _ in range(n)]
+            if dones.any():
+                idx = np.flatnonzero(dones).tolist()
+                finals = _info_dicts(info["final_info"], n, idx)
+                resets = _info_dicts(info, n, idx)
+                for i, final, first in zip(idx, finals, resets, strict=True):
+                    final["terminal_observation"] = info["final_obs"][i]
+                    infos[i] = final
+                    self.reset_infos[i] = first
+            for i, info_i in enumerate(infos):
+                info_i["TimeLimit.truncated"] = timeouts[i]
+            return obs, reward.astype(np.float32), dones, infos
+
+        def close(self) -> None:
+            self.venv.close()
+
+        def get_images(self) -> Sequence[np.ndarray | None]:
+            return [self.venv.render()]
+
+        def render(self, mode: str | None = None) -> np.ndarray | None:
+            if mode is not None and mode != self.venv.render_mode:
+                gym.logger.warn(f"render mode {mode!r} differs from {self.venv.render_mode!r}")
+                return None
+            return self.venv.render()
+
+        def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+            ids = list(self._get_indices(indices))
+            if attr_name == "np_random":
+                return [self.venv.env_generators[i] for i in ids]
+            if attr_name == "state":
+                return [self.venv.env_state(i) for i in ids]
+            value = getattr(self.venv, attr_name)
+            return [value for _ in ids]
+
+        def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+            ids = list(self._get_indices(indices))
+            if sorted(ids) != list(range(self.num_envs)):
+                raise ValueError(
+                    "the native vector env shares its attributes across envs: set_attr "
+                    f"{attr_name!r} on all envs (indices=None), not on {ids}"
+                )
+            setattr(self.venv, attr_name, value)
+
+        def env_method(
+            self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any
+        ) -> list[Any]:
+            ids = list(self._get_indices(indices))
+            result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+            return [result for _ in ids]
+
+        def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+            return [False for _ in self._get_indices(indices)]
+
+    return SB3VecEnvAdapter
+
+
+def make_sb3_vec_env(
+    n_envs: int,
+    seed: int | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    monitor: bool = True,
+    *,
+    env_id: str = "WedgeTurn-v0",
+    full_info: bool = False,
+    monitor_kwargs: dict[str, Any] | None = None,
+) -> Any:
+    """An SB3 ``VecEnv`` of ``n_envs`` native batched envs (``gym.make_vec`` of ``env_id``).
+
+    ``seed`` is applied like ``VecEnv.seed(seed)`` (env i gets ``seed + i`` at the first
+    ``reset()``).  ``env_kwargs`` are the env's keyword arguments (the registration's
+    ``max_episode_steps`` applies unless it is given there).  With ``monitor`` the result
+    is wrapped in ``VecMonitor(**monitor_kwargs)`` for episode statistics; pass
+    ``monitor=False`` to wrap it yourself.  ``full_info``: see :class:`SB3VecEnvAdapter`.
+    """
+    if gym.spec(env_id).vector_entry_point is None:
+        raise ValueError(f"{env_id} has no native WedgeTurnVectorEnv vector entry point")
+    kwargs = dict(env_kwargs or {})
+    kwargs["autoreset_mode"] = AutoresetMode.SAME_STEP
+    venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **kwargs)
+    if not isinstance(venv.unwrapped, WedgeTurnVectorEnv):
+        raise ValueError(f"{env_id} has no native WedgeTurnVectorEnv vector entry point")
+    adapter = _sb3_adapter_class()(venv.unwrapped, full_info=full_info)
+    if seed is not None:
+        adapter.seed(seed)
+    if monitor:
+        from stable_baselines3.common.vec_env import VecMonitor
+
+        return VecMonitor(adapter, **(monitor_kwargs or {}))
+    return adapter
+
+
+def __getattr__(name: str) -> Any:
+    if name == "SB3VecEnvAdapter":
+        return _sb3_adapter_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = ["DEFAULT_MAX_EPISODE_STEPS", "WedgeTurnVectorEnv", "make_sb3_vec_env"]
