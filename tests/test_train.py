@@ -465,6 +465,11 @@ def test_unknown_env_id(tmp_path, tiny_file) -> None:
         ({"n_envs": 0}, "n_envs must be >= 1"),
         ({"eval_episodes": 0}, "eval_episodes must be >= 1"),
         ({"run_name": "../escape"}, "run_name must be a plain folder name"),
+        (
+            {"env_kwargs": {"slope_deg": 100}},
+            "--env-kwargs: WedgeTurn-v0 rejected {'slope_deg': 100}",
+        ),
+        ({"env_kwargs": {"no_such_option": 1}}, "--env-kwargs: WedgeTurn-v0 rejected"),
     ],
 )
 def test_bad_train_args(tmp_path, tiny_file, changes: dict, message: str) -> None:

@@ -361,7 +361,13 @@ def check_args(args: TrainArgs) -> None:
         raise ConfigError(f"eval_episodes must be >= 1, got {args.eval_episodes}")
     if args.run_name is not None and not re.fullmatch(r"[\w.\-]+", args.run_name):
         raise ConfigError(f"run_name must be a plain folder name, got {args.run_name!r}")
-    check_env_id(args.env_id)
+    spec = check_env_id(args.env_id)
+    try:  # One env up front: bad kwargs fail here, not inside subprocess workers.
+        gym.make(spec, **args.env_kwargs).close()
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(
+            f"--env-kwargs: {args.env_id} rejected {args.env_kwargs}: {exc}"
+        ) from None
     if args.vec == "native":
         native_vec_env_factory()
 
@@ -404,15 +410,15 @@ def train(
     venv: VecEnv | None = None
     eval_venv: VecEnv | None = None
     try:
-        venv = build_vec_env(
-            args,
-            hp,
-            n_envs=hp.n_envs,
-            seed=args.seed,
-            monitor_dir=run_dir / "monitor",
-            vec=args.vec,
-        )
         try:
+            venv = build_vec_env(
+                args,
+                hp,
+                n_envs=hp.n_envs,
+                seed=args.seed,
+                monitor_dir=run_dir / "monitor",
+                vec=args.vec,
+            )
             if args.trained_agent is not None:
                 model = _continue_from(args, hp, venv, run_dir)
             else:
