@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.textbook import as_batch, env_task_params
+from agents.textbook import ObservationPolicy, env_task_params
 from wedge_env.control_functions import critical_wedge_angle
 from wedge_env.physics import SkiControls
 from wedge_env.task import OBS_NAMES, TaskParams, controls_to_action
@@ -23,8 +23,8 @@ from wedge_env.task import OBS_NAMES, TaskParams, controls_to_action
 _SLOPE = OBS_NAMES.index("slope")
 
 
-class _ScriptedPolicy:
-    """Common ``predict`` plumbing: subclasses implement ``_actions(obs (N, 9)) -> (N, k)``."""
+class _ScriptedPolicy(ObservationPolicy):
+    """Built from an env's public configuration, like :class:`TextbookPolicy`."""
 
     def __init__(self, params: TaskParams) -> None:
         self.params = params
@@ -32,20 +32,6 @@ class _ScriptedPolicy:
     @classmethod
     def from_env(cls, env: Any, **kwargs: Any):
         return cls(env_task_params(env), **kwargs)
-
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        obs, single = as_batch(observation, len(OBS_NAMES))
-        action = np.clip(self._actions(obs), -1.0, 1.0).astype(np.float32)
-        return (action[0] if single else action), state
-
-    def _actions(self, obs: np.ndarray) -> np.ndarray:
-        raise NotImplementedError
 
 
 class StraightWedgePolicy(_ScriptedPolicy):

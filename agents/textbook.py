@@ -93,7 +93,34 @@ def as_batch(obs: Any, n_features: int) -> tuple[np.ndarray, bool]:
     return arr2, single
 
 
-class TextbookPolicy:
+class ObservationPolicy:
+    """Base of the observation-only policies: SB3's ``predict`` over single or batched
+    observations.  Subclasses set ``params`` and implement ``_actions(obs (N, 9)) -> (N, k)``.
+    """
+
+    params: TaskParams
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Actions for one observation (9,) -> (k,) or a batch (N, 9) -> (N, k), float32,
+        inside [−1, 1].  Stateless: ``state`` is returned unchanged."""
+        obs, single = as_batch(observation, len(OBS_NAMES))
+        action = np.clip(self._actions(obs), -1.0, 1.0).astype(np.float32)
+        return (action[0] if single else action), state
+
+    def __call__(self, observation: Any) -> np.ndarray:
+        return self.predict(observation)[0]
+
+    def _actions(self, obs: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+
+class TextbookPolicy(ObservationPolicy):
     """The paper's control functions as an SB3-style policy (see the module docstring).
 
     Args:
@@ -165,17 +192,7 @@ class TextbookPolicy:
                     f"{math.degrees(p.max_edge):g}°: the action space cannot express it"
                 )
 
-    # -- SB3 API ------------------------------------------------------------------------
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
-        """Actions for one observation (9,) -> (k,) or a batch (N, 9) -> (N, k), float32,
-        inside [−1, 1].  Stateless: ``state`` is returned unchanged."""
-        obs, single = as_batch(observation, len(OBS_NAMES))
+    def _actions(self, obs: np.ndarray) -> np.ndarray:
         out = np.empty((obs.shape[0], self.params.action_dim), dtype=np.float64)
         alpha = obs[:, _OBS["slope"]]
         amp = obs[:, _OBS["target_amplitude"]] if self.track_amplitude else np.zeros(len(obs))
@@ -190,11 +207,7 @@ class TextbookPolicy:
             control = self.control if not self.track_amplitude else self._with_amplitude(m)
             controls = self._controls(obs[rows], float(a), control)
             out[rows] = controls_to_action(controls, self.params).T
-        action = np.clip(out, -1.0, 1.0).astype(np.float32)
-        return (action[0] if single else action), state
-
-    def __call__(self, observation: Any) -> np.ndarray:
-        return self.predict(observation)[0]
+        return out
 
     # -- internals ---------------------------------------------------------------------
     def _with_amplitude(self, amplitude: float) -> ControlParams:
@@ -247,4 +260,11 @@ def _controls_at(p: np.ndarray, d: np.ndarray, alpha: float, control: ControlPar
     return control_functions(-d * np.cos(p) * control.beta_m, d, control, alpha)
 
 
-__all__ = ["PHASE_START", "TRANSITIONS", "TextbookPolicy", "as_batch", "env_task_params"]
+__all__ = [
+    "PHASE_START",
+    "TRANSITIONS",
+    "ObservationPolicy",
+    "TextbookPolicy",
+    "as_batch",
+    "env_task_params",
+]

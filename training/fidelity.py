@@ -22,8 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +30,7 @@ import numpy as np
 
 import wedge_env
 from agents.textbook import TextbookPolicy
+from training.plotting import write_text
 from wedge_env.params import PaperSetup
 from wedge_env.reference import ReferenceSolution, solve_reference
 
@@ -127,18 +126,6 @@ def run_fidelity(
     )
     result["ok"] = all(result[k] <= lim for k, lim in TARGETS.items())
     return result
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _fmt(value: float, spec: str) -> str:
@@ -250,8 +237,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
             for r in results
         ],
     }
-    _atomic_write(args.out / "fidelity.json", json.dumps(payload, indent=2) + "\n")
-    _atomic_write(args.out / "fidelity.md", render_markdown(results, default_dt))
+    write_text(args.out / "fidelity.json", json.dumps(payload, indent=2) + "\n")
+    write_text(args.out / "fidelity.md", render_markdown(results, default_dt))
     return results
 
 
