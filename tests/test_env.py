@@ -12,6 +12,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from _policies import speed_holding_turner
 from gymnasium.error import DependencyNotInstalled, ResetNeeded
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
@@ -122,7 +123,9 @@ def test_terminates_stopped():
 
 def test_terminates_turned_uphill():
     # All weight on a fully attacked, edged left ski turns hard right until β < −90°.
-    env = WedgeTurnEnv(initial_beta_deg=0.0, initial_speed=6.0, corridor_half_width=50.0)
+    env = WedgeTurnEnv(
+        initial_beta_deg=0.0, initial_speed=6.0, corridor_half_width=50.0, max_lateral_accel_g=5.0
+    )
     env.reset(seed=0)
     action = np.array([1.0, 1.0, -1.0, 1.0, -1.0], dtype=np.float32)
     terminated, _, info = _run(env, action)
@@ -141,6 +144,16 @@ def test_terminates_too_fast():
     env.reset(seed=0)
     terminated, _, info = _run(env, FREE_GLIDE)
     assert terminated and info["termination_reason"] == "too_fast"
+
+
+def test_terminates_lost_balance():
+    # Nearly flat attack with the outside ski fully edged "carves" at > 0.8 g (Eq. 12).
+    env = WedgeTurnEnv(initial_beta_deg=0.0)
+    env.reset(seed=0)
+    action = np.array([-0.6, -1.0, -0.45, -1.0, 1.0], dtype=np.float32)
+    terminated, _, info = _run(env, action)
+    assert terminated and info["termination_reason"] == "lost_balance"
+    assert info["speed"] * abs(info["beta_dot"]) > 0.6 * 9.81
 
 
 def test_stop_detected_inside_step():
@@ -187,7 +200,7 @@ def test_step_after_termination_needs_reset():
 def test_non_finite_action_raises_and_keeps_state(bad, index):
     env = WedgeTurnEnv()
     env.reset(seed=3)
-    env.step(env.action_space.sample())
+    env.step(np.full(5, 0.1, dtype=np.float32))
     before = env.state
     action = np.zeros(5, dtype=np.float32)
     action[index] = bad
@@ -253,6 +266,8 @@ def test_step_before_reset_raises():
         ({"corridor_half_width": -1.0}, "corridor_half_width"),
         ({"stop_speed": 0.0}, "stop_speed"),
         ({"max_speed": 0.1}, "max_speed"),
+        ({"max_lateral_accel_g": 0.0}, "max_lateral_accel_g"),
+        ({"max_lateral_accel_g": "high"}, "max_lateral_accel_g"),
         ({"action_mode": "torque"}, "action_mode"),
         ({"max_attack_deg": 95.0}, "max_attack_deg"),
         ({"max_edge_deg": -5.0}, "max_edge_deg"),
@@ -360,8 +375,6 @@ def test_determinism_bit_for_bit():
 
 
 def test_turn_metrics_reported():
-    from _policies import speed_holding_turner
-
     env = WedgeTurnEnv(initial_beta_deg=-39.99)
     obs, _ = env.reset(seed=0)
     policy = speed_holding_turner(env.params)
@@ -382,10 +395,11 @@ def test_turn_metrics_reported():
 
 # -- rendering --------------------------------------------------------------------------------
 def test_rgb_array_rendering_reads_state_only():
-    env = gym.make("WedgeTurn-v0", render_mode="rgb_array")
-    env.reset(seed=0)
+    env = gym.make("WedgeTurn-v0", render_mode="rgb_array", initial_beta_deg=-39.99)
+    obs, _ = env.reset(seed=0)
+    policy = speed_holding_turner(env.unwrapped.params)
     for _ in range(30):
-        env.step(env.action_space.sample())
+        obs, *_ = env.step(policy(obs))
     before = env.unwrapped.state
     frame = env.render()
     assert frame.shape == (600, 600, 3) and frame.dtype == np.uint8

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
-from wedge_env.params import TURN_END_FRACTION
+from wedge_env.params import GRAVITY, TURN_END_FRACTION
 from wedge_env.task import (
     OBS_NAMES,
     REWARD_COMPONENTS,
@@ -43,6 +43,13 @@ RESET_OPTIONS = {
 }
 
 
+def _number(name: str, value: Any) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+
+
 def make_task_params(
     *,
     slope_deg: float = 7.0,
@@ -55,6 +62,7 @@ def make_task_params(
     corridor_half_width: float = 6.0,
     stop_speed: float = 0.3,
     max_speed: float = 15.0,
+    max_lateral_accel_g: float = 0.6,
     action_mode: str = "physical",
     max_attack_deg: float = 30.0,
     max_edge_deg: float = 45.0,
@@ -76,10 +84,7 @@ def make_task_params(
         weights = RewardWeights(**weights_kw)
 
     def rad(name: str, value: Any) -> float:
-        try:
-            return float(value) * _DEG
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} must be a number, got {value!r}") from None
+        return _number(name, value) * _DEG
 
     return TaskParams(
         slope=rad("slope_deg", slope_deg),
@@ -94,6 +99,7 @@ def make_task_params(
         corridor_half_width=corridor_half_width,
         stop_speed=stop_speed,
         max_speed=max_speed,
+        max_lateral_acceleration=_number("max_lateral_accel_g", max_lateral_accel_g) * GRAVITY,
         action_mode=action_mode,
         max_attack=rad("max_attack_deg", max_attack_deg),
         max_edge=rad("max_edge_deg", max_edge_deg),
@@ -272,9 +278,12 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     speed earns 2 in progress, up to 2 for its amplitude and up to 2 for matching the
     previous turn.  Turning only pays at the target speed (k_v), so slow, quick turns or
     turns that let the speed run away score little; going straight down earns only the
-    speed term; stopping, turning uphill or leaving the corridor costs 10.  Measured over a
-    1500-step episode: the paper's textbook control ≈ 85, a speed-holding scripted turner
-    ≈ 144, a straight symmetric wedge ≈ 30, neutral actions ≈ 3, random actions ≈ −73.
+    speed term; stopping, turning uphill, leaving the corridor or losing balance costs 10.
+
+    Measured over a 1500-step episode (mean of seeds 0–4): the paper's textbook
+    control (agents.textbook) ≈ 110, a speed-holding scripted turner ≈ 145, a straight
+    symmetric wedge ≈ 29, neutral actions ≈ 5, random actions ≈ −11 (they soon lose
+    balance).
 
     ## Starting State
 
@@ -288,7 +297,12 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       Eq. 12 can blow up);
     - ``"turned_uphill"``: |β| ≥ 90° at any RK4 stage;
     - ``"left_corridor"``: |y| > ``corridor_half_width``;
-    - ``"too_fast"``: V > ``max_speed``.
+    - ``"too_fast"``: V > ``max_speed``;
+    - ``"lost_balance"``: the lateral acceleration V·|dβ/dt| = g|F| (Eq. 12) at the end of a
+      step exceeds ``max_lateral_accel_g`` (0.6 g: a lean of 31° into the turn, about the
+      paper's leg angle Ψ_m ≈ 34°).  This also keeps the skier in the skidding regime the
+      snow-machining model describes: near-zero attack angles with large edge angles would
+      "carve" at over 0.8 g, where the paper says the model no longer applies.
 
     Truncation: ``max_episode_steps`` = 1500 at registration (30 s at dt = 0.02 s, about
     18 paper turns).
@@ -317,6 +331,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | corridor_half_width | 6.0 | w [m] |
     | stop_speed | 0.3 | [m/s] |
     | max_speed | 15.0 | [m/s] |
+    | max_lateral_accel_g | 0.6 | balance limit on V·|dβ/dt| [g] |
     | action_mode | "physical" | "physical" (5 actions) or "paper" (3 actions) |
     | max_attack_deg, max_edge_deg | 30, 45 | γ_max, Ψ_max (physical mode) |
     | wedge_deg, leg_angle_deg | 20, 33.4 | γ_w, Ψ_m (paper mode) |

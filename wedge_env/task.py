@@ -30,8 +30,15 @@ _DEG = math.pi / 180.0
 ACTION_MODES = ("physical", "paper")
 
 #: Termination reasons, by code (0 = not terminated).  Checked in this order.
-TERMINATION_REASONS = ("", "stopped", "turned_uphill", "left_corridor", "too_fast")
-STOPPED, TURNED_UPHILL, LEFT_CORRIDOR, TOO_FAST = 1, 2, 3, 4
+TERMINATION_REASONS = (
+    "",
+    "stopped",
+    "turned_uphill",
+    "left_corridor",
+    "too_fast",
+    "lost_balance",
+)
+STOPPED, TURNED_UPHILL, LEFT_CORRIDOR, TOO_FAST, LOST_BALANCE = 1, 2, 3, 4, 5
 
 OBS_NAMES = (
     "speed",
@@ -96,6 +103,12 @@ class TaskParams:
     corridor_half_width: float = 6.0
     stop_speed: float = 0.3
     max_speed: float = 15.0
+    #: Largest lateral acceleration V·|dβ/dt| = g|F| (Eqs. 12, 20) the skier can balance
+    #: [m/s²].  0.6 g needs a lean of atan(0.6) = 31° into the turn, about the paper's leg
+    #: angle Ψ_m ≈ 34°; the textbook turns reach 0.46 g.  It also bounds the model to the
+    #: skidding regime: near-zero attack with large edge angles would "carve" at > 0.8 g,
+    #: where the snow-machining model does not apply (Section 4 of the paper).
+    max_lateral_acceleration: float = 0.6 * GRAVITY
     action_mode: str = "physical"
     max_attack: float = 30.0 * _DEG
     max_edge: float = 45.0 * _DEG
@@ -119,6 +132,14 @@ class TaskParams:
         if not isinstance(self.n_substeps, int) or self.n_substeps < 1:
             raise ValueError(f"n_substeps must be an integer >= 1, got {self.n_substeps!r}")
         _check_range("corridor_half_width", self.corridor_half_width, 0.0, 1000.0)
+        _check_range(
+            "max_lateral_accel_g",
+            self.max_lateral_acceleration,
+            0.0,
+            None,
+            unit=" g",
+            scale=GRAVITY,
+        )
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
         _check_range("max_attack_deg", self.max_attack, 0.0, 90 * _DEG, hi_open=True, **deg)
@@ -314,7 +335,9 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     # dβ/dt = g F / V (Eq. 12) at the new state under the controls just applied: what the
     # skier feels.  V is floored as in the RK4 stages; below stop_speed the episode ends.
     v_safe = np.maximum(v, V_FLOOR) if array else (v if v > V_FLOOR else V_FLOOR)
-    beta_dot = GRAVITY * F(state.slope, beta, turn_coef) / v_safe
+    f_end = F(state.slope, beta, turn_coef)
+    beta_dot = GRAVITY * f_end / v_safe
+    lateral_acceleration = GRAVITY * abs(f_end)  # V |dβ/dt| = g |F| (Eq. 12)
 
     # Termination, detected at every RK4 stage inside the step (first match wins).
     reason = where(
@@ -326,7 +349,11 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
             where(
                 abs(y) > params.corridor_half_width,
                 LEFT_CORRIDOR,
-                where(v > params.max_speed, TOO_FAST, 0),
+                where(
+                    v > params.max_speed,
+                    TOO_FAST,
+                    where(lateral_acceleration > params.max_lateral_acceleration, LOST_BALANCE, 0),
+                ),
             ),
         ),
     )
