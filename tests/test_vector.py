@@ -43,27 +43,40 @@ def assert_infos_equal(expected: dict[str, Any], actual: dict[str, Any], path: s
             np.testing.assert_allclose(got, want, rtol=0, atol=ATOL, err_msg=path + key)
 
 
-def stress_actions(rng: np.random.Generator, n: int, k: int, steps: int) -> np.ndarray:
-    """Random actions, out of range too, and in half the envs sticky extreme actions
-    (|u| = 3, clipped to ±1) that turn skiers uphill or out of the corridor."""
-    sticky = rng.choice([-3.0, 3.0], (n, k))
-    out = np.empty((steps, n, k))
-    for t in range(steps):
-        a = rng.uniform(-1.3, 1.3, (n, k))
-        flip = rng.random(n) < 0.02
-        sticky[flip] = rng.choice([-3.0, 3.0], (int(flip.sum()), k))
-        a[::2] = sticky[::2]
-        out[t] = a
-    return out.astype(np.float32)
+class StressPolicy:
+    """Actions that exercise every episode end: a third of the envs follow the paper's
+    textbook controls (with a little noise) and complete turns, a third hold sticky extreme
+    actions (|u| = 3, clipped to ±1) that stop skiers, turn them uphill or throw them off
+    balance, and a third act at random, out of range too."""
+
+    def __init__(self, params, n: int, seed: int):
+        from agents.textbook import TextbookPolicy
+
+        self.textbook = TextbookPolicy(params, beta_m_deg=None)
+        self.rng = np.random.default_rng(seed)
+        self.k = params.action_dim
+        self.sticky = self.rng.choice([-3.0, 3.0], (n, self.k))
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        n = len(obs)
+        a = self.rng.uniform(-1.3, 1.3, (n, self.k))
+        a[0::3] = self.textbook.predict(obs[0::3])[0] + self.rng.normal(
+            0.0, 0.05, (len(a[0::3]), self.k)
+        )
+        flip = self.rng.random(n) < 0.02
+        self.sticky[flip] = self.rng.choice([-3.0, 3.0], (int(flip.sum()), self.k))
+        a[1::3] = self.sticky[1::3]
+        return a.astype(np.float32)
 
 
-def run_pair(ref, nat, actions, reset_kwargs) -> Counter:
+def run_pair(ref, nat, policy, steps, reset_kwargs) -> Counter:
     obs_r, info_r = ref.reset(**reset_kwargs)
     obs_n, info_n = nat.reset(**reset_kwargs)
     np.testing.assert_array_equal(obs_n, obs_r)
     assert_infos_equal(info_r, info_n)
     seen: Counter = Counter()
-    for a in actions:
+    for _ in range(steps):
+        a = policy(obs_r)
         o_r, r_r, te_r, tr_r, i_r = ref.step(a)
         o_n, r_n, te_n, tr_n, i_n = nat.step(a)
         assert o_n.dtype == np.float32 and o_n.shape == o_r.shape
@@ -73,6 +86,7 @@ def run_pair(ref, nat, actions, reset_kwargs) -> Counter:
         np.testing.assert_array_equal(te_n, te_r)
         np.testing.assert_array_equal(tr_n, tr_r)
         assert_infos_equal(i_r, i_n)
+        obs_r = o_r
         seen["terminated"] += int(te_r.sum())
         seen["truncated"] += int(tr_r.sum())
         if "_turn_duration" in i_r:
@@ -107,10 +121,9 @@ def test_equivalence_with_sync_vector_env(mode, action_mode):
         **kw,
     )
     nat = gym.make_vec("WedgeTurn-v0", num_envs=n, autoreset_mode=mode, **kw)
-    k = nat.single_action_space.shape[0]
-    actions = stress_actions(np.random.default_rng(1), n, k, steps)
-    reset = {"seed": 11, "options": {"slope_deg": (5.0, 20.0), "target_speed": (2.0, 4.0)}}
-    seen = run_pair(ref, nat, actions, reset)
+    policy = StressPolicy(nat.params, n, seed=1)
+    reset = {"seed": 11, "options": {"slope_deg": (5.0, 12.0), "target_speed": (2.0, 4.0)}}
+    seen = run_pair(ref, nat, policy, steps, reset)
     # The run must exercise what it claims to test.
     assert seen["terminated"] > 0 and seen["truncated"] > 0 and seen["turns"] > 0, seen
 
@@ -123,7 +136,7 @@ def test_per_env_option_arrays_match_scalar_envs():
     opts = {"initial_speed": speeds, "target_amplitude_deg": amps, "slope_deg": (4.0, 12.0)}
     obs, info = nat.reset(seed=100, options=opts)
     rng = np.random.default_rng(5)
-    actions = rng.uniform(-1, 1, (20, n, 5))
+    actions = rng.uniform(-0.1, 0.1, (20, n, 5))  # gentle: no episode ends
     scalar_obs = []
     for i in range(n):
         env = gym.make("WedgeTurn-v0")
@@ -277,11 +290,14 @@ def test_sb3_adapter_matches_dummy_vec_env():
     nat.seed(21)
     ref.set_options({"slope_deg": (6.0, 15.0)})
     nat.set_options({"slope_deg": (6.0, 15.0)})
-    np.testing.assert_array_equal(nat.reset(), ref.reset())
+    o_r = ref.reset()
+    np.testing.assert_array_equal(nat.reset(), o_r)
     for want, got in zip(ref.reset_infos, nat.reset_infos, strict=True):
         assert want == pytest.approx(got, abs=ATOL)
     ends = Counter()
-    for a in stress_actions(np.random.default_rng(2), n, 5, steps):
+    policy = StressPolicy(nat.venv.params, n, seed=2)
+    for _ in range(steps):
+        a = policy(o_r)
         o_r, r_r, d_r, i_r = ref.step(a)
         o_n, r_n, d_n, i_n = nat.step(a)
         np.testing.assert_allclose(o_n, o_r, rtol=0, atol=ATOL)
@@ -309,11 +325,13 @@ def test_sb3_adapter_light_infos_and_vec_monitor():
     nat = make_sb3_vec_env(n, seed=3, env_kwargs={"max_episode_steps": limit})
     assert isinstance(nat, VecMonitor)
     ref.seed(3)
-    ref.reset()
-    nat.reset()
+    o_r = ref.reset()
+    np.testing.assert_array_equal(nat.reset(), o_r)
     episodes = 0
-    for a in stress_actions(np.random.default_rng(3), n, 5, 200):
-        _, _, d_r, i_r = ref.step(a)
+    policy = StressPolicy(nat.unwrapped.venv.params, n, seed=3)
+    for _ in range(200):
+        a = policy(o_r)
+        o_r, _, d_r, i_r = ref.step(a)
         _, _, d_n, i_n = nat.step(a)
         np.testing.assert_array_equal(d_n, d_r)
         for i in range(n):
@@ -368,3 +386,16 @@ def test_ppo_trains_through_the_adapter():
     action, _ = model.predict(obs, deterministic=True)
     assert action.shape == (8, 5)
     venv.close()
+
+
+def test_benchmark_integration_error_orders():
+    """The benchmark's error study: per-stage RK4 converges fast, the zero-order hold at O(dt)."""
+    from training.benchmark import bench_integration
+
+    res = bench_integration([0.02, 0.01], [1, 4])
+    coarse, fine = res["by_dt"]
+    assert fine["stage_error"] < coarse["stage_error"] / 6.0  # ≥ third order
+    assert 1.6 < coarse["hold_error"] / fine["hold_error"] < 2.4  # first order
+    one, four = res["by_substeps"]
+    assert four["stage_error"] < one["stage_error"] / 20.0
+    assert four["hold_error"] == pytest.approx(one["hold_error"], rel=0.05)  # hold dominates
