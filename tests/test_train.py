@@ -41,7 +41,14 @@ from training.config import (
     read_hyperparams_file,
     resolve_hyperparams,
 )
-from training.train import atomic_write_bytes, build_parser, load_model, main, train
+from training.train import (
+    atomic_write_bytes,
+    build_parser,
+    load_model,
+    main,
+    resolve_vec,
+    train,
+)
 
 ENV_ID = DEFAULT_ENV_ID
 # Short episodes keep evaluations cheap; max_episode_steps goes through gymnasium.make.
@@ -103,6 +110,7 @@ def tiny_args(tmp_path: Path, file: Path, algo: str, **changes: object) -> Train
         "env_kwargs": dict(ENV_KWARGS),
         "hyperparams_file": file,
         "eval_freq": 0,
+        "vec": "dummy",
         "log_dir": tmp_path / "runs",
         "progress_bar": False,
         "tensorboard": False,
@@ -243,6 +251,12 @@ def test_subproc_vec_env_trains(tmp_path, tiny_file) -> None:
     assert result.num_timesteps == 256
     monitors = sorted(p.name for p in (result.run_dir / "monitor").iterdir())
     assert monitors == ["0.monitor.csv", "1.monitor.csv"]
+
+
+def test_auto_vec_is_native_for_wedge_env() -> None:
+    assert resolve_vec(TrainArgs(env_id="WedgeTurn-v0")) == "native"
+    assert resolve_vec(TrainArgs(env_id="Pendulum-v1")) == "dummy"
+    assert resolve_vec(TrainArgs(env_id="WedgeTurn-v0", vec="subproc")) == "subproc"
 
 
 def test_native_vec_env_hook(tmp_path, tiny_file) -> None:

@@ -48,7 +48,7 @@ ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 
 DEFAULT_ENV_ID = "WedgeTurn-v0"
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
-VEC_KINDS = ("dummy", "subproc", "native")
+VEC_KINDS = ("auto", "dummy", "subproc", "native")
 
 # rl-zoo3 keys that configure the run rather than the algorithm's constructor.
 _META_KEYS = frozenset(
@@ -116,9 +116,10 @@ class TrainArgs:
     """rl-zoo3-format YAML keyed by env id; None is `training/hyperparams/{algo}.yml`."""
     hyperparams_override: dict[str, Any] = field(default_factory=dict)
     """Hyper-parameters replacing the file's entries (rl-zoo3's `--hyperparams key:value`)."""
-    vec: str = "dummy"
-    """Vector env: `dummy` (one process), `subproc` (one process per env) or `native`
-    (the batched env of `wedge_env.vector`, through its SB3 adapter)."""
+    vec: str = "auto"
+    """Vector env: `dummy` (one process), `subproc` (one process per env), `native` (the
+    batched env of `wedge_env.vector`, through its SB3 adapter; 1.5x the PPO throughput of
+    `dummy` in results/benchmarks.md) or `auto` (`native` for WedgeTurn-v0, else `dummy`)."""
     eval_freq: int = 10_000
     """Evaluate every this many env steps (all envs together); 0 disables evaluation."""
     eval_episodes: int = 5

@@ -343,6 +343,13 @@ def _close_progress_bars(callbacks: Sequence[BaseCallback]) -> None:
 # --------------------------------------------------------------------------- training
 
 
+def resolve_vec(args: TrainArgs) -> str:
+    """The vector env kind that `auto` stands for: the native batched env where it exists."""
+    if args.vec != "auto":
+        return args.vec
+    return "native" if args.env_id == "WedgeTurn-v0" else "dummy"
+
+
 def check_args(args: TrainArgs) -> None:
     """Reject impossible `TrainArgs` before anything is built."""
     check_algo(args.algo)
@@ -368,7 +375,7 @@ def check_args(args: TrainArgs) -> None:
         raise ConfigError(
             f"--env-kwargs: {args.env_id} rejected {args.env_kwargs}: {exc}"
         ) from None
-    if args.vec == "native":
+    if resolve_vec(args) == "native":
         native_vec_env_factory()
 
 
@@ -397,6 +404,7 @@ def train(
     (KeyboardInterrupt) ends training early; the model and its statistics are still saved.
     """
     check_args(args)
+    args = dataclasses.replace(args, vec=resolve_vec(args))
     hp = load_hyperparams(args)
     total_timesteps = args.total_timesteps or hp.n_timesteps
     algo_cls = ALGOS[args.algo]
