@@ -14,7 +14,6 @@ from gymnasium.error import ResetNeeded
 from wedge_env.params import GRAVITY, TURN_END_FRACTION
 from wedge_env.task import (
     OBS_NAMES,
-    REWARD_COMPONENTS,
     TERMINATION_REASONS,
     RewardWeights,
     StepOutput,
@@ -23,7 +22,10 @@ from wedge_env.task import (
     initial_state,
     observation_bounds,
     observe,
+    reset_info,
+    step_info,
     task_step,
+    turn_info,
 )
 
 _DEG = math.pi / 180.0
@@ -458,49 +460,13 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         return u
 
     def _reset_info(self) -> dict[str, Any]:
-        s = self._state
-        assert s is not None
-        return {
-            "t": s.t,
-            "x": s.x,
-            "y": s.y,
-            "speed": s.v,
-            "beta": s.beta,
-            "turn_direction": s.direction,
-            "slope": s.slope,
-            "target_speed": s.target_speed,
-            "target_amplitude": s.target_amplitude,
-            "turns_completed": 0,
-        }
+        assert self._state is not None
+        return reset_info(self._state)
 
     def _step_info(self, out: StepOutput) -> dict[str, Any]:
-        s, c = out.state, out.controls
-        info: dict[str, Any] = {
-            "t": s.t,
-            "x": s.x,
-            "y": s.y,
-            "speed": s.v,
-            "beta": s.beta,
-            "beta_dot": s.beta_dot,
-            "turn_direction": s.direction,
-            "load_left": c.load_left,
-            "load_right": 1.0 - c.load_left,
-            "gamma_left": c.gamma_left,
-            "gamma_right": c.gamma_right,
-            "psi_left": c.psi_left,
-            "psi_right": c.psi_right,
-            "mu_eff": out.mu_eff,
-            "turns_completed": int(s.turns),
-        }
-        for name in REWARD_COMPONENTS:
-            info["reward_" + name] = out.components[name]
+        info = step_info(out)
         if out.turn_done:
-            info["turn_direction_done"] = out.turn_direction
-            info["turn_beta_extreme"] = out.turn_direction * out.turn_amplitude
-            info["turn_duration"] = out.turn_duration
-            info["turn_dx"] = out.turn_dx
-            info["turn_lateral_span"] = out.turn_span
-            info["turn_mean_speed"] = out.turn_mean_speed
+            info.update(turn_info(out))
         if out.reason > 0:
             info["termination_reason"] = TERMINATION_REASONS[out.reason]
         return info

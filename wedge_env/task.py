@@ -458,6 +458,64 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     )
 
 
+def _as_int(value: Scalar) -> Any:
+    return value.astype(np.int64) if isinstance(value, np.ndarray) else int(value)
+
+
+def reset_info(state: TaskState) -> dict[str, Any]:
+    """The ``info`` of a reset (floats, or arrays for the batched env)."""
+    s = state
+    return {
+        "t": s.t,
+        "x": s.x,
+        "y": s.y,
+        "speed": s.v,
+        "beta": s.beta,
+        "turn_direction": s.direction,
+        "slope": s.slope,
+        "target_speed": s.target_speed,
+        "target_amplitude": s.target_amplitude,
+        "turns_completed": _as_int(s.turns),
+    }
+
+
+def step_info(out: StepOutput) -> dict[str, Any]:
+    """The ``info`` entries present on every step: state, controls, μ_eff, reward parts."""
+    s, c = out.state, out.controls
+    info: dict[str, Any] = {
+        "t": s.t,
+        "x": s.x,
+        "y": s.y,
+        "speed": s.v,
+        "beta": s.beta,
+        "beta_dot": s.beta_dot,
+        "turn_direction": s.direction,
+        "load_left": c.load_left,
+        "load_right": 1.0 - c.load_left,  # Eq. (8)
+        "gamma_left": c.gamma_left,
+        "gamma_right": c.gamma_right,
+        "psi_left": c.psi_left,
+        "psi_right": c.psi_right,
+        "mu_eff": out.mu_eff,
+        "turns_completed": _as_int(s.turns),
+    }
+    for name in REWARD_COMPONENTS:
+        info["reward_" + name] = out.components[name]
+    return info
+
+
+def turn_info(out: StepOutput) -> dict[str, Any]:
+    """The ``info`` entries of a step that completes a turn (where ``out.turn_done``)."""
+    return {
+        "turn_direction_done": out.turn_direction,
+        "turn_beta_extreme": out.turn_direction * out.turn_amplitude,
+        "turn_duration": out.turn_duration,
+        "turn_dx": out.turn_dx,
+        "turn_lateral_span": out.turn_span,
+        "turn_mean_speed": out.turn_mean_speed,
+    }
+
+
 def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) of the observation, in the order of :data:`OBS_NAMES`."""
     vmax = params.max_speed

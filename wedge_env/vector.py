@@ -29,14 +29,16 @@ from gymnasium.vector.utils import batch_space
 from wedge_env.env import ACTION_NAMES, make_task_params
 from wedge_env.env import draw_reset_values as _draw_reset_values
 from wedge_env.task import (
-    REWARD_COMPONENTS,
     TERMINATION_REASONS,
     StepOutput,
     TaskState,
     initial_state,
     observation_bounds,
     observe,
+    reset_info,
+    step_info,
     task_step,
+    turn_info,
 )
 
 #: The registration's time limit (30 s at dt = 0.02 s); kept equal to
@@ -64,9 +66,12 @@ class _EnvRngs:
 
 
 def _column(value: Any, n: int) -> np.ndarray:
-    """``value`` as a fresh float64 array of shape (n,) (broadcasting constants)."""
-    arr = np.asarray(value, dtype=np.float64)
-    return np.full(n, float(arr)) if arr.ndim == 0 else arr
+    """``value`` as an array of shape (n,) (broadcasting constants to float64); integer
+    arrays keep their dtype, as the scalar env's ints do in Gymnasium's batched info."""
+    arr = np.asarray(value)
+    if arr.ndim == 0:
+        return np.full(n, float(arr))
+    return arr if arr.dtype == np.int64 else arr.astype(np.float64, copy=False)
 
 
 def _masked(value: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
@@ -527,18 +532,7 @@ class WedgeTurnVectorEnv(VectorEnv):
     @staticmethod
     def _reset_columns(s: TaskState) -> dict[str, np.ndarray]:
         """The scalar env's reset info, batched (same keys, same types)."""
-        return {
-            "t": s.t,
-            "x": s.x,
-            "y": s.y,
-            "speed": s.v,
-            "beta": s.beta,
-            "turn_direction": s.direction,
-            "slope": s.slope,
-            "target_speed": s.target_speed,
-            "target_amplitude": s.target_amplitude,
-            "turns_completed": s.turns.astype(np.int64),
-        }
+        return reset_info(s)
 
     def _add_step_info(
         self,
@@ -549,38 +543,11 @@ class WedgeTurnVectorEnv(VectorEnv):
     ) -> None:
         """Add the scalar env's step info (``WedgeTurnEnv._step_info``) for envs ``mask``."""
         n = self.num_envs
-        s, c = out.state, out.controls
-        columns = {
-            "t": s.t,
-            "x": s.x,
-            "y": s.y,
-            "speed": s.v,
-            "beta": s.beta,
-            "beta_dot": s.beta_dot,
-            "turn_direction": s.direction,
-            "load_left": _column(c.load_left, n),
-            "load_right": _column(c.load_right, n),
-            "gamma_left": _column(c.gamma_left, n),
-            "gamma_right": _column(c.gamma_right, n),
-            "psi_left": _column(c.psi_left, n),
-            "psi_right": _column(c.psi_right, n),
-            "mu_eff": _column(out.mu_eff, n),
-            "turns_completed": s.turns.astype(np.int64),
-        }
-        for name in REWARD_COMPONENTS:
-            columns["reward_" + name] = _column(out.components[name], n)
+        columns = {key: _column(value, n) for key, value in step_info(out).items()}
         _add_columns(info, columns, mask, n)
         done = out.turn_done if mask is None else out.turn_done & mask
         if done.any():
-            turn = {
-                "turn_direction_done": out.turn_direction,
-                "turn_beta_extreme": out.turn_direction * out.turn_amplitude,
-                "turn_duration": out.turn_duration,
-                "turn_dx": out.turn_dx,
-                "turn_lateral_span": out.turn_span,
-                "turn_mean_speed": out.turn_mean_speed,
-            }
-            _add_columns(info, turn, done, n)
+            _add_columns(info, turn_info(out), done, n)
         ended = terminated if mask is None else terminated & mask
         if ended.any():
             _add_columns(info, {"termination_reason": _REASONS[out.reason]}, ended, n)
