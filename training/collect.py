@@ -18,8 +18,9 @@ Collecting a run directory of ``python -m training.train`` copies, into
 atomically: it is built beside the target and renamed into place.
 
 ``--train ALGO... --seeds S...`` first trains each (algorithm, seed) in turn, one after the
-other, with the tuned defaults of ``training/hyperparams/{algo}.yml`` (``--vec native``), then
-collects each run; ``--evaluate`` finally runs ``python -m training.evaluate`` on the result.
+other, with the tuned defaults of ``training/hyperparams/{algo}.yml`` (``--vec auto``: the
+native batched env), then collects each run; ``--evaluate`` finally runs
+``python -m training.evaluate`` on the result.
 """
 
 from __future__ import annotations
@@ -118,7 +119,7 @@ def train_and_collect(
     *,
     dest_root: Path = DEFAULT_MODELS_DIR,
     total_timesteps: int | None = None,
-    vec: str = "native",
+    vec: str = "auto",
     log_dir: Path = Path("runs"),
     command: str | None = None,
 ) -> list[Path]:
@@ -175,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="env steps per training; default: n_timesteps of the hyper-parameter file",
     )
-    add("--vec", choices=VEC_KINDS, default="native", help="vector env of the trainings")
+    add("--vec", choices=VEC_KINDS, default="auto", help="vector env of the trainings")
     add("--log-dir", type=Path, default=Path("runs"), help="parent folder of the run directories")
     add("--dest", type=Path, default=DEFAULT_MODELS_DIR, help="models folder")
     add("--name", default=None, help="folder name for a single RUN_DIR; default {algo}_s{seed}")

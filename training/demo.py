@@ -5,7 +5,7 @@
     python -m training.demo --skip-train runs/demo/WedgeTurn-v0_ppo_s0_.../best_model.zip
 
 1. Trains PPO with the tuned defaults (``n_timesteps`` of ``training/hyperparams/ppo.yml``
-   unless ``--total-timesteps``), on the native batched env (``--vec native``), with a
+   unless ``--total-timesteps``), on the native batched env (``--vec auto``), with a
    progress bar, into ``runs/demo/`` (not committed).  About 20 periodic evaluations pick
    the best model.
 2. Evaluates that model as ``ppo_demo`` beside the textbook policy, the scripted baselines
@@ -89,7 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="rl-zoo3-format hyper-parameter file; default: training/hyperparams/ppo.yml",
     )
-    add("--vec", choices=VEC_KINDS, default="native", help="vector env of the training")
+    add("--vec", choices=VEC_KINDS, default="auto", help="vector env of the training")
     add("--eval-freq", type=int, default=None, help=f"default: budget / {N_EVALUATIONS}")
     add("--eval-episodes", type=int, default=5, help="episodes per periodic evaluation")
     add("--no-progress-bar", action="store_true", help="no progress bar (logs, tests)")
