@@ -15,6 +15,7 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 import yaml
+from test_train import TINY
 
 from training import collect, demo
 from training import evaluate as ev
@@ -23,16 +24,7 @@ from training.train import load_model, train
 from wedge_env.task import REWARD_COMPONENTS
 
 SHORT = ev.EvalConfig(episodes=2, max_steps=300)
-TINY_PPO = {
-    "n_timesteps": 256,
-    "policy": "MlpPolicy",
-    "n_envs": 1,
-    "n_steps": 64,
-    "batch_size": 64,
-    "n_epochs": 2,
-    "normalize": "{'norm_obs': True, 'norm_reward': False}",
-    "policy_kwargs": "dict(net_arch=[16, 16], activation_fn=nn.Tanh)",
-}
+TINY_PPO = TINY["ppo"]  # the tiny PPO entry of the training tests
 ENTRY_KEYS = {
     "return_mean",
     "return_std",
