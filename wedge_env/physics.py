@@ -60,22 +60,33 @@ class State(NamedTuple):
     y: Scalar
 
 
-def ski_braking(load: Scalar, gamma: Scalar, psi: Scalar) -> Scalar:
-    """Braking coefficient of one ski, A_N |sin γ| tan Ψ (the summand of Eqs. 10 and 37)."""
-    if type(gamma) is float and type(psi) is float:
-        return load * abs(math.sin(gamma)) * math.tan(psi)
-    return load * np.abs(np.sin(gamma)) * np.tan(psi)
+def ski_coefficients(load: Scalar, gamma: Scalar, psi: Scalar) -> tuple[Scalar, Scalar]:
+    """(braking, turning) coefficients of one ski:
 
-
-def ski_turning(load: Scalar, gamma: Scalar, psi: Scalar) -> Scalar:
-    """Turning coefficient of one ski, A_N sgn γ cos γ tan Ψ (the summand of Eq. 12).
+    braking = A_N |sin γ| tan Ψ       (the summand of Eqs. 10 and 37)
+    turning = A_N sgn γ cos γ tan Ψ   (the summand of Eq. 12)
 
     sgn γ comes from the edge normal n̂_s of Eq. 5; a ski with γ = 0 does not side-slip
     and so neither cuts snow nor turns (sgn 0 = 0).
     """
     if type(gamma) is float and type(psi) is float:
-        return load * ((gamma > 0.0) - (gamma < 0.0)) * math.cos(gamma) * math.tan(psi)
-    return load * np.sign(gamma) * np.cos(gamma) * np.tan(psi)
+        load_tan = load * math.tan(psi)
+        return (
+            load_tan * abs(math.sin(gamma)),
+            load_tan * ((gamma > 0.0) - (gamma < 0.0)) * math.cos(gamma),
+        )
+    load_tan = load * np.tan(psi)
+    return load_tan * np.abs(np.sin(gamma)), load_tan * np.sign(gamma) * np.cos(gamma)
+
+
+def ski_braking(load: Scalar, gamma: Scalar, psi: Scalar) -> Scalar:
+    """Braking coefficient of one ski, A_N |sin γ| tan Ψ (see :func:`ski_coefficients`)."""
+    return ski_coefficients(load, gamma, psi)[0]
+
+
+def ski_turning(load: Scalar, gamma: Scalar, psi: Scalar) -> Scalar:
+    """Turning coefficient of one ski, A_N sgn γ cos γ tan Ψ (see :func:`ski_coefficients`)."""
+    return ski_coefficients(load, gamma, psi)[1]
 
 
 def force_coefficients(controls: SkiControls) -> tuple[Scalar, Scalar]:
@@ -88,14 +99,13 @@ def force_coefficients(controls: SkiControls) -> tuple[Scalar, Scalar]:
     RK4 stage.
     """
     load_l = controls.load_left
-    load_r = 1.0 - load_l  # Eq. (8)
-    mu_eff = ski_braking(load_l, controls.gamma_left, controls.psi_left) + ski_braking(
-        load_r, controls.gamma_right, controls.psi_right
+    brake_l, turn_l = ski_coefficients(load_l, controls.gamma_left, controls.psi_left)
+    brake_r, turn_r = ski_coefficients(
+        1.0 - load_l,
+        controls.gamma_right,
+        controls.psi_right,  # Eq. (8)
     )
-    turn = ski_turning(load_l, controls.gamma_left, controls.psi_left) + ski_turning(
-        load_r, controls.gamma_right, controls.psi_right
-    )
-    return mu_eff, turn
+    return brake_l + brake_r, turn_l + turn_r
 
 
 def _G(sin_a: float, cos_a: float, cos_b: Scalar, mu_eff: Scalar) -> Scalar:
@@ -113,11 +123,26 @@ def G(alpha: float, beta: Scalar, mu_eff: Scalar) -> Scalar:
     return _G(math.sin(alpha), math.cos(alpha), math.cos(beta), mu_eff)
 
 
-def F(alpha: float, beta: Scalar, turn: Scalar) -> Scalar:
-    """F = −sin α sin β + T cos α (Eq. 20), so that dβ/dt = g F / V (Eq. 12)."""
-    if _is_array(beta) or _is_array(alpha):
-        return _F(np.sin(alpha), np.cos(alpha), np.sin(beta), turn)
-    return _F(math.sin(alpha), math.cos(alpha), math.sin(beta), turn)
+def slope_trig(alpha: Scalar) -> tuple[Scalar, Scalar]:
+    """(sin α, cos α), for callers that reuse them across :func:`F` and :func:`rk4`."""
+    if _is_array(alpha):
+        return np.sin(alpha), np.cos(alpha)
+    return math.sin(alpha), math.cos(alpha)
+
+
+def F(
+    alpha: float,
+    beta: Scalar,
+    turn: Scalar,
+    alpha_trig: tuple[Scalar, Scalar] | None = None,
+) -> Scalar:
+    """F = −sin α sin β + T cos α (Eq. 20), so that dβ/dt = g F / V (Eq. 12).
+
+    ``alpha_trig`` optionally passes (sin α, cos α) from :func:`slope_trig`.
+    """
+    sin_a, cos_a = slope_trig(alpha) if alpha_trig is None else alpha_trig
+    sin_b = np.sin(beta) if _is_array(beta) else math.sin(beta)
+    return _F(sin_a, cos_a, sin_b, turn)
 
 
 def _rhs(
@@ -185,16 +210,15 @@ def rk4(
     dt: float,
     n_sub: int = 1,
     g: float = GRAVITY,
+    alpha_trig: tuple[Scalar, Scalar] | None = None,
 ) -> StepResult:
     """Advance Eqs. 10–14 by ``dt`` with ``n_sub`` classical RK4 sub-steps.
 
     The controls, and with them μ_eff and T, are held constant over the interval
-    (a zero-order hold), which is how an env step applies an action.
+    (a zero-order hold), which is how an env step applies an action.  ``alpha_trig``
+    optionally passes (sin α, cos α) from :func:`slope_trig`.
     """
-    if _is_array(alpha):
-        sin_a, cos_a = np.sin(alpha), np.cos(alpha)
-    else:
-        sin_a, cos_a = math.sin(alpha), math.cos(alpha)
+    sin_a, cos_a = slope_trig(alpha) if alpha_trig is None else alpha_trig
     array = _is_array(state[0]) or _is_array(state[1])
     v, b, x, y = state
     v_min = v

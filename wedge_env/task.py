@@ -23,6 +23,7 @@ from wedge_env.physics import (
     State,
     force_coefficients,
     rk4,
+    slope_trig,
 )
 
 _DEG = math.pi / 180.0
@@ -322,6 +323,7 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     dt = params.dt
     controls = action_to_controls(action, params)
     mu_eff, turn_coef = force_coefficients(controls)  # Eqs. (37), (12): held over the step
+    alpha_trig = slope_trig(state.slope)
     res = rk4(
         State(state.v, state.beta, state.x, state.y),
         state.slope,
@@ -329,13 +331,14 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         turn_coef,
         dt,
         params.n_substeps,
+        alpha_trig=alpha_trig,
     )
     v, beta, x, y = res.state
     t = state.t + dt
     # dβ/dt = g F / V (Eq. 12) at the new state under the controls just applied: what the
     # skier feels.  V is floored as in the RK4 stages; below stop_speed the episode ends.
     v_safe = np.maximum(v, V_FLOOR) if array else (v if v > V_FLOOR else V_FLOOR)
-    f_end = F(state.slope, beta, turn_coef)
+    f_end = F(state.slope, beta, turn_coef, alpha_trig)
     beta_dot = GRAVITY * f_end / v_safe
     lateral_acceleration = GRAVITY * abs(f_end)  # V |dβ/dt| = g |F| (Eq. 12)
 

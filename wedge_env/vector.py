@@ -48,21 +48,56 @@ DEFAULT_MAX_EPISODE_STEPS = 1500
 _REASONS = np.array(TERMINATION_REASONS, dtype=object)
 
 
+class _DrawBuffer:
+    """Per-env buffers of raw uniform doubles, refilled ``BLOCK`` at a time from each
+    env's own generator, so that drawing for hundreds of resetting envs is one gather
+    instead of one generator call per env.
+
+    ``Generator.uniform(low, high)`` computes ``low + (high - low) * next_double()`` and
+    ``Generator.random(k)`` yields the same ``next_double()`` sequence, so values built
+    from the buffer are bit-identical to a scalar env's draws.  A generator is therefore
+    up to ``BLOCK`` draws ahead of what its env has used.
+    """
+
+    BLOCK = 64
+
+    def __init__(self, n: int):
+        self.values = np.empty((n, self.BLOCK))
+        self.pos = np.full(n, self.BLOCK, dtype=np.int64)
+        self.owner: list[np.random.Generator | None] = [None] * n
+
+    def take(self, idx: np.ndarray, generators: Sequence[np.random.Generator]) -> np.ndarray:
+        """One raw double for each env of ``idx`` (in env order) from its generator."""
+        for j, i in enumerate(idx):
+            if self.owner[i] is not generators[j]:  # a new (re-seeded) generator
+                self.owner[i] = generators[j]
+                self.pos[i] = self.BLOCK
+        for i in idx[self.pos[idx] >= self.BLOCK]:
+            self.values[i] = self.owner[i].random(self.BLOCK)
+            self.pos[i] = 0
+        out = self.values[idx, self.pos[idx]]
+        self.pos[idx] += 1
+        return out
+
+
 class _EnvRngs:
     """Duck-typed ``np.random.Generator`` for :func:`draw_reset_values` with ``n`` envs.
 
     ``uniform(low, high, size=n)`` draws one value from *each env's own* generator, in env
-    order, by the scalar call a scalar env makes, so env i sees exactly the draws that a
-    scalar env seeded like it would see.
+    order, exactly as the scalar call a scalar env makes, so env i sees exactly the draws
+    that a scalar env seeded like it would see.
     """
 
-    def __init__(self, generators: Sequence[np.random.Generator]):
-        self.generators = generators
+    def __init__(
+        self, buffer: _DrawBuffer, idx: np.ndarray, generators: Sequence[np.random.Generator]
+    ):
+        self.buffer, self.idx, self.generators = buffer, idx, generators
 
     def uniform(self, low: float = 0.0, high: float = 1.0, size: int | None = None) -> np.ndarray:
-        if size != len(self.generators):
-            raise AssertionError(f"expected size={len(self.generators)}, got {size}")
-        return np.array([g.uniform(low, high) for g in self.generators], dtype=np.float64)
+        if size != len(self.idx):
+            raise AssertionError(f"expected size={len(self.idx)}, got {size}")
+        low, high = float(low), float(high)
+        return low + (high - low) * self.buffer.take(self.idx, self.generators)
 
 
 def _column(value: Any, n: int) -> np.ndarray:
@@ -251,6 +286,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         self._state: TaskState | None = None
         self._last: StepOutput | None = None
         self._generators: list[np.random.Generator | None] = [None] * n
+        self._draws = _DrawBuffer(n)
         self._steps = np.zeros(n, dtype=np.int64)
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._renderers: list[Any] | None = None
@@ -470,7 +506,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         parts = []
         for chunk in chunks:
             opts = {**options, **{k: v[chunk] for k, v in per_env.items()}}
-            rngs = _EnvRngs([generators[i] for i in chunk])
+            rngs = _EnvRngs(self._draws, chunk, [generators[i] for i in chunk])
             values = _draw_reset_values(self.params, opts, rngs, len(chunk))
             parts.append(
                 initial_state(
