@@ -385,18 +385,50 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     # Turning only counts at the target speed: slow, quick turns must not pay.
     r_progress = w.progress * speed_match * progress / amp_t
     mean_speed = distance / duration
-    turn_speed_match = exp(-(((mean_speed - state.target_speed) / w.speed_sigma) ** 2))
-    amp_err = (extreme - amp_t) / w.amplitude_sigma
-    r_amplitude = done * (w.amplitude * turn_speed_match * exp(-(amp_err * amp_err)))
-    has_prev = (state.prev_amplitude >= 0.0) & (state.turn_full > 0.5)
-    mean_dur = 0.5 * (duration + state.prev_duration)
-    mean_span = 0.5 * (span + state.prev_span)
-    sym = (
-        ((extreme - state.prev_amplitude) / w.amplitude_sigma) ** 2
-        + ((duration - state.prev_duration) / (0.15 * mean_dur + 1e-9)) ** 2
-        + ((span - state.prev_span) / (0.15 * mean_span + 0.05)) ** 2
-    )
-    r_symmetry = (done & has_prev) * (w.symmetry * turn_speed_match * exp(-sym))
+    # Terms of a completed turn.  A single skier skips them on the other steps (most of
+    # them); where done is false they are exactly 0 and the old trackers, as computed below.
+    if array or done:
+        turn_speed_match = exp(-(((mean_speed - state.target_speed) / w.speed_sigma) ** 2))
+        amp_err = (extreme - amp_t) / w.amplitude_sigma
+        r_amplitude = done * (w.amplitude * turn_speed_match * exp(-(amp_err * amp_err)))
+        has_prev = (state.prev_amplitude >= 0.0) & (state.turn_full > 0.5)
+        mean_dur = 0.5 * (duration + state.prev_duration)
+        mean_span = 0.5 * (span + state.prev_span)
+        sym = (
+            ((extreme - state.prev_amplitude) / w.amplitude_sigma) ** 2
+            + ((duration - state.prev_duration) / (0.15 * mean_dur + 1e-9)) ** 2
+            + ((span - state.prev_span) / (0.15 * mean_span + 0.05)) ** 2
+        )
+        r_symmetry = (done & has_prev) * (w.symmetry * turn_speed_match * exp(-sym))
+        # On a completed turn the direction flips and the turn trackers restart.
+        new_d = where(done, -d, d)
+        trackers = (
+            where(done, t, state.turn_t0),
+            where(done, x, state.turn_x0),
+            where(done, y, y_min),
+            where(done, y, y_max),
+            where(done, 0.0, distance),
+            where(done, new_d * beta, extreme),
+            where(done, 1.0, state.turn_full),
+            where(done, where(state.turn_full > 0.5, extreme, -1.0), state.prev_amplitude),
+            where(done, duration, state.prev_duration),
+            where(done, span, state.prev_span),
+        )
+    else:
+        r_amplitude = r_symmetry = 0.0
+        new_d = d
+        trackers = (
+            state.turn_t0,
+            state.turn_x0,
+            y_min,
+            y_max,
+            distance,
+            extreme,
+            state.turn_full,
+            state.prev_amplitude,
+            state.prev_duration,
+            state.prev_span,
+        )
     if array:
         r_smooth = -w.smoothness * np.mean((action - state.prev_action) ** 2, axis=0)
     else:
@@ -416,31 +448,18 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         "termination": r_term,
     }
 
-    # On a completed turn the direction flips and the turn trackers restart.
-    new_d = where(done, -d, d)
     new_state = TaskState(
-        t=t,
-        v=v,
-        beta=beta,
-        x=x,
-        y=y,
-        beta_dot=beta_dot,
-        direction=new_d,
-        slope=state.slope,
-        target_speed=state.target_speed,
-        target_amplitude=amp_t,
-        turn_t0=where(done, t, state.turn_t0),
-        turn_x0=where(done, x, state.turn_x0),
-        turn_y_min=where(done, y, y_min),
-        turn_y_max=where(done, y, y_max),
-        turn_distance=where(done, 0.0, distance),
-        turn_extreme=where(done, new_d * beta, extreme),
-        turn_full=where(done, 1.0, state.turn_full),
-        prev_amplitude=where(
-            done, where(state.turn_full > 0.5, extreme, -1.0), state.prev_amplitude
-        ),
-        prev_duration=where(done, duration, state.prev_duration),
-        prev_span=where(done, span, state.prev_span),
+        t,
+        v,
+        beta,
+        x,
+        y,
+        beta_dot,
+        new_d,
+        state.slope,
+        state.target_speed,
+        amp_t,
+        *trackers,
         turns=state.turns + done,
         prev_action=action.copy() if array else tuple(action),
     )
