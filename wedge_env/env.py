@@ -140,22 +140,15 @@ def draw_reset_values(
             if arr.ndim == 0:
                 value: Any = float(arr) * scale
                 checks = [float(arr) * scale]
-            elif arr.shape == (2,) and n is None:
+            elif arr.shape == (2,):
                 lo, hi = float(arr[0]), float(arr[1])
                 if not lo <= hi:
                     raise ValueError(
                         f"reset option {name!r} range must have low <= high, got {raw!r}"
                     )
                 checks = [lo * scale, hi * scale]
-                value = float(rng.uniform(lo, hi)) * scale
-            elif n is not None and arr.shape == (2,):
-                lo, hi = float(arr[0]), float(arr[1])
-                if not lo <= hi:
-                    raise ValueError(
-                        f"reset option {name!r} range must have low <= high, got {raw!r}"
-                    )
-                checks = [lo * scale, hi * scale]
-                value = rng.uniform(lo, hi, size=n) * scale
+                draw = rng.uniform(lo, hi, size=n)
+                value = (float(draw) if n is None else draw) * scale
             elif n is not None and arr.shape == (n,):
                 value = arr * scale
                 checks = list(value)
