@@ -4,6 +4,9 @@
 #
 # STARTING POINTS, NOT TUNED: common SAC defaults for low-dimensional continuous control.
 # Tuning them on WedgeTurn-v0 is a separate job of issue 4 (record attempts in results/).
+# Tried (results/tuning.md, s01): 4 envs, lr 7.3e-4, buffer 3e5, learning_starts 5000, gamma
+# 0.99 ran at ~310 env steps/s on 2 cores and had not learned by 92k steps (300 s): SAC does not
+# fit the 15-minute demo on CPU; these values are left as starting points.
 WedgeTurn-v0:
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
