@@ -13,8 +13,8 @@
 #   the gradient steps per sample); ~6500-7600 env steps/s on 2 cores (load 1-2).
 # - lr lin_5e-4; ent_coef 0.0: 0.01 rescued seed 1 once at 1M steps but not at 2M, and capped
 #   seeds 0 and 2 at ~90-100 (the wider policy brakes to 2.65 m/s to stay under 0.6 g).
-# SEED-SENSITIVE: seed 0 reaches 124 (textbook ~110 on the same eval) in 1.5M steps, 232 s;
-# seed 1 locks into the straight wedge (return 30). results/tuning.md proposes env changes.
+# SEED-SENSITIVE: in 1.5M steps (~205-230 s) seed 0 reaches 124 (textbook ~110 on this eval),
+# seed 2 130 (p14); seed 3 59 and seed 1 30 (stuck in the straight wedge). See results/tuning.md.
 WedgeTurn-v0:
   n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
