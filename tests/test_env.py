@@ -19,7 +19,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import wedge_env
 from wedge_env.env import ACTION_NAMES, WedgeTurnEnv
-from wedge_env.task import OBS_NAMES
+from wedge_env.task import OBS_NAMES, action_to_controls
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
@@ -83,7 +83,7 @@ def test_info_contents():
 
 
 def test_physical_action_mapping():
-    env = WedgeTurnEnv()
+    env = WedgeTurnEnv(max_lateral_accel_g=10.0)  # no edge release
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([1.0, 1.0, 1.0, 1.0, 1.0], dtype=np.float32))
     p = env.params
@@ -146,14 +146,34 @@ def test_terminates_too_fast():
     assert terminated and info["termination_reason"] == "too_fast"
 
 
-def test_terminates_lost_balance():
-    # Nearly flat attack with the outside ski fully edged "carves" at > 0.8 g (Eq. 12).
-    env = WedgeTurnEnv(initial_beta_deg=0.0)
-    env.reset(seed=0)
+def test_balance_limit_releases_the_edges():
+    # Nearly flat attack with the outside ski fully edged would "carve" at > 0.8 g (Eq. 12);
+    # the edges are released until the lateral acceleration g|F| is at the 0.6 g limit.
+    limited = WedgeTurnEnv(initial_beta_deg=0.0)
+    free = WedgeTurnEnv(initial_beta_deg=0.0, max_lateral_accel_g=5.0)
+    limited.reset(seed=0)
+    free.reset(seed=0)
     action = np.array([-0.6, -1.0, -0.45, -1.0, 1.0], dtype=np.float32)
-    terminated, _, info = _run(env, action)
-    assert terminated and info["termination_reason"] == "lost_balance"
-    assert info["speed"] * abs(info["beta_dot"]) > 0.6 * 9.81
+    *_, info_free = free.step(action)
+    assert info_free["speed"] * abs(info_free["beta_dot"]) > 0.75 * 9.81
+    for _ in range(40):
+        *_, terminated, _, info = limited.step(action)
+        assert not terminated
+        # Limited at each step start; within a step β moves on a little.
+        assert info["speed"] * abs(info["beta_dot"]) < 0.62 * 9.81
+    assert info["psi_right"] < limited.params.max_edge
+    assert info["psi_left"] == 0.0
+
+
+def test_balance_limit_leaves_feasible_controls_alone():
+    env = WedgeTurnEnv(initial_beta_deg=-39.99)
+    obs, _ = env.reset(seed=0)
+    policy = speed_holding_turner(env.params)
+    for _ in range(200):
+        action = policy(obs)
+        obs, _, _, _, info = env.step(action)
+        controls = action_to_controls(np.clip(action.astype(np.float64), -1, 1), env.params)
+        assert info["psi_left"] == controls.psi_left and info["psi_right"] == controls.psi_right
 
 
 def test_stop_detected_inside_step():

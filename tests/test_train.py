@@ -565,7 +565,8 @@ def test_linear_schedule_string() -> None:
 def test_bundled_files_are_rl_zoo3_entries_that_build_a_model(algo: str) -> None:
     path = default_hyperparams_file(algo)
     entry = read_hyperparams_file(path, ENV_ID)
-    assert "starting point" in path.read_text().lower()  # until they are tuned
+    # Each file says whether its values are tuned or starting points (results/tuning.md).
+    assert "tuned" in path.read_text().lower() or "starting point" in path.read_text().lower()
     # rl-zoo3 calls int(hyperparams["n_timesteps"]) and needs a policy.
     assert isinstance(entry["n_timesteps"], int | float) and entry["n_timesteps"] >= 1e4
     assert entry["policy"] == "MlpPolicy"

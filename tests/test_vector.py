@@ -46,8 +46,8 @@ def assert_infos_equal(expected: dict[str, Any], actual: dict[str, Any], path: s
 class StressPolicy:
     """Actions that exercise every episode end: a third of the envs follow the paper's
     textbook controls (with a little noise) and complete turns, a third hold sticky extreme
-    actions (|u| = 3, clipped to ±1) that stop skiers, turn them uphill or throw them off
-    balance, and a third act at random, out of range too."""
+    actions (|u| = 3, clipped to ±1) that stop skiers, turn them uphill or out of the
+    corridor (some at the balance limit), and a third act at random, out of range too."""
 
     def __init__(self, params, n: int, seed: int):
         from agents.textbook import TextbookPolicy
@@ -282,9 +282,13 @@ def _dummy(n: int, limit: int, **kwargs: Any) -> DummyVecEnv:
 
 def test_sb3_adapter_matches_dummy_vec_env():
     n, limit, steps = 6, 80, 400
-    ref = _dummy(n, limit)
+    # A narrow corridor, so that episodes also terminate within the short time limit.
+    ref = _dummy(n, limit, corridor_half_width=1.5)
     nat = make_sb3_vec_env(
-        n, env_kwargs={"max_episode_steps": limit}, monitor=False, full_info=True
+        n,
+        env_kwargs={"max_episode_steps": limit, "corridor_half_width": 1.5},
+        monitor=False,
+        full_info=True,
     )
     ref.seed(21)
     nat.seed(21)

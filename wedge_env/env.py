@@ -273,12 +273,11 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     speed earns 2 in progress, up to 2 for its amplitude and up to 2 for matching the
     previous turn.  Turning only pays at the target speed (k_v), so slow, quick turns or
     turns that let the speed run away score little; going straight down earns only the
-    speed term; stopping, turning uphill, leaving the corridor or losing balance costs 10.
+    speed term; stopping, turning uphill or leaving the corridor costs 10.
 
-    Measured over a 1500-step episode (mean of seeds 0–4): the paper's textbook
-    control (agents.textbook) ≈ 110, a speed-holding scripted turner ≈ 145, a straight
-    symmetric wedge ≈ 29, neutral actions ≈ 5, random actions ≈ −11 (they soon lose
-    balance).
+    Measured over a 1500-step episode (mean of seeds 0–3): the paper's textbook
+    control (agents.textbook) ≈ 110, a straight symmetric wedge ≈ 30, neutral actions ≈ 5,
+    random actions ≈ −77 (mostly the smoothness term, and they leave the corridor).
 
     ## Starting State
 
@@ -292,12 +291,16 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       Eq. 12 can blow up);
     - ``"turned_uphill"``: |β| ≥ 90° at any RK4 stage;
     - ``"left_corridor"``: |y| > ``corridor_half_width``;
-    - ``"too_fast"``: V > ``max_speed``;
-    - ``"lost_balance"``: the lateral acceleration V·|dβ/dt| = g|F| (Eq. 12) at the end of a
-      step exceeds ``max_lateral_accel_g`` (0.6 g: a lean of 31° into the turn, about the
-      paper's leg angle Ψ_m ≈ 34°).  This also keeps the skier in the skidding regime the
-      snow-machining model describes: near-zero attack angles with large edge angles would
-      "carve" at over 0.8 g, where the paper says the model no longer applies.
+    - ``"too_fast"``: V > ``max_speed``.
+
+    Balance: the lateral acceleration V·|dβ/dt| = g|F| (Eq. 12) is limited to
+    ``max_lateral_accel_g`` (0.6 g: a lean of 31° into the turn, about the paper's leg
+    angle Ψ_m ≈ 34°; the textbook reaches 0.46 g).  Where an action would exceed it at the
+    start of a step, the skier cannot hold the edges: both tan Ψ are scaled down until
+    |F| is at the limit, and ``info`` reports the released edge angles.  This keeps the
+    skier in the skidding regime of the snow-machining model (near-zero attack angles with
+    large edge angles would otherwise "carve" at over 0.8 g, where the paper says the
+    model does not apply).
 
     Truncation: ``max_episode_steps`` = 1500 at registration (30 s at dt = 0.02 s, about
     18 paper turns).
@@ -326,7 +329,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | corridor_half_width | 6.0 | w [m] |
     | stop_speed | 0.3 | [m/s] |
     | max_speed | 15.0 | [m/s] |
-    | max_lateral_accel_g | 0.6 | balance limit on V·|dβ/dt| [g] |
+    | max_lateral_accel_g | 0.6 | balance limit on V·|dβ/dt| [g]; edges release above it |
     | action_mode | "physical" | "physical" (5 actions) or "paper" (3 actions) |
     | max_attack_deg, max_edge_deg | 30, 45 | γ_max, Ψ_max (physical mode) |
     | wedge_deg, leg_angle_deg | 20, 33.4 | γ_w, Ψ_m (paper mode) |

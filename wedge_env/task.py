@@ -31,15 +31,8 @@ _DEG = math.pi / 180.0
 ACTION_MODES = ("physical", "paper")
 
 #: Termination reasons, by code (0 = not terminated).  Checked in this order.
-TERMINATION_REASONS = (
-    "",
-    "stopped",
-    "turned_uphill",
-    "left_corridor",
-    "too_fast",
-    "lost_balance",
-)
-STOPPED, TURNED_UPHILL, LEFT_CORRIDOR, TOO_FAST, LOST_BALANCE = 1, 2, 3, 4, 5
+TERMINATION_REASONS = ("", "stopped", "turned_uphill", "left_corridor", "too_fast")
+STOPPED, TURNED_UPHILL, LEFT_CORRIDOR, TOO_FAST = 1, 2, 3, 4
 
 OBS_NAMES = (
     "speed",
@@ -105,10 +98,10 @@ class TaskParams:
     stop_speed: float = 0.3
     max_speed: float = 15.0
     #: Largest lateral acceleration V·|dβ/dt| = g|F| (Eqs. 12, 20) the skier can balance
-    #: [m/s²].  0.6 g needs a lean of atan(0.6) = 31° into the turn, about the paper's leg
-    #: angle Ψ_m ≈ 34°; the textbook turns reach 0.46 g.  It also bounds the model to the
-    #: skidding regime: near-zero attack with large edge angles would "carve" at > 0.8 g,
-    #: where the snow-machining model does not apply (Section 4 of the paper).
+    #: [m/s²]; see :func:`balance_limit`.  0.6 g needs a lean of atan(0.6) = 31° into the
+    #: turn, about the paper's leg angle Ψ_m ≈ 34°; the textbook turns reach 0.46 g.  It
+    #: also keeps the model in the skidding regime: near-zero attack with large edge angles
+    #: would "carve" at > 0.8 g, where the snow-machining model does not apply (Section 4).
     max_lateral_acceleration: float = 0.6 * GRAVITY
     action_mode: str = "physical"
     max_attack: float = 30.0 * _DEG
@@ -307,6 +300,50 @@ def initial_state(
     )
 
 
+def balance_limit(
+    controls: SkiControls,
+    slope: Scalar,
+    beta: Scalar,
+    alpha_trig: tuple[Scalar, Scalar],
+    params: TaskParams,
+) -> tuple[SkiControls, Scalar, Scalar]:
+    """The controls the skier can balance, with their (μ_eff, T) of Eqs. 37 and 12.
+
+    The lateral acceleration is V·|dβ/dt| = g|F| (Eq. 12).  A skier cannot lean into more
+    than ``max_lateral_acceleration``: where the commanded controls would exceed it at the
+    start of the step, both skis are released off their edges, tan Ψ^(i) → s·tan Ψ^(i)
+    with the s ∈ [0, 1] that puts |F| (Eq. 20) at the limit.  μ_eff and T are both
+    proportional to tan Ψ, so they scale by s too; the returned controls carry the
+    released edge angles.
+    """
+    mu_eff, turn = force_coefficients(controls)  # Eqs. (37), (12): held over the step
+    sin_a, cos_a = alpha_trig
+    f_max = params.max_lateral_acceleration / GRAVITY
+    f = F(slope, beta, turn, alpha_trig)
+    if isinstance(f, np.ndarray):
+        over = np.abs(f) > f_max
+        if not over.any():
+            return controls, mu_eff, turn
+        gravity = sin_a * np.sin(beta)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            scale = (gravity + np.sign(f) * f_max) / (cos_a * turn)
+        scale = np.where(over, np.clip(np.nan_to_num(scale), 0.0, 1.0), 1.0)
+        atan, tan = np.arctan, np.tan
+    else:
+        if abs(f) <= f_max:
+            return controls, mu_eff, turn
+        gravity = sin_a * math.sin(beta)
+        # With T = 0 only gravity turns the skier (a slope over 37°): no edge to release.
+        scale = (gravity + math.copysign(f_max, f)) / (cos_a * turn) if turn else 0.0
+        scale = min(max(scale, 0.0), 1.0)
+        atan, tan = math.atan, math.tan
+    released = controls._replace(
+        psi_left=atan(scale * tan(controls.psi_left)),
+        psi_right=atan(scale * tan(controls.psi_right)),
+    )
+    return released, scale * mu_eff, scale * turn
+
+
 def _select_scalar(cond: bool, a: float, b: float) -> float:
     return a if cond else b
 
@@ -321,9 +358,10 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     exp = np.exp if array else math.exp
     w = params.reward
     dt = params.dt
-    controls = action_to_controls(action, params)
-    mu_eff, turn_coef = force_coefficients(controls)  # Eqs. (37), (12): held over the step
     alpha_trig = slope_trig(state.slope)
+    controls, mu_eff, turn_coef = balance_limit(
+        action_to_controls(action, params), state.slope, state.beta, alpha_trig, params
+    )
     res = rk4(
         State(state.v, state.beta, state.x, state.y),
         state.slope,
@@ -340,7 +378,6 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     v_safe = np.maximum(v, V_FLOOR) if array else (v if v > V_FLOOR else V_FLOOR)
     f_end = F(state.slope, beta, turn_coef, alpha_trig)
     beta_dot = GRAVITY * f_end / v_safe
-    lateral_acceleration = GRAVITY * abs(f_end)  # V |dβ/dt| = g |F| (Eq. 12)
 
     # Termination, detected at every RK4 stage inside the step (first match wins).
     reason = where(
@@ -352,11 +389,7 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
             where(
                 abs(y) > params.corridor_half_width,
                 LEFT_CORRIDOR,
-                where(
-                    v > params.max_speed,
-                    TOO_FAST,
-                    where(lateral_acceleration > params.max_lateral_acceleration, LOST_BALANCE, 0),
-                ),
+                where(v > params.max_speed, TOO_FAST, 0),
             ),
         ),
     )
