@@ -415,8 +415,6 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     # same expressions serve floats and arrays.
     speed_match = exp(-(((v - state.target_speed) / w.speed_sigma) ** 2))
     r_speed = w.speed * dt * speed_match
-    # Turning only counts at the target speed: slow, quick turns must not pay.
-    r_progress = w.progress * speed_match * progress / amp_t
     mean_speed = distance / duration
     # Terms of a completed turn.  A single skier skips them on the other steps (most of
     # them); where done is false they are exactly 0 and the old trackers, as computed below.
@@ -432,7 +430,9 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
             + ((duration - state.prev_duration) / (0.15 * mean_dur + 1e-9)) ** 2
             + ((span - state.prev_span) / (0.15 * mean_span + 0.05)) ** 2
         )
-        r_symmetry = (done & has_prev) * (w.symmetry * turn_speed_match * exp(-sym))
+        # Symmetric turns only count at the target amplitude.
+        amp_match = exp(-(amp_err * amp_err))
+        r_symmetry = (done & has_prev) * (w.symmetry * turn_speed_match * amp_match * exp(-sym))
         # On a completed turn the direction flips and the turn trackers restart.
         new_d = where(done, -d, d)
         trackers = (
@@ -471,6 +471,10 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
             / len(action)
         )
     r_term = (~running if array else not running) * -w.termination
+    # Progress is potential-based shaping, Φ = d·β/β* (Ng et al. 1999): it points every
+    # step towards the current turn's target, and over a full turn it sums to zero (Φ drops
+    # from +1 to −1 as the direction flips), so it cannot be farmed by quick wiggles.
+    r_progress = w.progress * (new_d * beta - d * state.beta) / amp_t
     reward = r_speed + r_progress + r_amplitude + r_symmetry + r_smooth + r_term
     components = {
         "speed": r_speed,
