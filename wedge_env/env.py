@@ -191,7 +191,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     β increases in a *left* turn and decreases in a *right* turn.  The turn direction is
     part of the state: it flips when β reaches ±0.9999 of the target amplitude, or when
-    β reverses after passing half of it (a turn completes).
+    β reverses after passing 90 % of it (a turn completes).
 
     ## Action Space
 
@@ -251,13 +251,13 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Rewards
 
     Each step returns the sum of named components (weights in ``reward_weights``).  With
-    k_v(V) = exp(−((V − V*)/σ_v)²) the speed match (σ_v = 0.75 m/s), d the turn direction
-    and Φ = d·β/β* the progress through the current turn:
+    k_v(V) = exp(−((V − V*)/σ_v)²) the speed match (σ_v = 0.75 m/s) and d the turn
+    direction:
 
     | Component  | Per step                                                       |
     |------------|----------------------------------------------------------------|
     | speed      | w_speed · dt · k_v(V)                                          |
-    | progress   | w_progress · (Φ_{t+1} − Φ_t)  (potential-based shaping)        |
+    | progress   | w_progress · k_v(V) · d · Δβ / β*                              |
     | amplitude  | on a completed turn: w_amplitude · k_v(V̄) · A, A = exp(−((β_ext − β*)/σ_β)²) |
     | symmetry   | on a completed full turn after another: w_symmetry · k_v(V̄) · A · exp(−S) |
     | smoothness | −w_smoothness · mean((u_t − u_{t−1})²), on the clipped action  |
@@ -269,18 +269,17 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     s̄ their means.  Defaults: w_speed = w_progress = 1, w_amplitude = w_symmetry = 2,
     w_smoothness = 0.1, w_termination = 10.
 
-    Holding the target speed earns 1 per second.  Each turn that reaches the target
-    amplitude at the target speed earns up to 2, and up to 2 more if it matches the
-    previous turn's amplitude, duration and lateral span.  The progress term only guides:
-    Φ rises from −1 to +1 through a turn and drops back to −1 when the direction flips, so
-    it sums to zero over a turn (it changes no optimal policy, Ng et al. 1999) and quick
-    small wiggles cannot farm it.  Turning only pays at the target speed (k_v) and the
-    target amplitude (A), so slow turns, half turns or turns that let the speed run away
-    score little; going straight down earns only the speed term; stopping, turning uphill
-    or leaving the corridor costs 10.
+    Holding the target speed earns 1 per second.  A full turn from −β* to +β* at the target
+    speed earns 2 in progress, up to 2 for reaching the target amplitude and up to 2 more
+    for matching the previous turn's amplitude, duration and lateral span.  A turn only
+    completes (and the direction only flips) once |β| has come within 90 % of β*, so
+    turning back earlier is negative progress: wiggles and half turns cannot farm the
+    progress term.  Turning only pays at the target speed (k_v) and amplitude (A), so slow
+    turns or turns that let the speed run away score little; going straight down earns
+    only the speed term; stopping, turning uphill or leaving the corridor costs 10.
 
     Measured over a 1500-step episode (mean of seeds 0–3): the paper's textbook
-    control (agents.textbook) ≈ 82, a straight symmetric wedge ≈ 30, neutral actions ≈ 5,
+    control (agents.textbook) ≈ 110, a straight symmetric wedge ≈ 30, neutral actions ≈ 5,
     random actions ≈ −77 (mostly the smoothness term, and they leave the corridor).
 
     ## Starting State

@@ -49,8 +49,9 @@ OBS_NAMES = (
 REWARD_COMPONENTS = ("speed", "progress", "amplitude", "symmetry", "smoothness", "termination")
 
 #: A turn that reverses before |β| reaches this fraction of the target amplitude does not
-#: count as a turn: small wiggles near the fall line must not collect turn rewards.
-MIN_TURN_FRACTION = 0.5
+#: count as a turn (its direction does not flip): wiggles and half turns must not collect
+#: turn rewards.  (At 0.5, PPO learned 78 quick turns of 20.7° for a return of 251.)
+MIN_TURN_FRACTION = 0.9
 
 
 @dataclass(frozen=True)
@@ -471,10 +472,10 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
             / len(action)
         )
     r_term = (~running if array else not running) * -w.termination
-    # Progress is potential-based shaping, Φ = d·β/β* (Ng et al. 1999): it points every
-    # step towards the current turn's target, and over a full turn it sums to zero (Φ drops
-    # from +1 to −1 as the direction flips), so it cannot be farmed by quick wiggles.
-    r_progress = w.progress * (new_d * beta - d * state.beta) / amp_t
+    # Turning towards the current turn's target, paid only at the target speed.  Half
+    # turns cannot farm it: β must come within MIN_TURN_FRACTION of β* before a reversal
+    # completes a turn, and turning back before that is negative progress.
+    r_progress = w.progress * speed_match * progress / amp_t
     reward = r_speed + r_progress + r_amplitude + r_symmetry + r_smooth + r_term
     components = {
         "speed": r_speed,
