@@ -191,7 +191,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     β increases in a *left* turn and decreases in a *right* turn.  The turn direction is
     part of the state: it flips when β reaches ±0.9999 of the target amplitude, or when
-    β reverses after passing 90 % of it (a turn completes).
+    β reverses after passing half of it (a turn completes).
 
     ## Action Space
 
@@ -257,13 +257,14 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | Component  | Per step                                                       |
     |------------|----------------------------------------------------------------|
     | speed      | w_speed · dt · k_v(V)                                          |
-    | progress   | w_progress · k_v(V) · d · Δβ / β*                              |
+    | progress   | w_progress · [k_v(V) · d · Δβ − (on a completed turn) 2 k_v(V̄) · short] / β* |
     | amplitude  | on a completed turn: w_amplitude · k_v(V̄) · A, A = exp(−((β_ext − β*)/σ_β)²) |
     | symmetry   | on a completed full turn after another: w_symmetry · k_v(V̄) · A · exp(−S) |
     | smoothness | −w_smoothness · mean((u_t − u_{t−1})²), on the clipped action  |
     | termination| −w_termination on termination                                 |
 
-    V̄ is the turn's mean speed, β_ext its extreme |β|, σ_β = 5°, and
+    V̄ is the turn's mean speed, β_ext its extreme |β|, short = max(β* − β_ext, 0),
+    σ_β = 5°, and
     S = (Δβ_ext/σ_β)² + (ΔT/(0.15 T̄))² + (Δspan/(0.15 s̄ + 0.05 m))², the differences taken
     between this turn and the previous one (extreme |β|, duration T, lateral span) and T̄,
     s̄ their means.  Defaults: w_speed = w_progress = 1, w_amplitude = w_symmetry = 2,
@@ -271,10 +272,11 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Holding the target speed earns 1 per second.  A full turn from −β* to +β* at the target
     speed earns 2 in progress, up to 2 for reaching the target amplitude and up to 2 more
-    for matching the previous turn's amplitude, duration and lateral span.  A turn only
-    completes (and the direction only flips) once |β| has come within 90 % of β*, so
-    turning back earlier is negative progress: wiggles and half turns cannot farm the
-    progress term.  Turning only pays at the target speed (k_v) and amplitude (A), so slow
+    for matching the previous turn's amplitude, duration and lateral span.  A turn that
+    reverses short of β* pays back 2·(β* − β_ext)/β* of its progress, so a symmetric turn
+    of amplitude A nets 2(2A − β*)/β*: nothing at half the amplitude, so quick wiggles
+    cannot farm the progress term (turns reversing before β*/2 do not complete at all).
+    Turning only pays at the target speed (k_v) and amplitude (A), so slow
     turns or turns that let the speed run away score little; going straight down earns
     only the speed term; stopping, turning uphill or leaving the corridor costs 10.
 

@@ -49,9 +49,8 @@ OBS_NAMES = (
 REWARD_COMPONENTS = ("speed", "progress", "amplitude", "symmetry", "smoothness", "termination")
 
 #: A turn that reverses before |β| reaches this fraction of the target amplitude does not
-#: count as a turn (its direction does not flip): wiggles and half turns must not collect
-#: turn rewards.  (At 0.5, PPO learned 78 quick turns of 20.7° for a return of 251.)
-MIN_TURN_FRACTION = 0.9
+#: count as a turn: small wiggles near the fall line must not collect turn rewards.
+MIN_TURN_FRACTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -433,6 +432,7 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         )
         # Symmetric turns only count at the target amplitude.
         amp_match = exp(-(amp_err * amp_err))
+        r_shortfall_scale = done * (2.0 * turn_speed_match)
         r_symmetry = (done & has_prev) * (w.symmetry * turn_speed_match * amp_match * exp(-sym))
         # On a completed turn the direction flips and the turn trackers restart.
         new_d = where(done, -d, d)
@@ -449,7 +449,7 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
             where(done, span, state.prev_span),
         )
     else:
-        r_amplitude = r_symmetry = 0.0
+        r_amplitude = r_symmetry = r_shortfall_scale = 0.0
         new_d = d
         trackers = (
             state.turn_t0,
@@ -472,10 +472,14 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
             / len(action)
         )
     r_term = (~running if array else not running) * -w.termination
-    # Turning towards the current turn's target, paid only at the target speed.  Half
-    # turns cannot farm it: β must come within MIN_TURN_FRACTION of β* before a reversal
-    # completes a turn, and turning back before that is negative progress.
-    r_progress = w.progress * speed_match * progress / amp_t
+    # Turning towards the current turn's target, paid only at the target speed.  A turn
+    # that ends short of β* pays back 2·(β* − β_ext)/β* of it, so that a turn of amplitude A
+    # nets (β_start + 3A − 2β*)/β*: nothing for a half-amplitude wiggle, 2 for a full turn.
+    # (Without it PPO farmed 78 quick wiggles of 20.7° for a return of 251.)
+    shortfall = np.maximum(amp_t - extreme, 0.0) if array else max(amp_t - extreme, 0.0)
+    r_progress = w.progress * (
+        speed_match * progress / amp_t - r_shortfall_scale * shortfall / amp_t
+    )
     reward = r_speed + r_progress + r_amplitude + r_symmetry + r_smooth + r_term
     components = {
         "speed": r_speed,
