@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _policies import drifting_turner, speed_holding_turner, straight_wedge
+from _policies import drifting_turner, half_turn_wiggler, speed_holding_turner, straight_wedge
 
 from wedge_env.env import WedgeTurnEnv
 from wedge_env.task import REWARD_COMPONENTS, RewardWeights
@@ -33,6 +33,7 @@ def returns() -> dict[str, float]:
     return {
         "turner": mean_return(lambda p, rng: speed_holding_turner(p)),
         "drifting_turner": mean_return(lambda p, rng: drifting_turner(p)),
+        "wiggler": mean_return(lambda p, rng: half_turn_wiggler(p)),
         "straight": mean_return(lambda p, rng: straight_wedge(p)),
         "neutral": mean_return(lambda p, rng: lambda obs: np.zeros(5, np.float32)),
         "random": mean_return(lambda p, rng: lambda obs: rng.uniform(-1, 1, 5).astype(np.float32)),
@@ -50,6 +51,13 @@ def test_straight_wedge_far_above_neutral_and_random(returns):
 
 def test_holding_speed_beats_drifting(returns):
     assert returns["turner"] > returns["drifting_turner"] + 20.0
+
+
+def test_half_amplitude_wiggles_do_not_pay(returns):
+    # Quick turns reversing at half the target amplitude net no progress, no amplitude and
+    # no symmetry reward: they are worth no more than going straight.
+    assert returns["wiggler"] < returns["straight"] + 5.0
+    assert returns["turner"] > returns["wiggler"] + 50.0
 
 
 def test_reward_is_sum_of_weighted_components():
