@@ -2,19 +2,20 @@
 # (wedge-train) and, unchanged, by `python -m rl_zoo3.train --algo ppo --env WedgeTurn-v0
 # --gym-packages wedge_env -conf training/hyperparams/ppo.yml`.
 #
-# TUNED on WedgeTurn-v0 (default env, lost_balance at 0.6 g) by trying: every attempt, its
-# command and its learning curve are in results/tuning.md / tuning.json. What mattered:
+# TUNED on WedgeTurn-v0 by trying: every attempt, its command and its learning curve are in
+# results/tuning.md / tuning.json (attempts p01-p14 ran on an earlier reward with a
+# lost_balance termination; the final env releases the edges at 0.6 g instead, and a turn
+# that ends short of the target amplitude pays its progress back). What mattered:
 # - norm_reward: True. Without it the -10 termination dwarfs the 0.02/step speed reward and
 #   PPO settles on a straight run that ends "too_fast" (return -9).
-# - gamma 0.999 (horizon ~1000 steps = 20 s, a dozen turns) learned faster than 0.995; 0.99
-#   cannot see the termination 10 s ahead.
-# - log_std_init -1: wider exploration (-0.5, 0) mostly ends in lost_balance.
+# - gamma 0.999 (horizon ~1000 steps = 20 s, a dozen turns) learned faster than 0.995.
+# - log_std_init -1: wider exploration (-0.5, 0) mostly ended early.
 # - 16 envs x 256 steps, batch 512: ~1.5x faster per env step than 8 x 256 / batch 256 (half
-#   the gradient steps per sample); ~6500-7600 env steps/s on 2 cores (load 1-2).
-# - lr lin_5e-4; ent_coef 0.0: 0.01 rescued seed 1 once at 1M steps but not at 2M, and capped
-#   seeds 0 and 2 at ~90-100 (the wider policy brakes to 2.65 m/s to stay under 0.6 g).
-# SEED-SENSITIVE: in 1.5M steps (~205-230 s) seed 0 reaches 124 (textbook ~110 on this eval),
-# seed 2 130 (p14); seed 3 59 and seed 1 30 (stuck in the straight wedge). See results/tuning.md.
+#   the gradient steps per sample); ~7000 env steps/s on 2 cores.
+# - lr lin_5e-4; ent_coef 0.0.
+# SEED-SENSITIVE: on the final env, 2M steps (~4 min per run, two runs side by side) took
+# seed 0 to ~245 (textbook ~110); seed 1 stayed in the straight-wedge local optimum (~31).
+# The committed models results/models/ppo_s{0,1,2} and results/comparison.md have the rest.
 WedgeTurn-v0:
   n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
