@@ -54,9 +54,9 @@ def test_holding_speed_beats_drifting(returns):
 
 
 def test_half_amplitude_wiggles_do_not_pay(returns):
-    # Quick turns reversing at half the target amplitude net no progress, no amplitude and
-    # no symmetry reward: they are worth no more than going straight.
-    assert returns["wiggler"] < returns["straight"] + 5.0
+    # Quick turns reversing at half the target amplitude net a quarter of a full turn's
+    # progress and no amplitude or symmetry reward.
+    assert returns["wiggler"] < 0.5 * returns["turner"]
     assert returns["turner"] > returns["wiggler"] + 50.0
 
 

@@ -257,7 +257,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | Component  | Per step                                                       |
     |------------|----------------------------------------------------------------|
     | speed      | w_speed · dt · k_v(V)                                          |
-    | progress   | w_progress · [k_v(V) · d · Δβ − (on a completed turn) 2 k_v(V̄) · short] / β* |
+    | progress   | w_progress · [k_v(V) · d · Δβ − (on a completed turn) k_v(V̄) · short] / β* |
     | amplitude  | on a completed turn: w_amplitude · k_v(V̄) · A, A = exp(−((β_ext − β*)/σ_β)²) |
     | symmetry   | on a completed full turn after another: w_symmetry · k_v(V̄) · A · exp(−S) |
     | smoothness | −w_smoothness · mean((u_t − u_{t−1})²), on the clipped action  |
@@ -273,9 +273,10 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     Holding the target speed earns 1 per second.  A full turn from −β* to +β* at the target
     speed earns 2 in progress, up to 2 for reaching the target amplitude and up to 2 more
     for matching the previous turn's amplitude, duration and lateral span.  A turn that
-    reverses short of β* pays back 2·(β* − β_ext)/β* of its progress, so a symmetric turn
-    of amplitude A nets 2(2A − β*)/β*: nothing at half the amplitude, so quick wiggles
-    cannot farm the progress term (turns reversing before β*/2 do not complete at all).
+    reverses short of β* pays back (β* − β_ext)/β* of its progress, so a symmetric turn of
+    amplitude A nets (3A − β*)/β*: 0.5 at half the amplitude against 2 for a full turn, and
+    the amplitude and symmetry terms pay only full turns, so quick wiggles cannot farm the
+    reward (turns reversing before β*/2 do not complete at all).
     Turning only pays at the target speed (k_v) and amplitude (A), so slow
     turns or turns that let the speed run away score little; going straight down earns
     only the speed term; stopping, turning uphill or leaving the corridor costs 10.

@@ -432,7 +432,7 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         )
         # Symmetric turns only count at the target amplitude.
         amp_match = exp(-(amp_err * amp_err))
-        r_shortfall_scale = done * (2.0 * turn_speed_match)
+        r_shortfall_scale = done * turn_speed_match
         r_symmetry = (done & has_prev) * (w.symmetry * turn_speed_match * amp_match * exp(-sym))
         # On a completed turn the direction flips and the turn trackers restart.
         new_d = where(done, -d, d)
@@ -473,9 +473,10 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         )
     r_term = (~running if array else not running) * -w.termination
     # Turning towards the current turn's target, paid only at the target speed.  A turn
-    # that ends short of β* pays back 2·(β* − β_ext)/β* of it, so that a turn of amplitude A
-    # nets (β_start + 3A − 2β*)/β*: nothing for a half-amplitude wiggle, 2 for a full turn.
-    # (Without it PPO farmed 78 quick wiggles of 20.7° for a return of 251.)
+    # that ends short of β* pays back (β* − β_ext)/β*, so a symmetric turn of amplitude A
+    # nets (3A − β*)/β*: 0.5 for a half-amplitude wiggle, 2 for a full turn.  (Without it,
+    # and with symmetry not tied to the amplitude, PPO farmed 78 wiggles of 20.7° for 251;
+    # paying back twice as much made the first small turns a loss, and PPO never turned.)
     shortfall = np.maximum(amp_t - extreme, 0.0) if array else max(amp_t - extreme, 0.0)
     r_progress = w.progress * (
         speed_match * progress / amp_t - r_shortfall_scale * shortfall / amp_t
