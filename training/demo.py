@@ -33,6 +33,12 @@ PROG = "python -m training.demo"
 N_EVALUATIONS = 20
 
 
+#: PPO on WedgeTurn-v0 is seed-sensitive: with the tuned ppo.yml, seed 1 learns linked
+#: turns (eval return ~255 against the textbook's ~110) while seeds 0 and 2 can stay in the
+#: straight-wedge local optimum (~30); results/tuning.md and comparison.md have the runs.
+DEMO_SEED = 1
+
+
 def _budget(args: TrainArgs) -> int:
     """The env steps the run will train for: --total-timesteps or the file's n_timesteps."""
     from training.config import load_hyperparams
@@ -58,7 +64,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="training budget in env steps; default: n_timesteps of training/hyperparams/ppo.yml",
     )
-    add("--seed", type=int, default=0, help="training seed")
+    add(
+        "--seed",
+        type=int,
+        default=DEMO_SEED,
+        help="training seed (PPO here is seed-sensitive: see results/tuning.md)",
+    )
     add(
         "--skip-train",
         type=Path,
