@@ -34,7 +34,7 @@ N_EVALUATIONS = 20
 
 
 #: PPO on WedgeTurn-v0 is seed-sensitive: with the tuned ppo.yml, seed 1 learns linked
-#: turns (eval return ~255 against the textbook's ~110) while seeds 0 and 2 can stay in the
+#: turns (eval return ~255 against the textbook's ~110), as does seed 2, while seed 0 stays in the
 #: straight-wedge local optimum (~30); results/tuning.md and comparison.md have the runs.
 DEMO_SEED = 1
 
