@@ -57,6 +57,31 @@ def _run_identity(run_dir: Path) -> tuple[str, int]:
     return str(args["algo"]), int(args["seed"])
 
 
+def _copy_without_optimizer_moments(source: Path, dest: Path) -> None:
+    """Copy an SB3 model zip with its optimizers' moment estimates dropped.
+
+    The committed models are for evaluation; Adam's per-parameter state is twice the size
+    of the weights (SAC: 1.7 of 3.1 MB).  Each ``*.optimizer.pth`` keeps its param_groups
+    (learning rate etc.), so the zip still loads with SB3's exact parameter check; training
+    it further starts the moments afresh.
+    """
+    import io
+    import zipfile
+
+    import torch
+
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            payload = zin.read(item.filename)
+            if item.filename.endswith("optimizer.pth"):
+                state = torch.load(io.BytesIO(payload), map_location="cpu", weights_only=False)
+                state["state"] = {}
+                buffer = io.BytesIO()
+                torch.save(state, buffer)
+                payload = buffer.getvalue()
+            zout.writestr(item.filename, payload)
+
+
 def collect_run(
     run_dir: Path,
     dest_root: Path = DEFAULT_MODELS_DIR,
@@ -92,7 +117,10 @@ def collect_run(
     staging = Path(tempfile.mkdtemp(dir=dest_root, prefix=f".{name}."))
     try:
         for dest_name, source in files.items():
-            shutil.copyfile(source, staging / dest_name)
+            if dest_name == "model.zip":
+                _copy_without_optimizer_moments(source, staging / dest_name)
+            else:
+                shutil.copyfile(source, staging / dest_name)
         record = {
             "run_dir": str(run_dir),
             "model": model.name,
