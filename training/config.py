@@ -118,7 +118,7 @@ class TrainArgs:
     """Hyper-parameters replacing the file's entries (rl-zoo3's `--hyperparams key:value`)."""
     vec: str = "auto"
     """Vector env: `dummy` (one process), `subproc` (one process per env), `native` (the
-    batched env of `wedge_env.vector`, through its SB3 adapter; 1.5x the PPO throughput of
+    batched env of `wedge_env.vector`, through its SB3 adapter; 1.1-1.5x the PPO throughput of
     `dummy` in results/benchmarks.md) or `auto` (`native` for WedgeTurn-v0, else `dummy`)."""
     eval_freq: int = 10_000
     """Evaluate every this many env steps (all envs together); 0 disables evaluation."""
