@@ -103,7 +103,10 @@ def test_textbook_far_above_straight_wedge_and_random(builtin_comparison) -> Non
     assert textbook["terminations"] == {"truncated": 2}
     assert pols["straight_wedge"]["turns_mean"] == 0
     assert pols["straight_wedge"]["beta_extreme_abs_mean_deg"] is None
-    assert "truncated" not in pols["random"]["terminations"] or pols["random"]["return_mean"] < 0
+    # Random actions survive 300 steps (the balance limit releases the edges) but their
+    # jerkiness costs more than the little speed reward they collect.
+    assert pols["random"]["terminations"] == {"truncated": 2}
+    assert pols["random"]["return_mean"] < 0.0
     # Textbook at the fall line: A0 = 0.8 of the load on the outside ski (Eq. 32).
     assert textbook["fall_line"]["outside_load"] == pytest.approx(0.8, abs=0.03)
 
