@@ -325,9 +325,12 @@ def balance_limit(
         if not over.any():
             return controls, mu_eff, turn
         gravity = sin_a * np.sin(beta)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            scale = (gravity + np.sign(f) * f_max) / (cos_a * turn)
-        scale = np.where(over, np.clip(np.nan_to_num(scale), 0.0, 1.0), 1.0)
+        # With T = 0 only gravity turns the skier (a slope over 37°): no edge to release.
+        edged = turn != 0.0
+        scale = np.where(
+            edged, (gravity + np.sign(f) * f_max) / np.where(edged, cos_a * turn, 1.0), 0.0
+        )
+        scale = np.where(over, np.clip(scale, 0.0, 1.0), 1.0)
         atan, tan = np.arctan, np.tan
     else:
         if abs(f) <= f_max:
