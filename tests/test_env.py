@@ -293,6 +293,7 @@ def test_step_before_reset_raises():
         ({"max_edge_deg": -5.0}, "max_edge_deg"),
         ({"wedge_deg": 0.0}, "wedge_deg"),
         ({"leg_angle_deg": 200.0}, "leg_angle_deg"),
+        ({"action_mode": "paper", "leg_angle_deg": 120.0}, "leg_angle_deg"),
         ({"reward_weights": {"speed": -1.0}}, "speed"),
         ({"reward_weights": {"style": 1.0}}, "style"),
     ],
@@ -370,6 +371,18 @@ def test_bad_reset_options(options, match):
     with pytest.raises(ValueError, match=match):
         env.reset(seed=0, options=options)
     assert env.state is before
+
+
+def test_bad_reset_option_leaves_the_generator_alone():
+    a, b = WedgeTurnEnv(), WedgeTurnEnv()
+    a.reset(seed=5)
+    b.reset(seed=5)
+    with pytest.raises(ValueError, match="initial_speed"):
+        # the first option would be drawn before the bad second one is checked
+        a.reset(options={"slope_deg": (5.0, 9.0), "initial_speed": -1.0})
+    a.reset(options={"slope_deg": (5.0, 9.0)})
+    b.reset(options={"slope_deg": (5.0, 9.0)})
+    assert a.state == b.state
 
 
 def test_determinism_bit_for_bit():

@@ -126,46 +126,54 @@ def draw_reset_values(
         raise ValueError(
             f"unknown reset option(s) {sorted(unknown)}; known options: {sorted(RESET_OPTIONS)}"
         )
-    values: dict[str, Any] = {}
+    # Parse and validate every option before drawing anything, so that a bad option leaves
+    # np_random where it was.
+    parsed: dict[str, tuple[str, Any]] = {}  # field -> ("value" | "range", value or (lo, hi))
     for name, (field_name, is_deg) in RESET_OPTIONS.items():
+        if name not in options or options[name] is None:
+            continue
         scale = _DEG if is_deg else 1.0
-        if name in options and options[name] is not None:
-            raw = options[name]
+        raw = options[name]
+        try:
+            arr = np.asarray(raw, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"reset option {name!r} must be a number or a (low, high) pair, got {raw!r}"
+            ) from None
+        if arr.ndim == 0:
+            parsed[field_name] = ("value", float(arr) * scale)
+            checks = [float(arr) * scale]
+        elif arr.shape == (2,):
+            lo, hi = float(arr[0]), float(arr[1])
+            if not lo <= hi:
+                raise ValueError(f"reset option {name!r} range must have low <= high, got {raw!r}")
+            parsed[field_name] = ("range", (lo, hi, scale))
+            checks = [lo * scale, hi * scale]
+        elif n is not None and arr.shape == (n,):
+            parsed[field_name] = ("value", arr * scale)
+            checks = list(arr * scale)
+        else:
+            raise ValueError(
+                f"reset option {name!r} must be a number or a (low, high) pair"
+                + (f" or an array of {n} values" if n is not None else "")
+                + f", got shape {arr.shape}"
+            )
+        for c in checks:
             try:
-                arr = np.asarray(raw, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(
-                    f"reset option {name!r} must be a number or a (low, high) pair, got {raw!r}"
-                ) from None
-            if arr.ndim == 0:
-                value: Any = float(arr) * scale
-                checks = [float(arr) * scale]
-            elif arr.shape == (2,):
-                lo, hi = float(arr[0]), float(arr[1])
-                if not lo <= hi:
-                    raise ValueError(
-                        f"reset option {name!r} range must have low <= high, got {raw!r}"
-                    )
-                checks = [lo * scale, hi * scale]
-                draw = rng.uniform(lo, hi, size=n)
-                value = (float(draw) if n is None else draw) * scale
-            elif n is not None and arr.shape == (n,):
-                value = arr * scale
-                checks = list(value)
-            else:
-                raise ValueError(
-                    f"reset option {name!r} must be a number or a (low, high) pair"
-                    + (f" or an array of {n} values" if n is not None else "")
-                    + f", got shape {arr.shape}"
-                )
-            for c in checks:
-                try:
-                    replace(params, **{field_name: c})
-                except ValueError as err:
-                    raise ValueError(f"reset option {name!r}: {err}") from None
+                replace(params, **{field_name: c})
+            except ValueError as err:
+                raise ValueError(f"reset option {name!r}: {err}") from None
+    values: dict[str, Any] = {}
+    for field_name, _ in RESET_OPTIONS.values():
+        kind, value = parsed.get(field_name, ("default", None))
+        if kind == "default":
+            values[field_name] = getattr(params, field_name)
+        elif kind == "value":
             values[field_name] = value
         else:
-            values[field_name] = getattr(params, field_name)
+            lo, hi, scale = value
+            draw = rng.uniform(lo, hi, size=n)
+            values[field_name] = (float(draw) if n is None else draw) * scale
     amp = values["target_amplitude"]
     if values["initial_beta"] is None:
         bound = TURN_END_FRACTION * amp
@@ -245,7 +253,8 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | 7   | target amplitude β* | 0       | π/2      | rad   |
     | 8   | slope angle α     | 0         | π/4      | rad   |
 
-    ω_max = g (1 + tan Ψ_max) / stop_speed bounds |dβ/dt| while the episode runs, and w is
+    ω_max = g (1 + tan Ψ_max) / stop_speed (tan Ψ_m in paper mode) bounds |dβ/dt| while the
+    episode runs, and w is
     ``corridor_half_width``.  The observation at termination is clipped to the bounds.
 
     ## Rewards
@@ -337,8 +346,8 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | max_speed | 15.0 | [m/s] |
     | max_lateral_accel_g | 0.6 | balance limit on V·|dβ/dt| [g]; edges release above it |
     | action_mode | "physical" | "physical" (5 actions) or "paper" (3 actions) |
-    | max_attack_deg, max_edge_deg | 30, 45 | γ_max, Ψ_max (physical mode) |
-    | wedge_deg, leg_angle_deg | 20, 33.4 | γ_w, Ψ_m (paper mode) |
+    | max_attack_deg, max_edge_deg | 30, 45 | γ_max (< 90°), Ψ_max (≤ 80°), physical mode |
+    | wedge_deg, leg_angle_deg | 20, 33.4 | γ_w (< 90°), Ψ_m (≤ 80°), paper mode |
     | reward_weights | None | dict overriding :class:`RewardWeights` fields |
 
     Reset ``options`` (each a number or a (low, high) pair drawn uniformly with

@@ -139,7 +139,8 @@ class TaskParams:
         _check_range("max_attack_deg", self.max_attack, 0.0, 90 * _DEG, hi_open=True, **deg)
         _check_range("max_edge_deg", self.max_edge, 0.0, 80 * _DEG, **deg)
         _check_range("wedge_deg", self.wedge, 0.0, 90 * _DEG, hi_open=True, **deg)
-        _check_range("leg_angle_deg", self.leg_angle, 0.0, 160 * _DEG, **deg)
+        # One ski can carry the whole leg angle in paper mode: keep tan Ψ finite.
+        _check_range("leg_angle_deg", self.leg_angle, 0.0, 80 * _DEG, **deg)
         if not isinstance(self.reward, RewardWeights):
             raise ValueError(f"reward must be RewardWeights, got {type(self.reward).__name__}")
 
@@ -325,10 +326,11 @@ def balance_limit(
         if not over.any():
             return controls, mu_eff, turn
         gravity = sin_a * np.sin(beta)
-        # With T = 0 only gravity turns the skier (a slope over 37°): no edge to release.
+        # With T = 0 only gravity turns the skier (a slope over 37°): releasing the edges
+        # cannot change F, so the controls stay.
         edged = turn != 0.0
         scale = np.where(
-            edged, (gravity + np.sign(f) * f_max) / np.where(edged, cos_a * turn, 1.0), 0.0
+            edged, (gravity + np.sign(f) * f_max) / np.where(edged, cos_a * turn, 1.0), 1.0
         )
         scale = np.where(over, np.clip(scale, 0.0, 1.0), 1.0)
         atan, tan = np.arctan, np.tan
@@ -336,8 +338,11 @@ def balance_limit(
         if abs(f) <= f_max:
             return controls, mu_eff, turn
         gravity = sin_a * math.sin(beta)
-        # With T = 0 only gravity turns the skier (a slope over 37°): no edge to release.
-        scale = (gravity + math.copysign(f_max, f)) / (cos_a * turn) if turn else 0.0
+        # With T = 0 only gravity turns the skier (a slope over 37°): releasing the edges
+        # cannot change F, so the controls stay.
+        if not turn:
+            return controls, mu_eff, turn
+        scale = (gravity + math.copysign(f_max, f)) / (cos_a * turn)
         scale = min(max(scale, 0.0), 1.0)
         atan, tan = math.atan, math.tan
     released = controls._replace(
