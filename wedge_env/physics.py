@@ -79,16 +79,6 @@ def ski_coefficients(load: Scalar, gamma: Scalar, psi: Scalar) -> tuple[Scalar, 
     return load_tan * np.abs(np.sin(gamma)), load_tan * np.sign(gamma) * np.cos(gamma)
 
 
-def ski_braking(load: Scalar, gamma: Scalar, psi: Scalar) -> Scalar:
-    """Braking coefficient of one ski, A_N |sin γ| tan Ψ (see :func:`ski_coefficients`)."""
-    return ski_coefficients(load, gamma, psi)[0]
-
-
-def ski_turning(load: Scalar, gamma: Scalar, psi: Scalar) -> Scalar:
-    """Turning coefficient of one ski, A_N sgn γ cos γ tan Ψ (see :func:`ski_coefficients`)."""
-    return ski_coefficients(load, gamma, psi)[1]
-
-
 def force_coefficients(controls: SkiControls) -> tuple[Scalar, Scalar]:
     """(μ_eff, T) for one set of controls.
 
@@ -177,11 +167,6 @@ def rhs(state: State, alpha: float, mu_eff: Scalar, turn: Scalar, g: float = GRA
         sin_a, cos_a = math.sin(alpha), math.cos(alpha)
     array = _is_array(state[0]) or _is_array(state[1])
     return State(*_rhs(state[0], state[1], sin_a, cos_a, mu_eff, turn, g, array))
-
-
-def beta_rate(v: Scalar, alpha: float, beta: Scalar, turn: Scalar, g: float = GRAVITY) -> Scalar:
-    """dβ/dt = g F / V (Eq. 12)."""
-    return g * F(alpha, beta, turn) / v
 
 
 def curvature_radius(v: Scalar, beta_dot: Scalar) -> Scalar:
