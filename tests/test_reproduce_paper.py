@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import math
@@ -11,16 +12,19 @@ import pytest
 
 from training import reproduce_paper
 
+REPO = Path(__file__).resolve().parents[1]
 RECORD_KEYS = {
     "turn", "t_end", "x_end", "y_end", "v_min", "v_max", "mu_eff_min", "mu_eff_max", "r_min",
 }  # fmt: skip
 
 
 def test_main_writes_sane_json_and_markdown(tmp_path: Path) -> None:
-    assert reproduce_paper.main(["--out-dir", str(tmp_path), "--no-figures"]) == 0
+    assert reproduce_paper.main(["--out", str(tmp_path), "--no-figures"]) == 0
     data = json.loads((tmp_path / "reproduction.json").read_text())
     pair_keys = ["turns_a0_0.7_kappa_1.78", "turns_a0_0.9_kappa_1.57"]
-    assert set(data) == {"command", "turns", "a_m", "psi_m_deg", "critical_wedge_deg", *pair_keys}
+    assert set(data) == {
+        "command", "turns", "a_m", "psi_m_deg", "critical_wedge_deg", "claims", *pair_keys,
+    }  # fmt: skip
     assert data["psi_m_deg"] == pytest.approx(33.4)
     assert 0.0 < data["a_m"] < 0.5
     for key in ("turns", *pair_keys):
@@ -41,14 +45,16 @@ def test_main_writes_sane_json_and_markdown(tmp_path: Path) -> None:
     md = (tmp_path / "REPRODUCTION.md").read_text()
     assert reproduce_paper.COMMAND in md
     lines = md.splitlines()
-    start = lines.index("| Claim of the paper | Paper | Reproduction | Verdict |") + 2
-    claims = lines[start : lines.index("", start)]
-    assert len(claims) >= 8
-    verdicts = ("reproduced", "partly", "not reproduced", "not checkable")
-    for row in claims:
-        cells = row.strip("|").split(" | ")
-        assert len(cells) == 4, row  # no stray '|' inside a cell
-        assert cells[3].startswith(verdicts), row
+    header = "| # | Claim of the paper | Paper | Measured | Tolerance | Deviation | Verdict |"
+    start = lines.index(header) + 2
+    rows = lines[start : lines.index("", start)]
+    assert len(rows) == len(data["claims"]) >= 8
+    for row, claim in zip(rows, data["claims"], strict=True):
+        cells = row.strip("|").strip().split(" | ")
+        assert len(cells) == 7, row  # no stray '|' inside a cell
+        assert cells[6] == claim["verdict"] in reproduce_paper.VERDICTS, row
+        assert cells[4] == claim["tolerance"]
+        assert (claim["deviation"] is None) == (claim["verdict"] == "not checkable")
 
 
 def test_output_is_deterministic(tmp_path: Path) -> None:
@@ -70,6 +76,67 @@ def test_help_and_bad_turns(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as info:
         reproduce_paper.main(["--help"])
     assert info.value.code == 0
-    assert "--out-dir" in capsys.readouterr().out
+    assert "--out" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         reproduce_paper.main(["--turns", "2"])
+
+
+@pytest.fixture(scope="module")
+def rep() -> reproduce_paper.Reproduction:
+    return reproduce_paper.compute(6)
+
+
+def _claim(rep: reproduce_paper.Reproduction, start: str) -> reproduce_paper.Claim:
+    (claim,) = [c for c in rep.claims if c.text.startswith(start)]
+    return claim
+
+
+def _perturbed(claim: reproduce_paper.Claim, **values: float) -> str:
+    return dataclasses.replace(claim, measured={**claim.measured, **values}).verdict
+
+
+def test_verdicts_follow_the_measurement(rep: reproduce_paper.Reproduction) -> None:
+    """Each verdict is computed from its numbers: perturbing them flips it."""
+    assert reproduce_paper.verdict(None) == "not checkable"
+    assert [reproduce_paper.verdict(d) for d in (0.0, 1.0, 1.5, 2.0, 2.01, math.inf)] == [
+        "reproduced", "reproduced", "partly", "partly", "not reproduced", "not reproduced",
+    ]  # fmt: skip
+    psi = _claim(rep, "κ = 1.67 corresponds to Ψ_m = 34°")
+    assert psi.measured["psi_m_deg"] == pytest.approx(33.4)
+    assert psi.verdict == "partly"  # 33.4° does not round to 34°, but lies within 1°
+    assert _perturbed(psi, psi_m_deg=34.3) == "reproduced"
+    assert _perturbed(psi, psi_m_deg=32.0) == "not reproduced"
+    spacing = _claim(rep, "Distance between two points")
+    assert spacing.verdict == "reproduced"
+    assert _perturbed(spacing, advance_max=5.0) == "partly"  # 11 % off
+    assert _perturbed(spacing, advance_min=3.5) == "not reproduced"  # 22 % off
+    before = _claim(rep, "Speed maxima just before")
+    assert before.verdict == "reproduced"
+    assert _perturbed(before, v_max_approach=-0.01) == "not reproduced"  # after the fall line
+    assert _perturbed(before, mu_fraction=0.75) == "not reproduced"
+    drift = _claim(rep, "No strong systematic")
+    assert drift.verdict == "partly"
+    assert _perturbed(drift, drift=0.0) == "reproduced"
+    for claim in rep.claims:  # a far-off measurement is never reproduced, unless not checkable
+        far = {k: 10.0 * v + 100.0 for k, v in claim.measured.items()}
+        expected = "not checkable" if claim.compare is None else "not reproduced"
+        assert _perturbed(claim, **far) == expected, claim.text
+
+
+def test_committed_results_are_current(rep: reproduce_paper.Reproduction) -> None:
+    """The committed results/paper/ is what the code generates now.
+
+    Regenerate it with ``python -m training.reproduce_paper`` from the repository root.
+    """
+    committed = REPO / "results" / "paper"
+    assert (committed / "REPRODUCTION.md").read_text() == reproduce_paper.claims_markdown(rep)
+    current = json.loads(json.dumps(reproduce_paper.to_json(rep)))
+    assert json.loads((committed / "reproduction.json").read_text()) == current
+
+
+def test_out_defaults_to_the_working_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert reproduce_paper.parse_args([]).out == Path("results/paper")
+    assert reproduce_paper.parse_args(["--out", "x"]).out == Path("x")

@@ -1,29 +1,31 @@
 """Reproduce the results section of Komissarov (2022), "Mechanics of wedge turns".
 
-    python -m training.reproduce_paper                 # writes results/paper/
-    python -m training.reproduce_paper --out-dir /tmp/paper --no-figures
+    python -m training.reproduce_paper                 # writes results/paper/ (under the cwd)
+    python -m training.reproduce_paper --out /tmp/paper --no-figures
 
 Writes, into the output folder:
 
     reproduction.json             per-turn records of the paper's set-up and of the two
-                                  degenerate (A0, κ) pairs, A_m, Ψ_m, Fig. 7's curve
-    REPRODUCTION.md               each quantitative claim of the paper beside the measurement
+                                  degenerate (A0, κ) pairs, A_m, Ψ_m, Fig. 7's curve, and
+                                  every claim with its measurement, tolerance and verdict
+    REPRODUCTION.md               the claims table: paper value, measurement, tolerance, verdict
     fig3_control_functions.png    A_γ^(l), A_N^(l), A_N^(r) over β (the paper's Fig. 3)
     fig5_kinematics.png           β, γ, V, μ_eff, R against x (Fig. 5)
     fig6_trajectory.png           the centre-of-mass trajectory (Fig. 6)
     fig7_critical_wedge.png       critical wedge angle against slope angle (Fig. 7)
 
 Everything comes from the β-reference solver (``wedge_env.reference``) and the control
-functions; no formula of the model is re-typed here.  The output is deterministic: re-running
-the command on an unchanged tree gives no diff.
+functions; no formula of the model is re-typed here.  Each verdict is computed from the
+measurement (``Claim.verdict``), never written by hand.  The output is deterministic:
+re-running the command on an unchanged tree gives no diff.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +37,7 @@ from wedge_env.params import PaperSetup
 from wedge_env.reference import ATOL, RTOL, ReferenceSolution, solve_reference
 
 COMMAND = "python -m training.reproduce_paper"
-DEFAULT_OUT_DIR = Path("results/paper")
+DEFAULT_OUT_DIR = Path("results/paper")  # relative to the current working directory
 #: The paper's set-up (Section 3): α = 7°, β_m = 40°, γ_w = 20°, V0 = 3 m/s, A0 = 0.8, κ = 1.67.
 PAPER = {"slope_deg": 7.0, "beta_m_deg": 40.0, "gamma_w_deg": 20.0, "v0": 3.0}
 A0, KAPPA = 0.8, 1.67
@@ -85,21 +87,25 @@ def fall_line_x(sol: ReferenceSolution) -> np.ndarray:
     return np.array(out)
 
 
-def speed_maxima(sol: ReferenceSolution) -> list[dict[str, float]]:
-    """Per turn: β at the speed maximum, how far (in x) before the fall line it lies, and where
-    μ_eff stands there between its turn minimum (0) and maximum (1)."""
+def turn_phases(sol: ReferenceSolution) -> list[dict[str, float]]:
+    """Per turn, in x (Fig. 5's axis): where V peaks, as the fraction of the approach (from the
+    turn's start to the fall line) still ahead of it (> 0: before the fall line); where μ_eff
+    stands there between its turn minimum (0) and maximum (1); where μ_eff peaks, as the
+    fraction of the rest of the turn (fall line to end) behind it (> 0: past the fall line)."""
     x0 = fall_line_x(sol)
     out = []
     for k in np.unique(sol["turn"]):
         m = _turn_mask(sol, k)
-        i = int(np.argmax(sol["v"][m]))
-        mu = sol["mu_eff"][m]
+        x, mu = sol["x"][m], sol["mu_eff"][m]
+        i, j = int(np.argmax(sol["v"][m])), int(np.argmax(mu))
         out.append(
             {
-                "beta_deg": math.degrees(sol["beta"][m][i]),
-                "dx_before_fall_line": float(x0[k] - sol["x"][m][i]),
+                "v_max_beta_deg": abs(math.degrees(sol["beta"][m][i])),
+                "v_max_dx_before": float(x0[k] - x[i]),
+                "v_max_approach": float((x0[k] - x[i]) / (x0[k] - x[0])),
                 "mu_fraction": float((mu[i] - mu.min()) / (mu.max() - mu.min())),
-                "mu_peak_beta_deg": math.degrees(sol["beta"][m][int(np.argmax(mu))]),
+                "mu_peak_beta_deg": abs(math.degrees(sol["beta"][m][j])),
+                "mu_peak_after": float((x[j] - x0[k]) / (x[-1] - x0[k])),
             }
         )
     return out
@@ -129,6 +135,147 @@ def relative_difference(
     return max(abs(a[key] - b[key]) / abs(b[key]) for a, b in zip(records, reference, strict=True))
 
 
+# --------------------------------------------------------------------------- claims and verdicts
+
+#: Tolerances.  A number the paper states plainly is reproduced when the measurement rounds to
+#: it: within half a unit of its last quoted digit (34° ± 0.5°).  One it states as approximate
+#: ("≈ 4.5 m", "not much different") within ±APPROX.  A qualitative claim is read as the
+#: numbers in its row's tolerance.  Up to PARTLY times the tolerance a claim is *partly*
+#: reproduced; beyond, *not reproduced*.
+APPROX, PARTLY = 0.10, 2.0
+VERDICTS = ("reproduced", "partly", "not reproduced", "not checkable")
+Measured = Mapping[str, float]
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper, the numbers measured for it, and how they are judged.
+
+    ``shown`` is a str.format template over ``measured``; ``compare`` gives the worst deviation
+    of ``measured`` from the paper in units of the tolerance, None where the paper gives no
+    number to compare with.
+    """
+
+    text: str
+    paper: str
+    measured: dict[str, float]
+    shown: str
+    tolerance: str
+    compare: Callable[[Measured], float] | None
+    note: str = ""
+
+    @property
+    def deviation(self) -> float | None:
+        return None if self.compare is None else float(self.compare(self.measured))
+
+    @property
+    def verdict(self) -> str:
+        return verdict(self.deviation)
+
+
+def verdict(deviation: float | None) -> str:
+    """The verdict for a deviation in units of the tolerance (None: nothing to compare)."""
+    if deviation is None:
+        return "not checkable"
+    if deviation <= 1.0:
+        return "reproduced"
+    return "partly" if deviation <= PARTLY else "not reproduced"
+
+
+def near(**bounds: tuple[float, float]) -> Callable[[Measured], float]:
+    """Compare ``key=(target, tolerance)``: the worst |measured − target| / tolerance."""
+    return lambda m: max(abs(m[k] - target) / tol for k, (target, tol) in bounds.items())
+
+
+def just_before(m: Measured) -> float:
+    """Row 5: V peaks before the fall line, in the half of the approach nearer to it, where
+    μ_eff is half way between its extremes (± APPROX)."""
+    ahead = m["v_max_approach"] / 0.5 if m["v_max_approach"] >= 0.0 else math.inf
+    return max(ahead, abs(m["mu_fraction"] - 0.5) / APPROX)
+
+
+def paper_claims(rep: Reproduction) -> list[Claim]:
+    """The quantitative claims of the paper's Section 3, measured on ``rep``."""
+    recs, setup, sol = rep.reference.turn_records(), rep.setup, rep.reference
+    rec = {k: np.array([r[k] for r in recs]) for k in recs[0]}
+    advance, x0 = np.diff(np.concatenate([[0.0], rec["x_end"]])), fall_line_x(sol)
+    phases = turn_phases(sol)
+    ph = {k: float(np.mean([p[k] for p in phases])) for k in phases[0]}
+    ratio, kappa0 = speed_ratio_per_turn(setup), zero_drift_kappa()
+    swing, mean_v = rec["v_max"] - rec["v_min"], 0.5 * (rec["v_min"] + rec["v_max"])
+    keys = ("x_end", "t_end", "v_min", "v_max", "mu_eff_max", "r_min")
+    diffs = [{k: relative_difference(p.turn_records(), recs, k) for k in keys}
+             for p in rep.pairs.values()]  # fmt: skip
+    pair_note = "; ".join(f"(A0, κ) = {pair}: " + ", ".join(f"{k} {v:.1%}" for k, v in d.items())
+                          for pair, d in zip(rep.pairs, diffs, strict=True))  # fmt: skip
+    gamma_w, dx_ad = setup.control.gamma_w_deg, APPROX * 4.5
+    # fmt: off
+    return [
+        Claim("κ = 1.67 corresponds to Ψ_m = 34° (Eq. 29, Section 3)", "34°",
+              {"psi_m_deg": setup.control.psi_m_deg},
+              f"κ γ_w = {setup.control.kappa:g} × {gamma_w:g}° = {{psi_m_deg:.2f}}°",
+              "±0.5° (rounds to 34°)", near(psi_m_deg=(34.0, 0.5)),
+              f"Ψ_m = 34° needs κ = {34.0 / gamma_w:.2f}; the zero-drift κ of row 6 gives "
+              f"{kappa0 * gamma_w:.2f}°"),
+        Claim("Distance between two points of the same turn phase ≈ 4.5 m (Section 3)",
+              "≈ 4.5 m", {"advance_min": advance.min(), "advance_max": advance.max()},
+              "x advance per turn {advance_min:.2f}–{advance_max:.2f} m",
+              f"±{APPROX:.0%} (±{dx_ad:.2f} m), every turn",
+              near(advance_min=(4.5, dx_ad), advance_max=(4.5, dx_ad)),
+              f"'same phase' read as consecutive (mirror-image) turns; consecutive fall-line "
+              f"crossings are {np.diff(x0).min():.2f}–{np.diff(x0).max():.2f} m apart, those of "
+              f"the same direction (a full cycle) {(x0[2:] - x0[:-2]).mean():.2f} m. The spacing "
+              f"grows {ratio**2 - 1:.1%} per turn with V² (row 6)"),
+        Claim("μ_eff varies between 0.05 and 0.2 (Eq. 37, Fig. 5)", "0.05–0.2",
+              {"mu_min": rec["mu_eff_min"].min(), "mu_max": rec["mu_eff_max"].max()},
+              "{mu_min:.4f}–{mu_max:.4f} over all turns",
+              "±0.005 and ±0.05 (round to 0.05 and 0.2)",
+              near(mu_min=(0.05, 0.005), mu_max=(0.2, 0.05))),
+        Claim("μ_eff increases on approach to the fall line and decreases after passing it "
+              "(Section 3)", "peak at the fall line", {"mu_peak_after": ph["mu_peak_after"]},
+              "peak {mu_peak_after:.1%} of the fall-line-to-turn-end x past the fall line",
+              f"±{APPROX:.0%} of that distance", near(mu_peak_after=(0.0, APPROX)),
+              f"the peak is at β = {ph['mu_peak_beta_deg']:.1f}° past the fall line"),
+        Claim("Speed maxima just before the fall line, around the phase where μ_eff is about "
+              "half way between its extreme values (Section 3)", "qualitative",
+              {"v_max_approach": ph["v_max_approach"], "mu_fraction": ph["mu_fraction"]},
+              "V max {v_max_approach:.1%} of the way back from the fall line to the turn's "
+              "start; μ_eff there {mu_fraction:.1%} of the way from its minimum to its maximum",
+              f"'just before': 0–50% (nearer the fall line than the turn's start); 'about half "
+              f"way': 50% ± {APPROX:.0%}", just_before,
+              f"V peaks at β = ∓{ph['v_max_beta_deg']:.1f}° "
+              f"({ph['v_max_beta_deg'] / setup.control.beta_m_deg:.0%} of β_m), "
+              f"{ph['v_max_dx_before']:.2f} m in x before the fall line"),
+        Claim("No strong systematic variation of V with x at A0 = 0.8, κ = 1.67 (Section 3)",
+              "no strong drift", {"drift": float(np.mean(np.diff(mean_v) / swing[:-1]))},
+              "mean V changes by {drift:+.1%} of the within-turn swing per turn",
+              f"±{APPROX:.0%} of the swing per turn", near(drift=(0.0, APPROX)),
+              f"V grows by a factor {ratio:.4f} per turn (+{mean_v[-1] - mean_v[0]:.3f} m/s over "
+              f"{len(recs)} turns, against a swing of {swing.mean():.3f} m/s); Eq. 15 is linear "
+              f"in V, so the factor is the same for every turn and V0. Zero drift needs "
+              f"κ = {kappa0:.3f} at A0 = 0.8"),
+        Claim("The pairs (0.7, 1.78) and (0.9, 1.57) are 'not much different' from the "
+              "reference solution (Section 3)", "not much different",
+              {"a0_07": max(diffs[0].values()), "a0_09": max(diffs[1].values())},
+              "largest difference of a per-turn record {a0_07:.1%} for (0.7, 1.78), "
+              "{a0_09:.1%} for (0.9, 1.57)", f"≤ {APPROX:.0%} (relative, every record and turn)",
+              near(a0_07=(0.0, APPROX), a0_09=(0.0, APPROX)), pair_note),
+        Claim("Critical wedge angle γ_w = 33° at α = 5° (Eq. 41 with Ψ_m = γ_w, Fig. 7)", "33°",
+              {"gamma_w_deg": rep.critical_wedge_deg["5"]}, "{gamma_w_deg:.2f}°",
+              "±0.5° (rounds to 33°)", near(gamma_w_deg=(33.0, 0.5))),
+        Claim("Amplitude of the speed variation about half of the experiment's (Section 3)",
+              "half of an unstated amplitude", {"lo": swing.min(), "hi": swing.max()},
+              "V swings by {lo:.3f}–{hi:.3f} m/s within a turn", "— (no number to compare)",
+              None, f"±{swing.mean() / mean_v.mean() / 2:.1%} of the mean; V ranges "
+              f"{rec['v_min'].min():.2f}–{rec['v_max'].max():.2f} m/s"),
+        Claim("Curvature radius at its minima twice lower than measured (Eq. 39, Section 3)",
+              "half of unstated minima", {"lo": rec["r_min"].min(), "hi": rec["r_min"].max()},
+              "R minima {lo:.2f}–{hi:.2f} m, at the fall line (R → ∞ at the transitions)",
+              "— (no number to compare)", None),
+    ]
+    # fmt: on
+
+
 @dataclass(frozen=True)
 class Reproduction:
     """Everything the JSON, the Markdown and the figures are made from."""
@@ -138,13 +285,14 @@ class Reproduction:
     pairs: dict[tuple[float, float], ReferenceSolution]
     critical_wedge_deg: dict[str, float]
     n_turns: int
+    claims: tuple[Claim, ...] = ()
 
 
 def compute(n_turns: int = 6) -> Reproduction:
     setup = setup_for()
     pairs = {pair: solve_reference(setup_for(*pair), n_turns) for pair in DEGENERATE_PAIRS}
     crit = critical_wedge_angle(np.radians(np.array(CRITICAL_SLOPES_DEG, dtype=float)), 1.0)
-    return Reproduction(
+    rep = Reproduction(
         setup=setup,
         reference=solve_reference(setup, n_turns),
         pairs=pairs,
@@ -153,6 +301,7 @@ def compute(n_turns: int = 6) -> Reproduction:
         },
         n_turns=n_turns,
     )
+    return replace(rep, claims=tuple(paper_claims(rep)))
 
 
 def to_json(rep: Reproduction) -> dict[str, Any]:
@@ -165,130 +314,33 @@ def to_json(rep: Reproduction) -> dict[str, Any]:
     for pair, sol in rep.pairs.items():
         out[pair_key(*pair)] = _rounded_records(sol)
     out["critical_wedge_deg"] = rep.critical_wedge_deg
+    out["claims"] = [
+        {
+            "claim": c.text,
+            "paper": c.paper,
+            "measured": {k: _round(v) for k, v in c.measured.items()},
+            "tolerance": c.tolerance,
+            # None: not checkable, or infinitely far (a phase on the wrong side of the fall line)
+            "deviation": _round(c.deviation) if math.isfinite(c.deviation or math.inf) else None,
+            "verdict": c.verdict,
+        }
+        for c in rep.claims
+    ]
     return out
 
 
 # --------------------------------------------------------------------------- the claims table
 
 
-def _fmt_range(values: Sequence[float], digits: int = 2) -> str:
-    return f"{min(values):.{digits}f}–{max(values):.{digits}f}"
-
-
 def claims_markdown(rep: Reproduction) -> str:
-    recs = rep.reference.turn_records()
-    n = len(recs)
-    x_end = np.array([r["x_end"] for r in recs])
-    advance = np.diff(np.concatenate([[0.0], x_end]))
-    x0 = fall_line_x(rep.reference)
-    half_cycle = np.diff(x0)
-    full_cycle = x0[2:] - x0[:-2]
-    maxima = speed_maxima(rep.reference)
-    ratio = speed_ratio_per_turn(rep.setup)
-    kappa0 = zero_drift_kappa()
-    v_min = [r["v_min"] for r in recs]
-    v_max = [r["v_max"] for r in recs]
-    amplitude = [r["v_max"] - r["v_min"] for r in recs]
-    mean_v = 0.5 * (np.array(v_min) + np.array(v_max))
-    mu_lo = min(r["mu_eff_min"] for r in recs)
-    mu_hi = max(r["mu_eff_max"] for r in recs)
-    r_min = [r["r_min"] for r in recs]
-    crit5 = rep.critical_wedge_deg["5"]
-    pair_rows = []
-    for pair, sol in rep.pairs.items():
-        other = sol.turn_records()
-        diffs = {
-            key: relative_difference(other, recs, key)
-            for key in ("x_end", "t_end", "v_min", "v_max", "mu_eff_max", "r_min")
-        }
-        worst = max(diffs, key=diffs.get)  # type: ignore[arg-type]
-        pair_rows.append(
-            f"(A0, κ) = {pair}: largest difference over {n} turns {100 * diffs[worst]:.1f} % "
-            f"({worst}); x_end {100 * diffs['x_end']:.1f} %, t_end {100 * diffs['t_end']:.1f} %, "
-            f"v_max {100 * diffs['v_max']:.1f} %, μ_eff max {100 * diffs['mu_eff_max']:.1f} %, "
-            f"R min {100 * diffs['r_min']:.1f} %"
-        )
-    setup = rep.setup
+    recs, setup, n = rep.reference.turn_records(), rep.setup, rep.n_turns
+    advance = np.diff(np.concatenate([[0.0], [r["x_end"] for r in recs]]))
     rows = [
-        (
-            "Ψ_m = κ γ_w ≈ 34° (Section 3)",
-            "34°",
-            f"κ γ_w = 1.67 × 20° = {setup.control.psi_m_deg:.1f}°",
-            "reproduced (the paper rounds 33.4° up)",
-        ),
-        (
-            "Distance between two points of the same turn phase ≈ 4.5 m",
-            "≈ 4.5 m",
-            f"x advance per turn {_fmt_range(advance)} m (mean {advance.mean():.2f} m); "
-            f"between consecutive fall-line crossings {_fmt_range(half_cycle)} m; "
-            f"between crossings of the same turn direction (a full left-right cycle) "
-            f"{_fmt_range(full_cycle)} m",
-            "reproduced, reading 'same phase' as the same point of consecutive (mirror-image) "
-            f"turns, i.e. the half cycle; not reproduced if it means the full cycle "
-            f"(≈ {full_cycle.mean():.1f} m). "
-            f"The spacing grows {100 * (ratio**2 - 1):.1f} % per turn with V² (see the drift row)",
-        ),
-        (
-            "μ_eff varies between 0.05 and 0.2 (Eq. 37, Fig. 5)",
-            "0.05–0.2",
-            f"{mu_lo:.3f}–{mu_hi:.3f} in every turn",
-            "reproduced",
-        ),
-        (
-            "μ_eff rises towards the fall line and falls after passing it",
-            "peak at the fall line",
-            f"peak at β = {abs(maxima[0]['mu_peak_beta_deg']):.1f}° past the fall line",
-            f"reproduced; the peak lags the fall line by {abs(maxima[0]['mu_peak_beta_deg']):.1f}°",
-        ),
-        (
-            "Speed maxima just before the fall line, where μ_eff is about half way between "
-            "its extremes",
-            "qualitative",
-            f"V is largest at β = ∓{abs(maxima[0]['beta_deg']):.1f}°, before the fall line "
-            f"({maxima[0]['dx_before_fall_line']:.2f} m in x before it), where μ_eff is "
-            f"{100 * maxima[0]['mu_fraction']:.0f} % of the way from its minimum to its maximum",
-            "reproduced for the μ_eff phase; 'just before' is generous: "
-            f"{maxima[0]['dx_before_fall_line'] / advance.mean():.0%} of a turn's x advance "
-            f"({abs(maxima[0]['beta_deg']) / setup.control.beta_m_deg:.0%} of β_m) early",
-        ),
-        (
-            "No strong systematic drift of V with x at A0 = 0.8, κ = 1.67",
-            "no strong drift",
-            f"V grows by a factor {ratio:.4f} per turn ({100 * (ratio - 1):+.2f} %/turn, "
-            f"+{mean_v[-1] - mean_v[0]:.3f} m/s over {n} turns), against a within-turn swing of "
-            f"{np.mean(amplitude):.3f} m/s. Eq. 15 is linear in V, so the ratio is the same for "
-            f"every turn and V0; zero drift needs κ = {kappa0:.3f} at A0 = 0.8",
-            f"partly: small per turn, but systematic; over {n} turns it reaches "
-            f"{(mean_v[-1] - mean_v[0]) / np.mean(amplitude):.0%} of the within-turn swing",
-        ),
-        (
-            "The pairs (0.7, 1.78) and (0.9, 1.57) are 'not much different' from the "
-            "reference solution",
-            "qualitative",
-            "; ".join(pair_rows),
-            "reproduced (differences of a few per cent)",
-        ),
-        (
-            "Critical wedge angle γ_w = 33° at α = 5° (Eq. 41, Ψ_m = γ_w, Fig. 7)",
-            "33°",
-            f"{crit5:.2f}°",
-            "reproduced (33.6° reads as 33° off the plot)",
-        ),
-        (
-            "Amplitude of the speed variation about half of the experiment's",
-            "half of the (unstated) experimental amplitude",
-            f"V swings by {_fmt_range(amplitude, 3)} m/s within a turn "
-            f"(±{50 * np.mean(amplitude) / mean_v.mean():.1f} % of the mean); V ranges "
-            f"{min(v_min):.2f}–{max(v_max):.2f} m/s",
-            "not checkable: the paper gives no number for either amplitude",
-        ),
-        (
-            "Curvature radius at its minima twice lower than measured",
-            "half of the (unstated) measured minima",
-            f"R minima {_fmt_range(r_min)} m, at the fall line; R → ∞ at the transitions",
-            "not checkable: no number in the paper for either; the model side is reported",
-        ),
+        f"| {i} | {c.text} | {c.paper} | {c.shown.format(**c.measured)} | {c.tolerance} | "
+        f"{'—' if c.deviation is None else f'{c.deviation:.2f}'} | {c.verdict} |"
+        for i, c in enumerate(rep.claims, 1)
     ]
+    notes = [f"- Row {i}: {c.note}." for i, c in enumerate(rep.claims, 1) if c.note]
     spacing = [
         f"| {k} | {r['t_end']:.3f} | {r['x_end']:.3f} | {adv:.3f} | {r['y_end']:+.3f} | "
         f"{r['v_min']:.3f} | {r['v_max']:.3f} | {r['mu_eff_min']:.3f} | {r['mu_eff_max']:.3f} | "
@@ -308,13 +360,23 @@ def claims_markdown(rep: Reproduction) -> str:
         f"solve_reference` (Eqs. 15–18 in β, DOP853, rtol {RTOL:g}, atol {ATOL:g}), "
         "which a time-stepped RK4 run matches to about 1e-7 (tests/test_reference.py).",
         "",
-        "Verdicts: *reproduced* (the number or statement holds), *partly* (holds with a "
-        "qualification), *not reproduced*, or *not checkable* (the paper states the claim "
-        "against experimental numbers it does not give).",
+        "Verdicts are computed from the measurement (`Claim.verdict` in "
+        "`training/reproduce_paper.py`). *Deviation* is the worst distance of the measurement "
+        "from the paper's value in units of the tolerance: *reproduced* up to 1, *partly* up "
+        f"to {PARTLY:g}, *not reproduced* beyond; *not checkable* where the paper states the "
+        "claim against experimental numbers it does not give. A number the paper states "
+        "plainly must round to it (half a unit of its last digit), one it states as "
+        f"approximate must lie within ±{APPROX:.0%}, and a qualitative claim is read as the "
+        "numbers in its Tolerance column. Phases are measured in x, the axis of Fig. 5, as "
+        "fractions of the part of the turn they lie in, averaged over the turns.",
         "",
-        "| Claim of the paper | Paper | Reproduction | Verdict |",
-        "| --- | --- | --- | --- |",
-        *(f"| {c} | {p} | {m} | {v} |" for c, p, m, v in rows),
+        "| # | Claim of the paper | Paper | Measured | Tolerance | Deviation | Verdict |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+        *rows,
+        "",
+        "Notes:",
+        "",
+        *notes,
         "",
         "## Per-turn records of the paper's set-up (SI units)",
         "",
@@ -520,11 +582,10 @@ def run(out_dir: Path = DEFAULT_OUT_DIR, n_turns: int = 6, figures: bool = True)
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
         prog="python -m training.reproduce_paper",
-        description="Reproduce the results of Komissarov (2022) into results/paper/.",
+        description="Reproduce the results of Komissarov (2022) into a folder.",
     )
-    parser.add_argument(
-        "--out-dir", type=Path, default=DEFAULT_OUT_DIR, help="output folder (%(default)s)"
-    )
+    parser.add_argument("--out", "--out-dir", type=Path, default=DEFAULT_OUT_DIR, metavar="DIR",
+                        help="output folder, relative to the cwd (%(default)s)")  # fmt: skip
     parser.add_argument(
         "--turns", type=int, default=6, help="turns to integrate, at least 4 (%(default)s)"
     )
@@ -539,8 +600,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
-    run(args.out_dir, args.turns, figures=not args.no_figures)
-    print(f"wrote {args.out_dir}/")
+    run(args.out, args.turns, figures=not args.no_figures)
+    print(f"wrote {args.out}/")
     return 0
 
 

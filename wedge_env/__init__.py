@@ -1,7 +1,7 @@
 """wedge-env: a Gymnasium environment of alpine-skiing wedge turns.
 
-Importing the package registers ``WedgeTurn-v0``; ``gym.make("wedge_env:WedgeTurn-v0")``
-imports it on demand in a fresh process.
+Importing the package registers ``WedgeTurn-v1`` (the default task) and the legacy
+``WedgeTurn-v0``; ``gym.make("wedge_env:WedgeTurn-v1")`` imports it on demand.
 """
 
 from __future__ import annotations
@@ -11,20 +11,25 @@ from gymnasium.envs.registration import register, registry
 from wedge_env.env import WedgeTurnEnv
 from wedge_env.params import ControlParams, InitialState, PaperSetup, Slope
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
-#: Episode length: 30 s of skiing at the default dt = 0.02 s, about 18 paper turns.
+#: Episode length: 30 s of skiing at the default dt = 0.02 s.
 MAX_EPISODE_STEPS = 1500
+#: The default task.
+ENV_ID = "WedgeTurn-v1"
 
-if "WedgeTurn-v0" not in registry:
-    register(
-        id="WedgeTurn-v0",
-        entry_point="wedge_env.env:WedgeTurnEnv",
-        vector_entry_point="wedge_env.vector:WedgeTurnVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
+for _version in ("v1", "v0"):
+    if f"WedgeTurn-{_version}" not in registry:
+        register(
+            id=f"WedgeTurn-{_version}",
+            entry_point="wedge_env.env:WedgeTurnEnv",
+            vector_entry_point="wedge_env.vector:WedgeTurnVectorEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs={"task_version": _version},
+        )
 
 __all__ = [
+    "ENV_ID",
     "MAX_EPISODE_STEPS",
     "ControlParams",
     "InitialState",

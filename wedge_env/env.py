@@ -1,7 +1,8 @@
-"""WedgeTurn-v0: a Gymnasium env of alpine-skiing wedge (snow-plough) turns."""
+"""WedgeTurn-v1 (and the legacy v0): a Gymnasium env of alpine-skiing wedge turns."""
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import replace
 from typing import Any, ClassVar, SupportsFloat
@@ -11,200 +12,150 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
-from wedge_env.params import GRAVITY, TURN_END_FRACTION
+from wedge_env.params import TURN_END_FRACTION
 from wedge_env.task import (
-    OBS_NAMES,
+    KWARGS,
+    RESET_OPTIONS,
     TERMINATION_REASONS,
-    RewardWeights,
+    Episode,
     StepOutput,
     TaskParams,
     TaskState,
+    info,
     initial_state,
+    kwarg_defaults,
+    make_task_params,
     observation_bounds,
     observe,
     reset_info,
-    step_info,
     task_step,
-    turn_info,
 )
-
-_DEG = math.pi / 180.0
 
 ACTION_NAMES = {
     "physical": ("load_left", "attack_left", "attack_right", "edge_left", "edge_right"),
     "paper": ("load_left", "attack_share_left", "edge_share_left"),
 }
 
-#: Reset options: name -> (TaskParams field, degrees?).
-RESET_OPTIONS = {
-    "slope_deg": ("slope", True),
-    "target_speed": ("target_speed", False),
-    "initial_speed": ("initial_speed", False),
-    "initial_beta_deg": ("initial_beta", True),
-    "target_amplitude_deg": ("target_amplitude", True),
-}
 
-
-def _number(name: str, value: Any) -> float:
+def _option_array(name: str, raw: Any) -> np.ndarray:
+    """A reset option as a float64 array; strings, bools and complex values are refused."""
     try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-
-
-def make_task_params(
-    *,
-    slope_deg: float = 7.0,
-    target_speed: float = 3.0,
-    initial_speed: float = 3.0,
-    target_amplitude_deg: float = 40.0,
-    initial_beta_deg: float | None = None,
-    dt: float = 0.02,
-    n_substeps: int = 1,
-    corridor_half_width: float = 6.0,
-    stop_speed: float = 0.3,
-    max_speed: float = 15.0,
-    max_lateral_accel_g: float = 0.6,
-    action_mode: str = "physical",
-    max_attack_deg: float = 30.0,
-    max_edge_deg: float = 45.0,
-    wedge_deg: float = 20.0,
-    leg_angle_deg: float = 33.4,
-    reward_weights: dict[str, float] | RewardWeights | None = None,
-) -> TaskParams:
-    """Build validated :class:`TaskParams` from the env's keyword arguments (degrees)."""
-    if isinstance(reward_weights, RewardWeights):
-        weights = reward_weights
-    else:
-        weights_kw = dict(reward_weights or {})
-        known = set(RewardWeights.__dataclass_fields__)
-        unknown = set(weights_kw) - known
-        if unknown:
-            raise ValueError(
-                f"reward_weights has unknown keys {sorted(unknown)}; known: {sorted(known)}"
-            )
-        weights = RewardWeights(**weights_kw)
-
-    def rad(name: str, value: Any) -> float:
-        return _number(name, value) * _DEG
-
-    return TaskParams(
-        slope=rad("slope_deg", slope_deg),
-        target_speed=target_speed,
-        initial_speed=initial_speed,
-        target_amplitude=rad("target_amplitude_deg", target_amplitude_deg),
-        initial_beta=None
-        if initial_beta_deg is None
-        else rad("initial_beta_deg", initial_beta_deg),
-        dt=dt,
-        n_substeps=n_substeps,
-        corridor_half_width=corridor_half_width,
-        stop_speed=stop_speed,
-        max_speed=max_speed,
-        max_lateral_acceleration=_number("max_lateral_accel_g", max_lateral_accel_g) * GRAVITY,
-        action_mode=action_mode,
-        max_attack=rad("max_attack_deg", max_attack_deg),
-        max_edge=rad("max_edge_deg", max_edge_deg),
-        wedge=rad("wedge_deg", wedge_deg),
-        leg_angle=rad("leg_angle_deg", leg_angle_deg),
-        reward=weights,
-    )
+        arr = np.asarray(raw)
+        if arr.dtype.kind not in "iuf":
+            raise TypeError
+        out = arr.astype(np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(
+            f"reset option {name!r} must be a number or a (low, high) pair, got {raw!r}"
+        ) from None
+    if not np.isfinite(out).all():
+        raise ValueError(f"reset option {name!r} must be finite, got {raw!r}")
+    return out
 
 
 def draw_reset_values(
-    params: TaskParams, options: dict[str, Any] | None, rng: np.random.Generator, n: int | None
+    params: TaskParams, options: dict[str, Any] | None, rng: Any, n: int | None
 ) -> dict[str, Any]:
-    """Validate reset ``options`` and draw the per-episode values (floats, or arrays of n).
+    """Validate reset ``options`` and draw the episode's values (floats, or arrays of n).
 
     Each option is a number, a ``(low, high)`` pair to draw uniformly from, or (for the
-    vector env, n given) an array of n values.  Values are checked with the same ranges as
-    the constructor arguments, and a bad one raises ValueError naming the option.
+    vector env, n given) an array of n values.  Quantities without an option use the
+    make-time range (``params.randomize``) or the default.  Every option is parsed and
+    checked with the constructor's ranges before anything is drawn, so a bad one raises
+    ValueError naming it and leaves ``rng`` where it was.
     """
     options = dict(options or {})
     unknown = set(options) - set(RESET_OPTIONS)
     if unknown:
         raise ValueError(
-            f"unknown reset option(s) {sorted(unknown)}; known options: {sorted(RESET_OPTIONS)}"
+            f"unknown reset option(s) {sorted(unknown)}; known options: {list(RESET_OPTIONS)}"
         )
-    # Parse and validate every option before drawing anything, so that a bad option leaves
-    # np_random where it was.
-    parsed: dict[str, tuple[str, Any]] = {}  # field -> ("value" | "range", value or (lo, hi))
-    for name, (field_name, is_deg) in RESET_OPTIONS.items():
-        if name not in options or options[name] is None:
+    # field -> ("value", v) or ("range", (lo, hi)), SI units
+    parsed: dict[str, tuple[str, Any]] = {
+        n_: ("range", (lo, hi)) for n_, lo, hi in params.randomize
+    }
+    for kwarg in RESET_OPTIONS:
+        name = KWARGS[kwarg]
+        if options.get(kwarg) is None:
             continue
-        scale = _DEG if is_deg else 1.0
-        raw = options[name]
-        try:
-            arr = np.asarray(raw, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"reset option {name!r} must be a number or a (low, high) pair, got {raw!r}"
-            ) from None
+        scale = TaskParams.field_meta(name)["scale"]
+        raw = options[kwarg]
+        arr = _option_array(kwarg, raw) * scale
         if arr.ndim == 0:
-            parsed[field_name] = ("value", float(arr) * scale)
-            checks = [float(arr) * scale]
+            parsed[name] = ("value", float(arr))
         elif arr.shape == (2,):
-            lo, hi = float(arr[0]), float(arr[1])
-            if not lo <= hi:
-                raise ValueError(f"reset option {name!r} range must have low <= high, got {raw!r}")
-            parsed[field_name] = ("range", (lo, hi, scale))
-            checks = [lo * scale, hi * scale]
+            if not arr[0] <= arr[1]:
+                raise ValueError(f"reset option {kwarg!r} range must have low <= high, got {raw!r}")
+            parsed[name] = ("range", (float(arr[0]), float(arr[1])))
         elif n is not None and arr.shape == (n,):
-            parsed[field_name] = ("value", arr * scale)
-            checks = list(arr * scale)
+            parsed[name] = ("value", arr)
         else:
             raise ValueError(
-                f"reset option {name!r} must be a number or a (low, high) pair"
+                f"reset option {kwarg!r} must be a number or a (low, high) pair"
                 + (f" or an array of {n} values" if n is not None else "")
                 + f", got shape {arr.shape}"
             )
-        for c in checks:
+        for c in np.atleast_1d(arr).tolist():
             try:
-                replace(params, **{field_name: c})
+                replace(params, **{name: c})
             except ValueError as err:
-                raise ValueError(f"reset option {name!r}: {err}") from None
+                raise ValueError(f"reset option {kwarg!r}: {err}") from None
     values: dict[str, Any] = {}
-    for field_name, _ in RESET_OPTIONS.values():
-        kind, value = parsed.get(field_name, ("default", None))
-        if kind == "default":
-            values[field_name] = getattr(params, field_name)
-        elif kind == "value":
-            values[field_name] = value
-        else:
-            lo, hi, scale = value
-            draw = rng.uniform(lo, hi, size=n)
-            values[field_name] = (float(draw) if n is None else draw) * scale
-    amp = values["target_amplitude"]
+    for kwarg in RESET_OPTIONS:
+        name = KWARGS[kwarg]
+        kind, value = parsed.get(name, ("default", getattr(params, name)))
+        if kind == "range":
+            draw = rng.uniform(value[0], value[1], size=n)
+            value = float(draw) if n is None else draw
+        values[name] = value
     if values["initial_beta"] is None:
-        bound = TURN_END_FRACTION * amp
-        values["initial_beta"] = rng.uniform(-1.0, 1.0, size=n) * bound
-        if n is None:
-            values["initial_beta"] = float(values["initial_beta"])
+        bound = TURN_END_FRACTION * values["target_amplitude"]
+        draw = rng.uniform(-1.0, 1.0, size=n) * bound
+        values["initial_beta"] = float(draw) if n is None else draw
     return values
+
+
+def reset_state(
+    params: TaskParams, options: dict[str, Any] | None, rng: Any, n: int | None = None
+) -> TaskState:
+    """The initial :class:`TaskState` for ``options``, drawn with ``rng``."""
+    values = draw_reset_values(params, options, rng, n)
+    episode = Episode(*(values[name] for name in Episode._fields))
+    return initial_state(params, episode, values["initial_speed"], values["initial_beta"])
+
+
+def env_signature(*leading: inspect.Parameter) -> inspect.Signature:
+    """An env constructor's signature from the parameter metadata, after ``leading``."""
+    kw = inspect.Parameter.KEYWORD_ONLY
+    params = [inspect.Parameter(k, kw, default=v) for k, v in kwarg_defaults().items()]
+    params.append(inspect.Parameter("reward_weights", kw, default=None))
+    return inspect.Signature([*leading, *params])
 
 
 class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     """
     ## Description
 
-    A skier descends a plane slope in a wedge (snow plough) and must link symmetric turns
-    at a target speed.  The physics is the snow-machining model of Komissarov, "Mechanics
-    of wedge turns in alpine skiing" (Sports Engineering, 2022): each ski, set at an angle
-    of attack γ and an edge angle Ψ and carrying a share A_N of the skier's weight, cuts
-    snow and feels a reaction force N tanΨ n̂_s with a braking and a turning part.  The
-    speed V, traverse angle β (from the fall line, counter-clockwise seen from above) and
-    position (x down the fall line, y across it) follow Eqs. 10, 12, 13 and 14, integrated
-    with classical RK4 (``n_substeps`` per step) while the controls are held over the
-    control interval ``dt``.  There is no snow friction and no air drag (Section 2.1).
+    A skier descends a plane slope in a wedge (snow plough) and links symmetric turns of a
+    target size at a target speed.  The physics is the snow-machining model of Komissarov,
+    "Mechanics of wedge turns in alpine skiing" (Sports Engineering, 2022): each ski, set
+    at an angle of attack γ and an edge angle Ψ and carrying a share A_N of the skier's
+    weight, cuts snow and feels a reaction N tanΨ n̂_s (Eq. 3) with a braking and a turning
+    part.  The speed V, traverse angle β (from the fall line, counter-clockwise seen from
+    above) and position (x down the fall line, y across it, to the skier's left when
+    facing down) follow Eqs. 10, 12, 13, 14, integrated with classical RK4
+    (``n_substeps`` per step) while the controls are held over the control interval
+    ``dt``.  There is no snow friction and no air drag (Section 2.1).
 
-    β increases in a *left* turn and decreases in a *right* turn.  The turn direction is
-    part of the state: it flips when β reaches ±0.9999 of the target amplitude, or when
-    β reverses after passing half of it (a turn completes).
+    β increases in a *left* turn, which the *right* (outside) ski drives: loading,
+    edging and side-slipping the right ski turns you left (Eq. 12).  The turn direction
+    is part of the state: it flips when β reaches ±0.9999 of the target amplitude β*, or
+    when β reverses after passing β*/2 (a turn completes).
 
     ## Action Space
 
     ``Box(-1, 1, (5,), float32)`` with ``action_mode="physical"`` (default).  An action u
-    maps linearly onto the physical controls:
+    is the *commanded* stance, mapped linearly onto the controls:
 
     | Num | Action       | Control                     | u = −1 | u = +1      | Unit |
     |-----|--------------|-----------------------------|--------|-------------|------|
@@ -214,32 +165,49 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | 3   | edge_left    | Ψ^(l) = (u+1)/2 · Ψ_max     | 0      | Ψ_max       | rad  |
     | 4   | edge_right   | Ψ^(r) = (u+1)/2 · Ψ_max     | 0      | Ψ_max       | rad  |
 
-    Both skis always form a wedge (tips together): γ^(l) ≤ 0 ≤ γ^(r) in Eq. 5's sign
-    convention.  Defaults γ_max = 30° and Ψ_max = 45°: the paper's wedge γ_w = 20° puts up to
-    20° on the outside ski and its leg angle Ψ_m = κγ_w ≈ 34° up to 34° of edge on it, so
-    the limits leave room above the textbook technique while staying within what a
-    snow-plough stance allows (a wider wedge crosses the tips; Fig. 4, and Ψ beyond ~45°
-    is no longer a skidded wedge).
+    Both skis form a wedge (tips together): γ^(l) ≤ 0 ≤ γ^(r) (Eq. 5).  γ_max = 30° and
+    Ψ_max = 45° leave room above the paper's γ_w = 20° and Ψ_m = κγ_w ≈ 34°.  With
+    ``action_mode="paper"`` the action is ``Box(-1, 1, (3,), float32)``, the paper's
+    parameterisation with a fixed wedge γ_w (``wedge_deg``) and leg angle Ψ_m
+    (``leg_angle_deg``) shared between the skis (Eqs. 22, 23, 26, 27): u_0 → A_N^(l),
+    u_1 → A_γ^(l), u_2 → A_Ψ^(l), each (u+1)/2.
 
-    With ``action_mode="paper"`` the action is ``Box(-1, 1, (3,), float32)``, the paper's
-    constrained parameterisation with a fixed wedge angle γ_w (``wedge_deg``) and leg
-    angle Ψ_m (``leg_angle_deg``) shared between the skis (Eqs. 22, 23, 26, 27):
+    Finite out-of-range actions are clipped to [−1, 1]; NaN/inf, strings, complex values
+    or a wrong shape raise ``ValueError`` and leave the state as it was.
 
-    | Num | Action            | Control                                        | Range  |
-    |-----|-------------------|------------------------------------------------|--------|
-    | 0   | load_left         | A_N^(l) = (u+1)/2                              | 0..1 |
-    | 1   | attack_share_left | A_γ^(l) = (u+1)/2: γ^(l) = −A_γ^(l)γ_w, γ^(r) = A_γ^(r)γ_w | 0..1 |
-    | 2   | edge_share_left   | A_Ψ^(l) = (u+1)/2: Ψ^(l) = A_Ψ^(l)Ψ_m, Ψ^(r) = A_Ψ^(r)Ψ_m  | 0..1 |
+    ## Physical limits (v1; none of them is in the paper)
 
-    with A_γ^(r) = 1 − A_γ^(l) and A_Ψ^(r) = 1 − A_Ψ^(l).
+    The skier holds controls (state, observed); each step they move towards the command:
 
-    Finite out-of-range actions are clipped to [−1, 1] (as in Gymnasium's continuous
-    control envs); NaN/inf or a wrong shape raise ``ValueError`` and leave the state as it
-    was.
+    - **Side-slip floor** ``min_attack_deg`` = 3°: |γ| ≥ γ_min on each ski.  Eq. 5's sgn γ
+      jumps at γ = 0, where the turning coefficient A_N tanΨ appears with no braking, a
+      frictionless "carve" the flat-plank model cannot describe (Section 4: real skis are
+      shaped; a 1.6 m ski with a 14 m sidecut radius turns its edge by L/(2R) ≈ 3° from tip
+      to waist, so below ≈ 3° the flat-edge assumption fails).  The textbook's inside ski
+      goes to γ = 0 only with Ψ = 0 (no force), so it is unaffected.
+    - **Rate limits** ``max_load_rate`` = 2 /s, ``max_attack_rate_deg`` = 75 °/s,
+      ``max_edge_rate_deg`` = 120 °/s: each control moves by at most rate·dt per step.
+      The paper's textbook at its set-up changes them at most 0.79 /s, 28 °/s and
+      47 °/s; the limits are ≈ 2.5× that (a full weight transfer in 0.5 s), so the
+      textbook runs unchanged (a test checks it).
+    - **Balance** ``max_lean_deg`` = 33.4°: the snow reaction per unit weight is
+      cos α (k̂ + Σ A_N tanΨ n̂_s) (Eqs. 3, 7); across the direction of motion it tilts by
+      atan|T| (T: the turning sum of Eq. 12), the lean the skier must hold.  The limit is
+      the paper's leg angle Ψ_m = κγ_w = 33.4° (Section 3); the paper's textbook leans at
+      most 26.6°.  Above it both skis release off their edges, tanΨ → s tanΨ with the s
+      that puts |T| at the limit (``info["balance_scale"]``, ``info["lean"]``).
+    - **Validity** (measured, and costed by the reward): the paper assumes that skis and
+      centre of mass share one velocity (Section 2.1).  A ski of length L_s = ``ski_length``
+      (1.6 m) yawing at ω = dβ/dt side-slips at V sin γ + ω s along it; where
+      |ω| L_s/2 > V|sin γ| part of it slips the other way.  ``info["reversed_slip"]`` is
+      that part, weighted by each ski's cutting force A_N tanΨ; a step is valid
+      (``info["valid"]``) where it is at most ``max_reversed_slip`` = 0.2 and the radius
+      R = V/|ω| (Eq. 39, ``info["turn_radius"]``) is at least L_s.  The paper's textbook
+      peaks at 0.08 and R = 1.96 m; v0-trained PPO turned at a median R of 1.47 m.
 
     ## Observation Space
 
-    ``Box(low, high, (9,), float32)``, all quantities a skier can sense:
+    ``Box(low, high, (16,), float32)`` (v0: the first 9 entries):
 
     | Num | Observation       | Min       | Max      | Unit  |
     |-----|-------------------|-----------|----------|-------|
@@ -252,111 +220,127 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | 6   | turn direction (+1 left, −1 right) | −1 | 1 | –     |
     | 7   | target amplitude β* | 0       | π/2      | rad   |
     | 8   | slope angle α     | 0         | π/4      | rad   |
+    | 9   | target turn length L* | 1     | 30       | m     |
+    | 10  | turn advance x − x_turn start | 0 | 100 | m     |
+    | 11  | held load A_N^(l) | 0         | 1        | –     |
+    | 12  | held γ^(l)        | −γ_max    | 0        | rad   |
+    | 13  | held γ^(r)        | 0         | γ_max    | rad   |
+    | 14  | held Ψ^(l)        | 0         | Ψ_max    | rad   |
+    | 15  | held Ψ^(r)        | 0         | Ψ_max    | rad   |
 
-    ω_max = g (1 + tan Ψ_max) / stop_speed (tan Ψ_m in paper mode) bounds |dβ/dt| while the
-    episode runs, and w is
-    ``corridor_half_width``.  The observation at termination is clipped to the bounds.
+    ω_max = g (1 + min(tan Ψ_max, tan max_lean)) / stop_speed bounds |dβ/dt| while the
+    episode runs; w is ``corridor_half_width``; in paper mode γ_max = γ_w, Ψ_max = Ψ_m.
+    Values beyond the bounds (at termination, or a turn advance over 100 m) are clipped.
 
     ## Rewards
 
-    Each step returns the sum of named components (weights in ``reward_weights``).  With
-    k_v(V) = exp(−((V − V*)/σ_v)²) the speed match (σ_v = 0.75 m/s) and d the turn
-    direction:
+    The sum of named components (weights in ``reward_weights``, ``info["reward_<name>"]``).
+    k_v(V) = exp(−((V − V*)/σ_v)²), σ_v = 0.75 m/s.  A completed turn has extreme |β|
+    β_ext, x-advance Δx, mean speed V̄ and a valid share (its valid seconds ÷ duration).
 
-    | Component  | Per step                                                       |
-    |------------|----------------------------------------------------------------|
-    | speed      | w_speed · dt · k_v(V)                                          |
-    | progress   | w_progress · [k_v(V) · d · Δβ − (on a completed turn) k_v(V̄) · short] / β* |
-    | amplitude  | on a completed turn: w_amplitude · k_v(V̄) · A, A = exp(−((β_ext − β*)/σ_β)²) |
-    | symmetry   | on a completed full turn after another: w_symmetry · k_v(V̄) · A · exp(−S) |
-    | smoothness | −w_smoothness · mean((u_t − u_{t−1})²), on the clipped action  |
-    | termination| −w_termination on termination                                 |
+    | Component  | Per step                                                         |
+    |------------|------------------------------------------------------------------|
+    | speed      | w_speed · dt · k_v(V)                                            |
+    | progress   | w_progress · (Φ' − Φ), Φ = clip(min(φ_β, φ_x), 0, 1) of the turn |
+    | turn       | on a completed turn: w_turn · Q                                  |
+    | symmetry   | on a completed full turn after another: w_symmetry · Q · exp(−S) |
+    | smoothness | −w_smoothness · mean((u_t − u_{t−1})²), on the clipped action    |
+    | validity   | −w_validity · dt on a step outside validity                      |
+    | termination| −w_termination on termination                                   |
 
-    V̄ is the turn's mean speed, β_ext its extreme |β|, short = max(β* − β_ext, 0),
-    σ_β = 5°, and
-    S = (Δβ_ext/σ_β)² + (ΔT/(0.15 T̄))² + (Δspan/(0.15 s̄ + 0.05 m))², the differences taken
-    between this turn and the previous one (extreme |β|, duration T, lateral span) and T̄,
-    s̄ their means.  Defaults: w_speed = w_progress = 1, w_amplitude = w_symmetry = 2,
-    w_smoothness = 0.1, w_termination = 10.
+    φ_β = (dβ + β*)/(2β*) is how far the turn has swung (d its direction), φ_x = Δx/L*
+    how far it has advanced: progress pays the swing only as fast as the turn advances
+    down the hill, and Φ restarts at 0 with each turn, so it sums to at most min(1, Δx/L*)
+    per turn.  Q = min(1, Δx/L*) · k_L(Δx) · k_β(β_ext) · k_v(V̄) · valid share, with
+    k_L = exp(−((Δx − L*)/(0.25 L*))²) and k_β = exp(−((β_ext − β*)/5°)²).  S compares
+    this turn with the previous one: ((Δβ_ext/5°)² + (ΔT/(0.15 T̄))² + (Δspan/(0.15 s̄ +
+    0.05 m))², T the duration, span the lateral extent).  Defaults: w_speed = w_progress
+    = 1, w_turn = w_symmetry = w_validity = 2, w_smoothness = 0.1, w_termination = 10.
 
-    Holding the target speed earns 1 per second.  A full turn from −β* to +β* at the target
-    speed earns 2 in progress, up to 2 for reaching the target amplitude and up to 2 more
-    for matching the previous turn's amplitude, duration and lateral span.  A turn that
-    reverses short of β* pays back (β* − β_ext)/β* of its progress, so a symmetric turn of
-    amplitude A nets (3A − β*)/β*: 0.5 at half the amplitude against 2 for a full turn, and
-    the amplitude and symmetry terms pay only full turns, so quick wiggles cannot farm the
-    reward (turns reversing before β*/2 do not complete at all).
-    Turning only pays at the target speed (k_v) and amplitude (A), so slow
-    turns or turns that let the speed run away score little; going straight down earns
-    only the speed term; stopping, turning uphill or leaving the corridor costs 10.
-
-    Measured over a 1500-step episode (mean of seeds 0–3): the paper's textbook
-    control (agents.textbook) ≈ 110, a straight symmetric wedge ≈ 30, neutral actions ≈ 5,
-    random actions ≈ −77 (mostly the smoothness term, and they leave the corridor).
+    What an optimiser can get: 1 per second for the speed, and for turns at most
+    (w_progress + w_turn + w_symmetry)/L* = 5/L* per metre of descent, whatever the turn
+    frequency; only turns of the target size, amplitude and speed that stay valid collect
+    it.  A turn of half the size earns ≈ 0.5 progress and < 2 % of the turn terms; a
+    straight wedge earns the speed term and one half swing.  Per 30 s episode at the
+    defaults: fitted textbook ≈ 140, paper textbook ≈ 110 (results/task_audit.md).
 
     ## Starting State
 
     V = ``initial_speed``, x = y = 0, β = ``initial_beta_deg`` or, if None, uniform in
-    ±0.9999 β*.  The first turn heads away from the side β starts on.
+    ±0.9999 β*.  The first turn heads away from the side β starts on.  The held controls
+    start at a symmetric wedge (the paper's transition stance, A_γ = A_Ψ = 1/2, equal
+    loads).
 
     ## Episode End
 
-    Termination (``info["termination_reason"]``):
-    - ``"stopped"``: V falls below ``stop_speed`` at any RK4 stage of a step (before 1/V of
-      Eq. 12 can blow up);
-    - ``"turned_uphill"``: |β| ≥ 90° at any RK4 stage;
-    - ``"left_corridor"``: |y| > ``corridor_half_width``;
-    - ``"too_fast"``: V > ``max_speed``.
-
-    Balance: the lateral acceleration V·|dβ/dt| = g|F| (Eq. 12) is limited to
-    ``max_lateral_accel_g`` (0.6 g: a lean of 31° into the turn, about the paper's leg
-    angle Ψ_m ≈ 34°; the textbook reaches 0.46 g).  Where an action would exceed it at the
-    start of a step, the skier cannot hold the edges: both tan Ψ are scaled down until
-    |F| is at the limit, and ``info`` reports the released edge angles.  This keeps the
-    skier in the skidding regime of the snow-machining model (near-zero attack angles with
-    large edge angles would otherwise "carve" at over 0.8 g, where the paper says the
-    model does not apply).
-
-    Truncation: ``max_episode_steps`` = 1500 at registration (30 s at dt = 0.02 s, about
-    18 paper turns).
+    Termination (``info["termination_reason"]``): ``"stopped"`` (V < ``stop_speed`` at
+    any RK4 stage), ``"turned_uphill"`` (|β| ≥ 90° at any RK4 stage),
+    ``"left_corridor"`` (|y| > ``corridor_half_width``), ``"too_fast"`` (V >
+    ``max_speed``).  Leaving validity does not end the episode (it costs reward: ending
+    it made exploration timid in v0's trials).  Truncation: ``max_episode_steps`` = 1500
+    at registration (30 s at dt = 0.02 s, about 20 turns of 4.5 m at 3 m/s).
 
     ## Info
 
     Every step: ``t, x, y, speed, beta, beta_dot, turn_direction, load_left, load_right,
-    gamma_left, gamma_right, psi_left, psi_right, mu_eff`` (SI units, radians),
-    ``reward_<component>`` for each component, and ``turns_completed``.  On a step that
-    completes a turn: ``turn_direction_done`` ("left"/"right" as ±1), ``turn_beta_extreme``
-    [rad], ``turn_duration`` [s], ``turn_dx`` [m], ``turn_lateral_span`` [m],
-    ``turn_mean_speed`` [m/s].  On termination: ``termination_reason``.
+    gamma_left, gamma_right, psi_left, psi_right`` (the controls applied, after the balance
+    release), ``mu_eff, lean, balance_scale, turn_radius, reversed_slip, valid,
+    turns_completed`` and ``reward_<component>``.  On a step that completes a turn:
+    ``turn_direction_done, turn_beta_extreme, turn_duration, turn_dx, turn_lateral_span,
+    turn_mean_speed, turn_valid_fraction``.  On termination: ``termination_reason``.
 
     ## Arguments
 
     | Argument | Default | Meaning |
     |----------|---------|---------|
     | render_mode | None | "human" (pygame window) or "rgb_array" |
-    | slope_deg | 7.0 | slope inclination α, (0°, 45°] |
+    | task_version | "v1" | "v1" or "v0" (the legacy task, see Version History) |
+    | slope_deg | 7.0 | slope α, (0°, 45°] |
     | target_speed | 3.0 | V* [m/s], (0, max_speed) |
-    | initial_speed | 3.0 | V0 [m/s], (stop_speed, max_speed] |
+    | initial_speed | 3.0 | V0 [m/s], [stop_speed, max_speed] |
     | target_amplitude_deg | 40.0 | β* (the paper's β_m), (0°, 85°] |
-    | initial_beta_deg | None | β0, None: random in ±0.9999 β* |
-    | dt | 0.02 | control interval [s], (0, 1] |
-    | n_substeps | 1 | RK4 sub-steps per control interval |
-    | corridor_half_width | 6.0 | w [m] |
-    | stop_speed | 0.3 | [m/s] |
-    | max_speed | 15.0 | [m/s] |
-    | max_lateral_accel_g | 0.6 | balance limit on V·|dβ/dt| [g]; edges release above it |
+    | target_turn_length | 4.5 | L*, x-advance per turn [m], (1, 30] |
+    | initial_beta_deg | None | β0, (−90°, 90°); None: uniform in ±0.9999 β* |
+    | dt | 0.02 | control interval [s], [0.001, 0.1] |
+    | n_substeps | 1 | RK4 sub-steps per interval, [1, 100] |
+    | corridor_half_width | 6.0 | w [m], (0, 1000] |
+    | stop_speed | 0.3 | [m/s], (0.001, 10] |
+    | max_speed | 15.0 | [m/s], (stop_speed, 100] |
+    | max_lean_deg | 33.4 | balance: largest lean atan\\|T\\|, (1°, 80°] |
+    | max_lateral_accel_g | 0.6 | v0's balance limit on g\\|F\\| [g] |
+    | max_load_rate | 2.0 | [1/s], (0, inf] |
+    | max_attack_rate_deg | 75.0 | [°/s], (0, inf] |
+    | max_edge_rate_deg | 120.0 | [°/s], (0, inf] |
+    | min_attack_deg | 3.0 | side-slip floor, [0°, 10°] |
+    | ski_length | 1.6 | L_s [m] of the validity measure, (0.5, 2.5] |
+    | max_reversed_slip | 0.2 | validity threshold, [0, 0.5] |
     | action_mode | "physical" | "physical" (5 actions) or "paper" (3 actions) |
-    | max_attack_deg, max_edge_deg | 30, 45 | γ_max (< 90°), Ψ_max (≤ 80°), physical mode |
-    | wedge_deg, leg_angle_deg | 20, 33.4 | γ_w (< 90°), Ψ_m (≤ 80°), paper mode |
-    | reward_weights | None | dict overriding :class:`RewardWeights` fields |
+    | max_attack_deg | 30.0 | γ_max, physical mode, (0°, 90°) |
+    | max_edge_deg | 45.0 | Ψ_max, physical mode, (0°, 80°] |
+    | wedge_deg | 20.0 | γ_w, paper mode, (0°, 90°) |
+    | leg_angle_deg | 33.4 | Ψ_m, paper mode, (0°, 80°] |
+    | reward_weights | None | dict overriding :class:`~wedge_env.task.RewardWeights` fields |
 
-    Reset ``options`` (each a number or a (low, high) pair drawn uniformly with
-    ``self.np_random``): ``slope_deg, target_speed, initial_speed, initial_beta_deg,
-    target_amplitude_deg``.  Unknown keys or out-of-range values raise ``ValueError``.
+    Domain randomisation: an episode quantity (``slope_deg, target_speed, initial_speed,
+    target_amplitude_deg, target_turn_length, initial_beta_deg``) given as a ``(low,
+    high)`` pair, e.g. ``gym.make("WedgeTurn-v1", slope_deg=(5, 9))``, is drawn uniformly
+    with ``self.np_random`` at every reset, autoreset included.  The same names are reset
+    ``options`` (a number or a (low, high) pair) for one episode.  An unknown name or an
+    out-of-range value raises ``ValueError`` naming it and its range; a refused reset
+    leaves the state and ``np_random`` unchanged.
 
     ## Version History
 
-    * v0: initial release.
+    * v1: the default.  The task sets the turn size (``target_turn_length``, x-advance per
+      turn, observed); progress is a per-turn potential capped by the x-advance and the
+      turn terms are weighted by the turn's size, so the reward per metre of descent is
+      bounded and v0's optimum (≈ 42 sub-ski-length turns in 30 s at the 0.6 g cap) no
+      longer pays.  Balance is a lean limit on the snow reaction (was: |F| ≤ 0.6 g, which
+      includes gravity); every control is rate limited and held as state (observed);
+      γ ≥ 3° removes Eq. 5's sgn γ jump; a model-validity measure is reported and costed.
+      dt is limited to [0.001, 0.1] s and n_substeps to 100.  Observation 9 → 16 entries.
+    * v0: initial release.  ``gym.make("WedgeTurn-v0")`` still gives it
+      (``task_version="v0"``), bit for bit, so that v0 results can be re-run.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
@@ -373,6 +357,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         self.dt = self.params.dt
         k = self.params.action_dim
         self.action_names = ACTION_NAMES[self.params.action_mode]
+        self.obs_names = self.params.obs_names
         self.action_space = spaces.Box(-1.0, 1.0, (k,), np.float32)
         low, high = observation_bounds(self.params)
         self._obs_low, self._obs_high = low, high
@@ -387,20 +372,15 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        values = draw_reset_values(self.params, options, self.np_random, None)
-        self._state = initial_state(
-            self.params,
-            slope=values["slope"],
-            target_speed=values["target_speed"],
-            target_amplitude=values["target_amplitude"],
-            initial_speed=values["initial_speed"],
-            initial_beta=values["initial_beta"],
-        )
+        # Every option is checked before anything is drawn: a refused reset leaves the
+        # state and np_random as they were.
+        state = reset_state(self.params, options, self.np_random)
+        self._state = state
         self._last = None
         self._trail = [(0.0, 0.0)]
         if self.render_mode == "human":
             self.render()
-        return observe(self._state, self._obs_low, self._obs_high), self._reset_info()
+        return self._observe(), reset_info(self._state)
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._state is None:
@@ -415,19 +395,20 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         self._state = out.state
         self._last = out
         if self.render_mode is not None:
-            self._trail.append((out.state.x, out.state.y))
-        obs = observe(out.state, self._obs_low, self._obs_high)
-        terminated = out.reason > 0
-        info = self._step_info(out)
+            self._trail.append((out.state.phys.x, out.state.phys.y))
+        step_info: dict[str, Any] = {}
+        for entries, where in info(out, self.params):
+            if where is None or where:
+                step_info.update(entries)
         if self.render_mode == "human":
             self.render()
-        return obs, float(out.reward), bool(terminated), False, info
+        return self._observe(), float(out.reward), bool(out.reason > 0), False, step_info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "
-                'Set render_mode at initialization, e.g. gym.make("WedgeTurn-v0", '
+                'Set render_mode at initialization, e.g. gym.make("WedgeTurn-v1", '
                 'render_mode="rgb_array")'
             )
             return None
@@ -448,13 +429,20 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         """The current :class:`TaskState` (read-only view; None before reset)."""
         return self._state
 
+    def _observe(self) -> np.ndarray:
+        assert self._state is not None
+        return observe(self._state, self._obs_low, self._obs_high, self.params.version)
+
     def _validated_action(self, action: Any) -> list[float]:
         k = self.params.action_dim
         try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
+            a = np.asarray(action)
+            if a.dtype.kind not in "iuf":
+                raise TypeError
+            a = a.astype(np.float64)
+        except (TypeError, ValueError, OverflowError):
             raise ValueError(
-                f"action must be a numeric array of shape ({k},), got {action!r}"
+                f"action must be a real numeric array of shape ({k},), got {action!r}"
             ) from None
         if a.shape != (k,):
             raise ValueError(f"action must have shape ({k},), got shape {a.shape}")
@@ -470,17 +458,10 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
                 u[i] = -1.0
         return u
 
-    def _reset_info(self) -> dict[str, Any]:
-        assert self._state is not None
-        return reset_info(self._state)
 
-    def _step_info(self, out: StepOutput) -> dict[str, Any]:
-        info = step_info(out)
-        if out.turn_done:
-            info.update(turn_info(out))
-        if out.reason > 0:
-            info["termination_reason"] = TERMINATION_REASONS[out.reason]
-        return info
+WedgeTurnEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-defined]
+    inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD),
+    inspect.Parameter("render_mode", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None),
+)
 
-
-__all__ = ["OBS_NAMES", "WedgeTurnEnv", "make_task_params"]
+__all__ = ["ACTION_NAMES", "WedgeTurnEnv", "draw_reset_values", "make_task_params", "reset_state"]

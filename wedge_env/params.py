@@ -21,7 +21,7 @@ GRAVITY = 9.81
 TURN_END_FRACTION = 0.9999
 
 
-def _check_range(
+def check_range(
     name: str,
     value: float,
     lo: float | None,
@@ -31,10 +31,23 @@ def _check_range(
     hi_open: bool = False,
     unit: str = "",
     scale: float = 1.0,
+    allow_inf: bool = False,
 ) -> None:
-    """Raise ValueError naming ``name`` unless ``value`` lies in the interval."""
+    """Raise ValueError naming ``name`` unless ``value`` lies in the interval.
+
+    ``scale`` converts the value for the message (radians shown in degrees); ``allow_inf``
+    admits +inf (a limit that is switched off).
+    """
     # numbers.Real admits NumPy scalars (np.float32 is no float subclass); bool is refused.
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    try:
+        finite = math.isfinite(value)
+    except OverflowError:  # an int beyond float range
+        finite = False
+    if not finite:
+        if allow_inf and value == math.inf:
+            return
         raise ValueError(f"{name} must be a finite number, got {value!r}")
     shown = value / scale
     ok = True
@@ -49,7 +62,8 @@ def _check_range(
         raise ValueError(f"{name} must be in {interval}, got {shown:g}{unit}")
 
 
-_DEG = math.pi / 180.0
+#: One degree in radians.
+DEG = math.pi / 180.0
 
 
 @dataclass(frozen=True)
@@ -59,7 +73,7 @@ class Slope:
     alpha: float
 
     def __post_init__(self) -> None:
-        _check_range("slope alpha", self.alpha, 0.0, 45 * _DEG, unit="°", scale=_DEG)
+        check_range("slope alpha", self.alpha, 0.0, 45 * DEG, unit="°", scale=DEG)
 
     @classmethod
     def from_deg(cls, alpha_deg: float) -> Slope:
@@ -77,7 +91,7 @@ class ControlParams:
     Attributes:
         beta_m: turn amplitude β_m [rad], the extreme traverse angle, in (0°, 90°).
         gamma_w: wedge angle γ_w = γ^(r) − γ^(l) [rad] (Eq. 22), in (0°, 90°).
-        kappa: edging factor κ of Eq. 29, Ψ_m = κ γ_w, κ > 0 (and Ψ_m < 180°).
+        kappa: edging factor κ of Eq. 29, Ψ_m = κ γ_w, κ > 0 (and Ψ_m ≤ 80°).
         a0: load of the outside ski at the fall line A_0 (Eq. 32), in [0, 1].
     """
 
@@ -87,13 +101,13 @@ class ControlParams:
     a0: float
 
     def __post_init__(self) -> None:
-        _check_range("beta_m", self.beta_m, 0.0, 90 * _DEG, hi_open=True, unit="°", scale=_DEG)
-        _check_range("gamma_w", self.gamma_w, 0.0, 90 * _DEG, hi_open=True, unit="°", scale=_DEG)
-        _check_range("kappa", self.kappa, 0.0, None)
-        _check_range("a0", self.a0, 0.0, 1.0, lo_open=False)
-        _check_range(
-            "psi_m = kappa*gamma_w", self.psi_m, 0.0, 180 * _DEG, hi_open=True, unit="°", scale=_DEG
-        )
+        check_range("beta_m", self.beta_m, 0.0, 90 * DEG, hi_open=True, unit="°", scale=DEG)
+        check_range("gamma_w", self.gamma_w, 0.0, 90 * DEG, hi_open=True, unit="°", scale=DEG)
+        check_range("kappa", self.kappa, 0.0, None)
+        check_range("a0", self.a0, 0.0, 1.0, lo_open=False)
+        # tan Ψ must stay finite and positive on the outside ski (Eqs. 3, 29): Ψ_m ≤ 80°,
+        # the env's largest edge angle too.
+        check_range("psi_m = kappa*gamma_w", self.psi_m, 0.0, 80 * DEG, unit="°", scale=DEG)
 
     @classmethod
     def from_deg(
@@ -135,10 +149,10 @@ class InitialState:
     y0: float = 0.0
 
     def __post_init__(self) -> None:
-        _check_range("v0", self.v0, 0.0, None, unit=" m/s")
-        _check_range("beta0", self.beta0, -90 * _DEG, 90 * _DEG, hi_open=True, unit="°", scale=_DEG)
-        _check_range("x0", self.x0, None, None)
-        _check_range("y0", self.y0, None, None)
+        check_range("v0", self.v0, 0.0, None, unit=" m/s")
+        check_range("beta0", self.beta0, -90 * DEG, 90 * DEG, hi_open=True, unit="°", scale=DEG)
+        check_range("x0", self.x0, None, None)
+        check_range("y0", self.y0, None, None)
 
 
 def a_m(alpha: float, control: ControlParams) -> float:

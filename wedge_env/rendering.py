@@ -54,7 +54,7 @@ class Renderer:
         if self.render_mode == "human":
             pg.display.init()
             self.screen = pg.display.set_mode((WIDTH, HEIGHT))
-            pg.display.set_caption("WedgeTurn-v0")
+            pg.display.set_caption(f"WedgeTurn-{self.params.version}")
             self.clock = pg.time.Clock()
         else:
             self.screen = pg.Surface((WIDTH, HEIGHT))
@@ -77,7 +77,7 @@ class Renderer:
         pg = self.pygame
         surf = self.screen
         surf.fill(BACKGROUND)
-        x_cam = 0.0 if state is None else float(state.x)
+        x_cam = 0.0 if state is None else float(state.phys.x)
         w = self.params.corridor_half_width
         # corridor edges and the fall-line arrow
         for side in (-1.0, 1.0):
@@ -104,13 +104,11 @@ class Renderer:
     def _draw_skis(self, surf: Any, state: TaskState, last: StepOutput | None, x_cam: float):
         pg = self.pygame
         p = self.params
-        if last is None:
-            load_l, gam_l, gam_r, psi_l, psi_r = 0.5, -0.5 * p.wedge, 0.5 * p.wedge, 0.0, 0.0
-        else:
-            c = last.controls
-            load_l, gam_l, gam_r = c.load_left, c.gamma_left, c.gamma_right
-            psi_l, psi_r = c.psi_left, c.psi_right
-        beta = float(state.beta)
+        c = state.controls if last is None else last.controls
+        load_l, gam_l, gam_r = float(c.load_left), float(c.gamma_left), float(c.gamma_right)
+        psi_l, psi_r = float(c.psi_left), float(c.psi_right)
+        x, y = float(state.phys.x), float(state.phys.y)
+        beta = float(state.phys.beta)
         edge_limit = p.max_edge if p.action_mode == "physical" else p.leg_angle
         # Each ski's centre sits 0.15 m beside the CM along p = (−sin β, cos β), which points
         # to the skier's left (ĵ is left of î, Eq. 5); the ski points along β + γ.
@@ -118,8 +116,8 @@ class Renderer:
             (-1.0, load_l, gam_l, psi_l),
             (1.0, 1.0 - load_l, gam_r, psi_r),
         ):
-            ox = float(state.x) + side * 0.15 * math.sin(beta)
-            oy = float(state.y) - side * 0.15 * math.cos(beta)
+            ox = x + side * 0.15 * math.sin(beta)
+            oy = y - side * 0.15 * math.cos(beta)
             heading = beta + gamma
             tip = (
                 ox + SKI_LENGTH_M * 0.5 * math.cos(heading),
@@ -135,19 +133,19 @@ class Renderer:
             pg.draw.line(
                 surf, colour, self._to_screen(*tail, x_cam), self._to_screen(*tip, x_cam), width
             )
-        pg.draw.circle(surf, TEXT, self._to_screen(float(state.x), float(state.y), x_cam), 5)
+        pg.draw.circle(surf, TEXT, self._to_screen(x, y, x_cam), 5)
 
     def _draw_speed(self, surf: Any, state: TaskState) -> None:
         pg = self.pygame
-        v, vt = float(state.v), float(state.target_speed)
-        beta_deg = math.degrees(float(state.beta))
+        v, vt = float(state.phys.v), float(state.episode.target_speed)
+        beta_deg = math.degrees(float(state.phys.beta))
         text = f"V = {v:4.2f} m/s (target {vt:.1f})   beta = {beta_deg:+5.1f} deg"
         surf.blit(self.font.render(text, True, TEXT), (70, HEIGHT - 30))
         frac = min(max(v / (2.0 * vt), 0.0), 1.0)
         pg.draw.rect(surf, (200, 200, 200), (70, HEIGHT - 50, 300, 12))
         pg.draw.rect(surf, (40, 160, 60), (70, HEIGHT - 50, int(300 * frac), 12))
         pg.draw.line(surf, TEXT, (220, HEIGHT - 54), (220, HEIGHT - 34), 2)
-        turns = int(state.turns)
+        turns = int(state.turn.count)
         surf.blit(self.font.render(f"turns: {turns}", True, TEXT), (WIDTH - 110, 18))
 
     def close(self) -> None:

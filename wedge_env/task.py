@@ -1,40 +1,51 @@
-"""The WedgeTurn task: action mapping, one task step, reward, termination and observation.
+"""The WedgeTurn task: parameters, state, one task step, reward, termination, observation.
 
-Pure functions of (state, action, params), shared by the scalar env (:mod:`wedge_env.env`)
-and the batched env (:mod:`wedge_env.vector`).  A :class:`TaskState` holds Python floats
-for one skier, or NumPy arrays of shape ``(N,)`` for N skiers (component-first); the same
-code runs on both.  The physics comes from :mod:`wedge_env.physics` only.
+Pure functions of (previous state, action, new state, params), shared by the scalar env
+(:mod:`wedge_env.env`) and the batched env (:mod:`wedge_env.vector`).  A
+:class:`TaskState` holds Python floats for one skier, or NumPy arrays of shape ``(N,)`` for
+N skiers (component-first); each formula is spelled once for both, through the namespace
+:func:`wedge_env.physics.xp` picks.  The physics comes from :mod:`wedge_env.physics` only.
+
+Two task versions share this code: ``"v1"`` (WedgeTurn-v1, the default) and ``"v0"``
+(WedgeTurn-v0, kept so that v0 results re-run bit for bit).  :data:`V0_SETTINGS` lists the
+settings that make v1's machinery behave as v0; :func:`reward_v0`, the |F| balance limit
+and the 9-entry observation are the only v0-specific code.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from wedge_env.params import GRAVITY, TURN_END_FRACTION, _check_range
+from wedge_env.params import DEG, GRAVITY, TURN_END_FRACTION, check_range
 from wedge_env.physics import (
     V_FLOOR,
     F,
+    FloatMath,
     Scalar,
     SkiControls,
+    SkiTerms,
     State,
     force_coefficients,
     rk4,
+    ski_terms,
     slope_trig,
+    xp,
 )
 
-_DEG = math.pi / 180.0
-
+TASK_VERSIONS = ("v0", "v1")
 ACTION_MODES = ("physical", "paper")
 
 #: Termination reasons, by code (0 = not terminated).  Checked in this order.
 TERMINATION_REASONS = ("", "stopped", "turned_uphill", "left_corridor", "too_fast")
 STOPPED, TURNED_UPHILL, LEFT_CORRIDOR, TOO_FAST = 1, 2, 3, 4
 
-OBS_NAMES = (
+#: The v0 observation; v1 appends :data:`OBS_NAMES_V1_EXTRA`.
+OBS_NAMES_V0 = (
     "speed",
     "speed_error",
     "sin_beta",
@@ -45,124 +56,456 @@ OBS_NAMES = (
     "target_amplitude",
     "slope",
 )
+OBS_NAMES_V1_EXTRA = (
+    "target_turn_length",
+    "turn_advance",
+    "load_left",
+    "attack_left",
+    "attack_right",
+    "edge_left",
+    "edge_right",
+)
+#: The v1 observation (the default task).
+OBS_NAMES = OBS_NAMES_V0 + OBS_NAMES_V1_EXTRA
 
-REWARD_COMPONENTS = ("speed", "progress", "amplitude", "symmetry", "smoothness", "termination")
+REWARD_COMPONENTS = {
+    "v0": ("speed", "progress", "amplitude", "symmetry", "smoothness", "termination"),
+    "v1": ("speed", "progress", "turn", "symmetry", "smoothness", "validity", "termination"),
+}
 
 #: A turn that reverses before |β| reaches this fraction of the target amplitude does not
 #: count as a turn: small wiggles near the fall line must not collect turn rewards.
 MIN_TURN_FRACTION = 0.5
 
+#: Largest turn advance the observation reports [m] (longer straight runs are clipped).
+MAX_TURN_ADVANCE_OBS = 100.0
+
+
+# -- parameters ---------------------------------------------------------------------------------
+def param(
+    default: Any,
+    kwarg: str | None = None,
+    *,
+    lo: float | str | None = None,
+    hi: float | str | None = None,
+    lo_open: bool = True,
+    hi_open: bool = False,
+    unit: str = "",
+    deg: bool = False,
+    scale: float = 1.0,
+    episode: bool = False,
+    allow_inf: bool = False,
+    optional: bool = False,
+    integer: bool = False,
+    choices: tuple[str, ...] | None = None,
+    doc: str = "",
+) -> Any:
+    """A :class:`TaskParams` field with the metadata that drives everything about it.
+
+    ``kwarg`` is the env's keyword argument (``deg``: given in degrees, stored in radians);
+    ``lo``/``hi`` its range in the kwarg's unit (a string names another field);
+    ``scale`` converts the kwarg's unit to SI (``deg`` is scale = 1°);
+    ``episode`` makes it a reset option that can also be randomised at make time.  The
+    default is written in the kwarg's unit.
+    """
+    meta = {
+        "kwarg": kwarg,
+        "default": default,
+        "lo": lo,
+        "hi": hi,
+        "lo_open": lo_open,
+        "hi_open": hi_open,
+        "unit": "°" if deg else unit,
+        "scale": DEG if deg else scale,
+        "episode": episode,
+        "allow_inf": allow_inf,
+        "optional": optional,
+        "integer": integer,
+        "choices": choices,
+        "doc": doc,
+    }
+    factor = DEG if deg else scale
+    stored = default * factor if isinstance(default, float) else default
+    return field(default=stored, metadata=meta)
+
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """Weights of the named reward components (see the env docstring for the formula)."""
+    """Weights and kernel widths of the named reward components (formulas: env docstring)."""
 
     speed: float = 1.0
     progress: float = 1.0
-    amplitude: float = 2.0
+    #: v1: the completed-turn term; v0: its "amplitude" term.
+    turn: float = 2.0
     symmetry: float = 2.0
     smoothness: float = 0.1
+    #: v1: cost per second outside the model's validity (see :func:`validity`).
+    validity: float = 2.0
     termination: float = 10.0
     #: Width σ_v [m/s] of the speed-tracking kernel exp(−((V − V*)/σ_v)²).
     speed_sigma: float = 0.75
     #: Width σ_β [rad] of the amplitude and symmetry kernels.
-    amplitude_sigma: float = 5.0 * _DEG
+    amplitude_sigma: float = 5.0 * DEG
+    #: v1: width of the turn-size kernel, as a fraction of the target turn length L*.
+    size_sigma: float = 0.25
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name.endswith("sigma"):
-                _check_range(f"reward_weights['{f.name}']", value, 0.0, None)
+                check_range(f"reward_weights['{f.name}']", value, 1e-3 * DEG, 1e3)
             else:
-                _check_range(f"reward_weights['{f.name}']", value, 0.0, None, lo_open=False)
+                check_range(f"reward_weights['{f.name}']", value, 0.0, 1e6, lo_open=False)
 
 
 @dataclass(frozen=True)
 class TaskParams:
-    """Fixed configuration of the task (SI units, radians).  Validated on construction.
+    """Configuration of the task (SI units, radians inside), validated on construction.
 
-    Per-episode quantities (slope, target speed, target amplitude, initial state) live in
-    :class:`TaskState`, so that reset options can randomise them per env; the values here
-    are their defaults.
+    Each field's metadata (see :func:`param`) holds its keyword argument, unit, range and
+    meaning; the env's kwargs, reset options, validation messages and the docstring's
+    argument table (checked by a test) all come from it.  Fields marked ``episode`` are the
+    per-episode defaults; :attr:`randomize` holds make-time ranges for them.
     """
 
-    slope: float = 7.0 * _DEG
-    target_speed: float = 3.0
-    initial_speed: float = 3.0
-    target_amplitude: float = 40.0 * _DEG
-    #: None: β0 drawn uniformly in ±0.9999·target amplitude at reset.
-    initial_beta: float | None = None
-    dt: float = 0.02
-    n_substeps: int = 1
-    corridor_half_width: float = 6.0
-    stop_speed: float = 0.3
-    max_speed: float = 15.0
-    #: Largest lateral acceleration V·|dβ/dt| = g|F| (Eqs. 12, 20) the skier can balance
-    #: [m/s²]; see :func:`balance_limit`.  0.6 g needs a lean of atan(0.6) = 31° into the
-    #: turn, about the paper's leg angle Ψ_m ≈ 34°; the textbook turns reach 0.46 g.  It
-    #: also keeps the model in the skidding regime: near-zero attack with large edge angles
-    #: would "carve" at > 0.8 g, where the snow-machining model does not apply (Section 4).
-    max_lateral_acceleration: float = 0.6 * GRAVITY
-    action_mode: str = "physical"
-    max_attack: float = 30.0 * _DEG
-    max_edge: float = 45.0 * _DEG
-    wedge: float = 20.0 * _DEG
-    leg_angle: float = 1.67 * 20.0 * _DEG
+    version: str = param("v1", "task_version", choices=TASK_VERSIONS, doc="task version")
+    slope: float = param(
+        7.0,
+        "slope_deg",
+        lo=0.0,
+        hi=45.0,
+        deg=True,
+        episode=True,
+        doc="slope inclination α (paper: 7°)",
+    )
+    target_speed: float = param(
+        3.0,
+        "target_speed",
+        lo=0.0,
+        hi="max_speed",
+        hi_open=True,
+        unit=" m/s",
+        episode=True,
+        doc="V* (paper: ≈ 3 m/s)",
+    )
+    initial_speed: float = param(
+        3.0, "initial_speed", lo="stop_speed", hi="max_speed", unit=" m/s", episode=True, doc="V0"
+    )
+    target_amplitude: float = param(
+        40.0,
+        "target_amplitude_deg",
+        lo=0.0,
+        hi=85.0,
+        deg=True,
+        episode=True,
+        doc="β* (the paper's β_m = 40°)",
+    )
+    target_turn_length: float = param(
+        4.5,
+        "target_turn_length",
+        lo=1.0,
+        hi=30.0,
+        unit=" m",
+        episode=True,
+        doc="L*, x-advance per turn (paper: ≈ 4.5 m)",
+    )
+    initial_beta: float | None = param(
+        None,
+        "initial_beta_deg",
+        lo=-90.0,
+        hi=90.0,
+        hi_open=True,
+        deg=True,
+        episode=True,
+        optional=True,
+        doc="β0; None: uniform in ±0.9999 β*",
+    )
+    dt: float = param(0.02, "dt", lo=1e-3, hi=0.1, lo_open=False, unit=" s", doc="control interval")
+    n_substeps: int = param(
+        1,
+        "n_substeps",
+        lo=1,
+        hi=100,
+        lo_open=False,
+        integer=True,
+        doc="RK4 sub-steps per control interval",
+    )
+    corridor_half_width: float = param(
+        6.0,
+        "corridor_half_width",
+        lo=0.0,
+        hi=1000.0,
+        unit=" m",
+        doc="w, |y| beyond it ends the episode",
+    )
+    stop_speed: float = param(
+        0.3, "stop_speed", lo=V_FLOOR, hi=10.0, unit=" m/s", doc="V below it ends the episode"
+    )
+    max_speed: float = param(
+        15.0, "max_speed", lo="stop_speed", hi=100.0, unit=" m/s", doc="V above it ends the episode"
+    )
+    max_lean: float = param(
+        33.4,
+        "max_lean_deg",
+        lo=1.0,
+        hi=80.0,
+        deg=True,
+        doc="v1 balance: largest tilt atan|T| of the snow reaction",
+    )
+    max_lateral_acceleration: float = param(
+        0.6,
+        "max_lateral_accel_g",
+        lo=0.0,
+        hi=100.0,
+        unit=" g",
+        scale=GRAVITY,
+        doc="v0 balance: limit on g|F| (Eq. 20)",
+    )
+    max_load_rate: float = param(
+        2.0, "max_load_rate", lo=0.0, hi=1e6, unit=" /s", allow_inf=True, doc="largest |dA_N/dt|"
+    )
+    max_attack_rate: float = param(
+        75.0,
+        "max_attack_rate_deg",
+        lo=0.0,
+        hi=1e6,
+        deg=True,
+        allow_inf=True,
+        doc="largest |dγ/dt| per ski [°/s]",
+    )
+    max_edge_rate: float = param(
+        120.0,
+        "max_edge_rate_deg",
+        lo=0.0,
+        hi=1e6,
+        deg=True,
+        allow_inf=True,
+        doc="largest |dΨ/dt| per ski [°/s]",
+    )
+    min_attack: float = param(
+        3.0,
+        "min_attack_deg",
+        lo=0.0,
+        hi=10.0,
+        lo_open=False,
+        deg=True,
+        doc="smallest |γ| of each ski (side-slip)",
+    )
+    ski_length: float = param(
+        1.6, "ski_length", lo=0.5, hi=2.5, unit=" m", doc="L_s, for the validity measure"
+    )
+    max_reversed_slip: float = param(
+        0.2,
+        "max_reversed_slip",
+        lo=0.0,
+        hi=0.5,
+        lo_open=False,
+        doc="validity: largest reversed-slip share",
+    )
+    action_mode: str = param(
+        "physical", "action_mode", choices=ACTION_MODES, doc='"physical" (5 actions) or "paper" (3)'
+    )
+    max_attack: float = param(
+        30.0, "max_attack_deg", lo=0.0, hi=90.0, hi_open=True, deg=True, doc="γ_max, physical mode"
+    )
+    max_edge: float = param(
+        45.0, "max_edge_deg", lo=0.0, hi=80.0, deg=True, doc="Ψ_max, physical mode"
+    )
+    wedge: float = param(
+        20.0, "wedge_deg", lo=0.0, hi=90.0, hi_open=True, deg=True, doc="γ_w, paper mode (Eq. 22)"
+    )
+    leg_angle: float = param(
+        33.4, "leg_angle_deg", lo=0.0, hi=80.0, deg=True, doc="Ψ_m, paper mode (Eq. 29)"
+    )
     reward: RewardWeights = field(default_factory=RewardWeights)
+    #: Make-time domain randomisation: field name -> (low, high) in SI units, drawn at
+    #: every reset (and autoreset) for which no reset option is given.
+    randomize: tuple[tuple[str, float, float], ...] = ()
 
     def __post_init__(self) -> None:
-        deg = {"unit": "°", "scale": _DEG}
-        _check_range("stop_speed", self.stop_speed, V_FLOOR, None)
-        _check_range("max_speed", self.max_speed, self.stop_speed, 100.0)
-        _check_range("slope_deg", self.slope, 0.0, 45 * _DEG, **deg)
-        _check_range("target_speed", self.target_speed, 0.0, self.max_speed, hi_open=True)
-        _check_range("initial_speed", self.initial_speed, self.stop_speed, self.max_speed)
-        _check_range("target_amplitude_deg", self.target_amplitude, 0.0, 85 * _DEG, **deg)
-        if self.initial_beta is not None:
-            _check_range(
-                "initial_beta_deg", self.initial_beta, -90 * _DEG, 90 * _DEG, hi_open=True, **deg
-            )
-        _check_range("dt", self.dt, 0.0, 1.0)
-        if not isinstance(self.n_substeps, int) or self.n_substeps < 1:
-            raise ValueError(f"n_substeps must be an integer >= 1, got {self.n_substeps!r}")
-        _check_range("corridor_half_width", self.corridor_half_width, 0.0, 1000.0)
-        _check_range(
-            "max_lateral_accel_g",
-            self.max_lateral_acceleration,
-            0.0,
-            None,
-            unit=" g",
-            scale=GRAVITY,
-        )
-        if self.action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
-        _check_range("max_attack_deg", self.max_attack, 0.0, 90 * _DEG, hi_open=True, **deg)
-        _check_range("max_edge_deg", self.max_edge, 0.0, 80 * _DEG, **deg)
-        _check_range("wedge_deg", self.wedge, 0.0, 90 * _DEG, hi_open=True, **deg)
-        # One ski can carry the whole leg angle in paper mode: keep tan Ψ finite.
-        _check_range("leg_angle_deg", self.leg_angle, 0.0, 80 * _DEG, **deg)
+        for f in _VALIDATION_ORDER:
+            meta = f.metadata
+            value = getattr(self, f.name)
+            name = meta["kwarg"]
+            if meta["choices"] is not None:
+                if value not in meta["choices"]:
+                    raise ValueError(f"{name} must be one of {meta['choices']}, got {value!r}")
+                continue
+            if meta["optional"] and value is None:
+                continue
+            if meta["integer"] and (isinstance(value, bool) or not isinstance(value, int)):
+                raise ValueError(f"{name} must be an integer, got {value!r}")
+            check_range(name, value, *self._bounds(f.name), **self._range_style(f.name))
         if not isinstance(self.reward, RewardWeights):
             raise ValueError(f"reward must be RewardWeights, got {type(self.reward).__name__}")
+        for name, lo, hi in self.randomize:
+            meta = self.field_meta(name)
+            if not meta["episode"]:
+                raise ValueError(f"{meta['kwarg']} cannot be randomised")
+            if not lo <= hi:
+                raise ValueError(f"{meta['kwarg']} range must have low <= high, got {(lo, hi)}")
+            for v in (lo, hi):
+                check_range(meta["kwarg"], v, *self._bounds(name), **self._range_style(name))
 
+    # -- metadata helpers --------------------------------------------------------------------
+    @staticmethod
+    def field_meta(name: str) -> dict[str, Any]:
+        return dict(_FIELDS[name].metadata)
+
+    def _bounds(self, name: str) -> tuple[float | None, float | None]:
+        meta = _FIELDS[name].metadata
+        out = []
+        for b in (meta["lo"], meta["hi"]):
+            if isinstance(b, str):
+                out.append(getattr(self, b))
+            else:
+                out.append(None if b is None else b * meta["scale"])
+        return out[0], out[1]
+
+    @staticmethod
+    def _range_style(name: str) -> dict[str, Any]:
+        meta = _FIELDS[name].metadata
+        return {
+            "lo_open": meta["lo_open"],
+            "hi_open": meta["hi_open"],
+            "unit": meta["unit"],
+            "scale": meta["scale"],
+            "allow_inf": meta["allow_inf"],
+        }
+
+    # -- derived quantities ----------------------------------------------------------------
     @property
     def action_dim(self) -> int:
         return 5 if self.action_mode == "physical" else 3
 
     @property
+    def obs_names(self) -> tuple[str, ...]:
+        return OBS_NAMES_V0 if self.version == "v0" else OBS_NAMES
+
+    @property
     def max_turn_coefficient(self) -> float:
         """Upper bound of |T| of Eq. 12 (and of μ_eff) over the action space."""
-        if self.action_mode == "physical":
-            return math.tan(self.max_edge)
-        return math.tan(self.leg_angle)
+        tan_max = math.tan(self.max_edge if self.action_mode == "physical" else self.leg_angle)
+        if self.version == "v1":
+            return min(tan_max, math.tan(self.max_lean))
+        return tan_max
 
     @property
     def max_beta_rate(self) -> float:
         """Bound of |dβ/dt| = g|F|/V (Eq. 12) while the episode runs (V ≥ stop_speed)."""
         return GRAVITY * (1.0 + self.max_turn_coefficient) / self.stop_speed
 
+    @property
+    def control_limits(self) -> SkiControls:
+        """Largest |value| of each control the action space can express."""
+        if self.action_mode == "physical":
+            return SkiControls(1.0, self.max_attack, self.max_attack, self.max_edge, self.max_edge)
+        return SkiControls(1.0, self.wedge, self.wedge, self.leg_angle, self.leg_angle)
 
-class TaskState(NamedTuple):
-    """Everything the task evolves; floats (one skier) or ``(N,)`` arrays (N skiers)."""
+
+_FIELDS = {f.name: f for f in fields(TaskParams)}
+
+
+def _validation_order() -> list[Any]:
+    """Fields with metadata, each after the fields its range refers to."""
+    todo = [f for f in fields(TaskParams) if f.metadata]
+    done: list[Any] = []
+    while todo:
+        names = {f.name for f in done}
+        ready = [
+            f
+            for f in todo
+            if all(
+                not isinstance(b, str) or b in names for b in (f.metadata["lo"], f.metadata["hi"])
+            )
+        ]
+        done += ready
+        todo = [f for f in todo if f not in ready]
+    return done
+
+
+_VALIDATION_ORDER = _validation_order()
+#: Keyword argument -> TaskParams field, for every field with metadata.
+KWARGS = {f.metadata["kwarg"]: f.name for f in fields(TaskParams) if f.metadata}
+#: The reset options (and make-time randomisable kwargs).
+RESET_OPTIONS = tuple(k for k, name in KWARGS.items() if _FIELDS[name].metadata["episode"])
+
+#: The settings that make the v1 machinery behave as WedgeTurn-v0 (defaults of v0).
+V0_SETTINGS = {
+    "task_version": "v0",
+    "max_load_rate": math.inf,
+    "max_attack_rate_deg": math.inf,
+    "max_edge_rate_deg": math.inf,
+    "min_attack_deg": 0.0,
+    "dt": 0.02,
+}
+
+
+def kwarg_defaults() -> dict[str, Any]:
+    """Each keyword argument's default, in the kwarg's unit."""
+    return {k: _FIELDS[name].metadata["default"] for k, name in KWARGS.items()}
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool | str | complex) or value is None:
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    try:
+        out = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    return out
+
+
+def make_task_params(**kwargs: Any) -> TaskParams:
+    """Validated :class:`TaskParams` from the env's keyword arguments (degrees for ``*_deg``).
+
+    An episode quantity given as a ``(low, high)`` pair is drawn uniformly at every reset
+    (make-time domain randomisation).  ``task_version="v0"`` starts from
+    :data:`V0_SETTINGS`.  Unknown names raise ValueError listing the valid ones.
+    """
+    weights = kwargs.pop("reward_weights", None)
+    unknown = sorted(set(kwargs) - set(KWARGS))
+    if unknown:
+        raise ValueError(
+            f"unknown keyword argument(s) {unknown}; valid: {sorted([*KWARGS, 'reward_weights'])}"
+        )
+    if kwargs.get("task_version", "v1") == "v0":
+        kwargs = {**V0_SETTINGS, **kwargs}
+    values: dict[str, Any] = {}
+    randomize = []
+    for kwarg, value in kwargs.items():
+        name = KWARGS[kwarg]
+        meta = _FIELDS[name].metadata
+        if meta["choices"] is not None or meta["integer"] or (meta["optional"] and value is None):
+            values[name] = value
+            continue
+        if meta["episode"] and isinstance(value, tuple | list) and len(value) == 2:
+            lo, hi = (_number(kwarg, v) * meta["scale"] for v in value)
+            randomize.append((name, lo, hi))
+            values[name] = lo
+            continue
+        values[name] = _number(kwarg, value) * meta["scale"]
+    return TaskParams(**values, reward=reward_weights(weights), randomize=tuple(randomize))
+
+
+def reward_weights(weights: dict[str, float] | RewardWeights | None) -> RewardWeights:
+    if isinstance(weights, RewardWeights):
+        return weights
+    if weights is not None and not isinstance(weights, dict):
+        raise ValueError(f"reward_weights must be a dict, got {type(weights).__name__}")
+    weights_kw = dict(weights or {})
+    known = {f.name for f in fields(RewardWeights)}
+    unknown = set(weights_kw) - known
+    if unknown:
+        raise ValueError(
+            f"reward_weights has unknown keys {sorted(unknown)}; known: {sorted(known)}"
+        )
+    return RewardWeights(**{k: _number(f"reward_weights['{k}']", v) for k, v in weights_kw.items()})
+
+
+# -- state ------------------------------------------------------------------------------------
+class Physical(NamedTuple):
+    """The skier: time, Eqs. 10–14's state, and dβ/dt (Eq. 12) under the last controls."""
 
     t: Scalar
     v: Scalar
@@ -170,50 +513,101 @@ class TaskState(NamedTuple):
     x: Scalar
     y: Scalar
     beta_dot: Scalar
-    #: +1 while turning left (β increasing), −1 while turning right.
-    direction: Scalar
-    # per-episode task
+
+
+class Episode(NamedTuple):
+    """The episode's task, drawn at reset."""
+
     slope: Scalar
     target_speed: Scalar
     target_amplitude: Scalar
-    # the current turn
-    turn_t0: Scalar
-    turn_x0: Scalar
-    turn_y_min: Scalar
-    turn_y_max: Scalar
-    turn_distance: Scalar  # ∫V dt over the turn, for its mean speed
-    turn_extreme: Scalar  # max of direction·β over the turn
-    turn_full: Scalar  # 1.0 if the turn started from an extreme, else 0.0
-    # the previous completed turn (amplitude < 0: none yet)
-    prev_amplitude: Scalar
+    target_turn_length: Scalar
+
+
+class TurnTracker(NamedTuple):
+    """The current turn and the previous completed one."""
+
+    #: +1 while turning left (β increasing), −1 while turning right.
+    direction: Scalar
+    t0: Scalar
+    x0: Scalar
+    y_min: Scalar
+    y_max: Scalar
+    distance: Scalar  # ∫V dt over the turn, for its mean speed
+    extreme: Scalar  # max of direction·β over the turn
+    full: Scalar  # 1.0 if the turn started from an extreme, else 0.0
+    credit: Scalar  # v1 progress potential Φ reached so far
+    invalid_time: Scalar  # v1: seconds outside validity in this turn
+    prev_amplitude: Scalar  # < 0: no previous full turn yet
     prev_duration: Scalar
     prev_span: Scalar
-    turns: Scalar
-    #: The previous (clipped) action: a k-tuple of floats, or a (k, N) array.
+    count: Scalar
+
+
+class TaskState(NamedTuple):
+    """Everything the task evolves, split by meaning.  ``controls`` are the controls the
+    skier holds (after the attack floor and the rate limits); ``prev_action`` the last
+    clipped action (a k-tuple, or a (k, N) array)."""
+
+    phys: Physical
+    episode: Episode
+    turn: TurnTracker
+    controls: SkiControls
     prev_action: Any
 
 
+def tree_map(fn: Callable[..., Any], *trees: Any) -> Any:
+    """Apply ``fn`` leaf by leaf over equally shaped :class:`TaskState` trees (NamedTuples
+    nest; ``prev_action`` is one leaf)."""
+    first = trees[0]
+    if isinstance(first, tuple) and hasattr(first, "_fields"):
+        return type(first)(*(tree_map(fn, *parts) for parts in zip(*trees, strict=True)))
+    return fn(*trees)
+
+
+class Validity(NamedTuple):
+    """The model-validity measure of a step (see :func:`validity`)."""
+
+    radius: Scalar
+    reversed_slip: Scalar
+    valid: Scalar
+
+
+class CompletedTurn(NamedTuple):
+    """Metrics of a completed turn (meaningless where the turn is not done)."""
+
+    direction: Scalar
+    amplitude: Scalar  # extreme |β| reached
+    duration: Scalar
+    dx: Scalar
+    span: Scalar
+    mean_speed: Scalar
+    valid_fraction: Scalar
+    full: Scalar  # the turn started from an extreme
+    prev_amplitude: Scalar  # of the previous full turn (< 0: none)
+    prev_duration: Scalar
+    prev_span: Scalar
+
+
 class StepOutput(NamedTuple):
-    """Result of :func:`task_step`.  ``turn_done`` marks a completed turn, whose metrics are
-    in the ``turn_*`` fields (meaningless where ``turn_done`` is false)."""
+    """Result of :func:`task_step`; ``completed`` holds where ``turn_done``."""
 
     state: TaskState
     reward: Scalar
     components: dict[str, Scalar]
     reason: Scalar  # int code into TERMINATION_REASONS
-    controls: SkiControls
+    controls: SkiControls  # applied over the step (after the balance release)
     mu_eff: Scalar
+    lean: Scalar
+    balance_scale: Scalar
+    validity: Validity
     turn_done: Scalar
-    turn_direction: Scalar
-    turn_amplitude: Scalar
-    turn_duration: Scalar
-    turn_dx: Scalar
-    turn_span: Scalar
-    turn_mean_speed: Scalar
+    completed: CompletedTurn | None  # None: a single skier completed no turn
 
 
+# -- actions ---------------------------------------------------------------------------------
 def action_to_controls(action: Any, params: TaskParams) -> SkiControls:
-    """Map a clipped action in [−1, 1]^k to the physical controls (see the env docstring).
+    """Map a clipped action in [−1, 1]^k to the commanded controls (env docstring).
 
     ``action`` is a length-k sequence of floats or a ``(k, N)`` array.
     """
@@ -260,100 +654,311 @@ def controls_to_action(controls: SkiControls, params: TaskParams) -> np.ndarray:
     return np.array(parts, dtype=np.float64)
 
 
-def initial_state(
-    params: TaskParams,
-    slope: Scalar,
-    target_speed: Scalar,
-    target_amplitude: Scalar,
-    initial_speed: Scalar,
-    initial_beta: Scalar,
-    n: int | None = None,
-) -> TaskState:
-    """The state at reset.  The first turn goes away from the side β0 lies on."""
-    zero = 0.0 if n is None else np.zeros(n)
-    where = np.where if n is not None else _select_scalar
-    direction = where(initial_beta > 0.0, -1.0, 1.0)
-    full = where(-direction * initial_beta >= MIN_TURN_FRACTION * target_amplitude, 1.0, 0.0)
-    prev_action = (0.0,) * params.action_dim if n is None else np.zeros((params.action_dim, n))
-    return TaskState(
-        t=zero,
-        v=initial_speed + zero,
-        beta=initial_beta + zero,
-        x=zero,
-        y=zero,
-        beta_dot=zero,
-        direction=direction + zero,
-        slope=slope + zero,
-        target_speed=target_speed + zero,
-        target_amplitude=target_amplitude + zero,
-        turn_t0=zero,
-        turn_x0=zero,
-        turn_y_min=zero,
-        turn_y_max=zero,
-        turn_distance=zero,
-        turn_extreme=direction * initial_beta + zero,
-        turn_full=full + zero,
-        prev_amplitude=zero - 1.0,
-        prev_duration=zero,
-        prev_span=zero,
-        turns=zero,
-        prev_action=prev_action,
-    )
+def initial_controls(params: TaskParams) -> SkiControls:
+    """The stance at reset: the paper's symmetric transition wedge (Eqs. 22–28 with
+    A_γ = A_Ψ = 1/2) and equal loads; in physical mode γ_w = min(20°, γ_max) and
+    Ψ_m = min(κγ_w, Ψ_max) of the paper's set-up, in paper mode the env's own."""
+    if params.action_mode == "paper":
+        gamma_w, psi_m = params.wedge, params.leg_angle
+    else:
+        gamma_w = min(20.0 * DEG, params.max_attack)
+        psi_m = min(1.67 * gamma_w, params.max_edge)
+    half = max(0.5 * gamma_w, params.min_attack)
+    return SkiControls(0.5, -half, half, 0.5 * psi_m, 0.5 * psi_m)
 
 
-def balance_limit(
+def hold_controls(
+    commanded: SkiControls, held: SkiControls, params: TaskParams, m: Any
+) -> SkiControls:
+    """The controls the skier can reach from ``held`` within one step.
+
+    Each ski keeps at least ``min_attack`` of side-slip (γ^(l) ≤ −γ_min ≤ γ_min ≤ γ^(r),
+    the wedge of Eq. 5), and each control moves towards its command by at most its rate
+    limit times dt.  With v0's settings (no floor, infinite rates) it returns the command.
+    """
+    gl, gr = commanded.gamma_left, commanded.gamma_right
+    if params.min_attack > 0.0:
+        gl, gr = m.minimum(gl, -params.min_attack), m.maximum(gr, params.min_attack)
+    load, pl, pr = commanded.load_left, commanded.psi_left, commanded.psi_right
+    if params.max_load_rate != math.inf:
+        step = params.max_load_rate * params.dt
+        load = held.load_left + m.clip(load - held.load_left, -step, step)
+    if params.max_attack_rate != math.inf:
+        step = params.max_attack_rate * params.dt
+        gl = held.gamma_left + m.clip(gl - held.gamma_left, -step, step)
+        gr = held.gamma_right + m.clip(gr - held.gamma_right, -step, step)
+    if params.max_edge_rate != math.inf:
+        step = params.max_edge_rate * params.dt
+        pl = held.psi_left + m.clip(pl - held.psi_left, -step, step)
+        pr = held.psi_right + m.clip(pr - held.psi_right, -step, step)
+    return SkiControls(load, gl, gr, pl, pr)
+
+
+# -- balance ------------------------------------------------------------------------------------
+def balance(
     controls: SkiControls,
-    slope: Scalar,
     beta: Scalar,
+    slope: Scalar,
     alpha_trig: tuple[Scalar, Scalar],
     params: TaskParams,
-) -> tuple[SkiControls, Scalar, Scalar]:
-    """The controls the skier can balance, with their (μ_eff, T) of Eqs. 37 and 12.
+    m: Any,
+) -> tuple[SkiControls, Scalar, Scalar, Scalar, SkiTerms]:
+    """(applied controls, μ_eff, T, s, ski terms of the held controls): the controls the
+    skier can balance.
 
-    The lateral acceleration is V·|dβ/dt| = g|F| (Eq. 12).  A skier cannot lean into more
-    than ``max_lateral_acceleration``: where the commanded controls would exceed it at the
-    start of the step, both skis are released off their edges, tan Ψ^(i) → s·tan Ψ^(i)
-    with the s ∈ [0, 1] that puts |F| (Eq. 20) at the limit.  μ_eff and T are both
-    proportional to tan Ψ, so they scale by s too; the returned controls carry the
-    released edge angles.
+    Where the held controls ask for more than the balance limit, both skis are released
+    off their edges, tan Ψ^(i) → s·tan Ψ^(i); μ_eff (Eq. 37) and T (Eq. 12) are linear in
+    tan Ψ, so they scale by s too.
+
+    - v1, a lean limit: the snow reaction per unit weight is cos α (k̂ + Σ A_N tanΨ n̂_s)
+      (Eqs. 3, 7), so its tilt from the slope normal across the direction of motion is
+      atan|T|.  s puts |T| ≤ tan(max_lean).
+    - v0, the lateral-acceleration limit: s puts |F| (Eq. 20) ≤ max_lateral_accel_g.
     """
-    mu_eff, turn = force_coefficients(controls)  # Eqs. (37), (12): held over the step
-    sin_a, cos_a = alpha_trig
-    f_max = params.max_lateral_acceleration / GRAVITY
-    f = F(slope, beta, turn, alpha_trig)
-    if isinstance(f, np.ndarray):
-        over = np.abs(f) > f_max
-        if not over.any():
-            return controls, mu_eff, turn
-        gravity = sin_a * np.sin(beta)
-        # With T = 0 only gravity turns the skier (a slope over 37°): releasing the edges
-        # cannot change F, so the controls stay.
-        edged = turn != 0.0
-        scale = np.where(
-            edged, (gravity + np.sign(f) * f_max) / np.where(edged, cos_a * turn, 1.0), 1.0
-        )
-        scale = np.where(over, np.clip(scale, 0.0, 1.0), 1.0)
-        atan, tan = np.arctan, np.tan
+    terms = ski_terms(controls, m)
+    mu_eff, turn = force_coefficients(terms)  # Eqs. (37), (12): held over the step
+    if params.version == "v1":
+        t_max = math.tan(params.max_lean)
+        scale = m.minimum(1.0, t_max / m.maximum(m.abs(turn), 1e-300))
     else:
-        if abs(f) <= f_max:
-            return controls, mu_eff, turn
-        gravity = sin_a * math.sin(beta)
-        # With T = 0 only gravity turns the skier (a slope over 37°): releasing the edges
-        # cannot change F, so the controls stay.
-        if not turn:
-            return controls, mu_eff, turn
-        scale = (gravity + math.copysign(f_max, f)) / (cos_a * turn)
-        scale = min(max(scale, 0.0), 1.0)
-        atan, tan = math.atan, math.tan
+        sin_a, cos_a = alpha_trig
+        f_max = params.max_lateral_acceleration / GRAVITY
+        f = F(slope, beta, turn, alpha_trig)
+        gravity = sin_a * m.sin(beta)
+        # With T = 0 only gravity turns the skier: releasing cannot change F.
+        edged = turn != 0.0
+        want = (gravity + m.copysign(f_max, f)) / m.where(edged, cos_a * turn, 1.0)
+        scale = m.where((m.abs(f) > f_max) & edged, m.clip(want, 0.0, 1.0), 1.0)
+    if (scale == 1.0) if m is not np else not (scale < 1.0).any():  # most steps
+        return controls, mu_eff, turn, scale, terms
     released = controls._replace(
-        psi_left=atan(scale * tan(controls.psi_left)),
-        psi_right=atan(scale * tan(controls.psi_right)),
+        psi_left=m.where(
+            scale < 1.0, m.arctan(scale * m.tan(controls.psi_left)), controls.psi_left
+        ),
+        psi_right=m.where(
+            scale < 1.0, m.arctan(scale * m.tan(controls.psi_right)), controls.psi_right
+        ),
     )
-    return released, scale * mu_eff, scale * turn
+    return released, scale * mu_eff, scale * turn, scale, terms
 
 
-def _select_scalar(cond: bool, a: float, b: float) -> float:
-    return a if cond else b
+# -- validity -----------------------------------------------------------------------------------
+def validity(phys: Physical, terms: SkiTerms, params: TaskParams, m: Any) -> Validity:
+    """Whether the snow-machining model holds for this step.
+
+    The paper assumes that both skis move with the skier's velocity (Section 2.1).  A ski
+    of length L_s yawing at ω = dβ/dt has a local side-slip V sin γ + ω s along it,
+    s ∈ [−L_s/2, L_s/2]; where a = |ω| L_s/2 > V|sin γ| part of the ski slips the other
+    way and cuts snow in the opposite direction.  That part is (1 − V|sin γ|/a)/2 of the
+    ski; ``reversed_slip`` is its share weighted by each ski's cutting force A_N tan Ψ
+    (``terms.cut_*``; the balance release scales both alike, so the share is the same
+    for the held and the applied controls).  The step is valid where ``reversed_slip ≤
+    max_reversed_slip`` and the turn radius R = V/|ω| (Eq. 39) is at least one ski length.
+    """
+    rate = m.abs(phys.beta_dot)
+    a = rate * (0.5 * params.ski_length)
+    v = m.maximum(phys.v, 0.0)
+    # cut·max(a − V|sin γ|, 0) = max(a·cut − V·brake, 0), brake = cut |sin γ| (Eq. 37)
+    rev = m.maximum(a * terms.cut_left - v * terms.brake_left, 0.0) + m.maximum(
+        a * terms.cut_right - v * terms.brake_right, 0.0
+    )
+    reversed_slip = rev / m.maximum(2.0 * a * (terms.cut_left + terms.cut_right), 1e-300)
+    radius = v / m.maximum(rate, 1e-300)
+    valid = (radius >= params.ski_length) & (reversed_slip <= params.max_reversed_slip)
+    return Validity(radius, reversed_slip, valid)
+
+
+_ALWAYS_VALID = Validity(math.inf, 0.0, True)
+
+
+# -- reward -------------------------------------------------------------------------------------
+def _kernel(m: Any, err: Scalar) -> Scalar:
+    return m.exp(-(err * err))
+
+
+def reward(
+    prev: TaskState,
+    new: TaskState,
+    completed: CompletedTurn,
+    done: Scalar,
+    action: Any,
+    reason: Scalar,
+    valid: Scalar,
+    params: TaskParams,
+) -> dict[str, Scalar]:
+    """The v1 reward components of one step (formulas in the env docstring).
+
+    Callable with hand-made states and turns.  ``done`` marks a completed turn; the
+    progress potential Φ of the new state is ``new.turn.credit`` (reset to 0 on a
+    completed turn, when the Φ reached by the old turn is in ``completed``-step terms).
+    """
+    m = xp(new.phys.v)
+    w, ep = params.reward, prev.episode
+    dt = params.dt
+    speed_match = _kernel(m, (new.phys.v - ep.target_speed) / w.speed_sigma)
+    # Progress: the potential Φ of the turn so far, telescoping within a turn; on a
+    # completed turn the old turn's final Φ is paid and the new turn starts at Φ = 0.
+    r_progress = w.progress * (_credit(prev, new.phys, m) - prev.turn.credit)
+    if m is np or done:  # a single skier skips the turn terms on most steps (they are 0)
+        quality = turn_quality(completed, ep, params)
+        r_turn = done * (w.turn * quality)
+        sym = symmetry_error(completed, w.amplitude_sigma)
+        has_prev = (completed.prev_amplitude >= 0.0) & (completed.full > 0.5)
+        r_symmetry = (done & has_prev) * (w.symmetry * quality * m.exp(-sym))
+    else:
+        r_turn = r_symmetry = 0.0
+    return {
+        "speed": w.speed * dt * speed_match,
+        "progress": r_progress,
+        "turn": r_turn,
+        "symmetry": r_symmetry,
+        "smoothness": _smoothness(action, prev.prev_action, w.smoothness, m),
+        "validity": -w.validity * dt * (1.0 - valid),
+        "termination": (reason > 0) * -w.termination,
+    }
+
+
+def turn_quality(turn: CompletedTurn, episode: Episode, params: TaskParams) -> Scalar:
+    """Q ∈ [0, 1] of a completed v1 turn: size, amplitude, speed and validity matched.
+
+    Q = min(1, Δx/L*) · k_L(Δx) · k_β(β_ext) · k_v(V̄) · valid share, with the kernels
+    k_L = exp(−((Δx − L*)/(σ_L L*))²), k_β = exp(−((β_ext − β*)/σ_β)²) and k_v of the speed
+    term.  The factor min(1, Δx/L*) bounds the turn terms per metre of descent: they can
+    pay at most (w_turn + w_symmetry)/L* per metre, whatever the turn frequency.
+    """
+    m = xp(turn.dx)
+    w = params.reward
+    length = episode.target_turn_length
+    k_size = _kernel(m, (turn.dx - length) / (w.size_sigma * length))
+    k_amp = _kernel(m, (turn.amplitude - episode.target_amplitude) / w.amplitude_sigma)
+    k_speed = _kernel(m, (turn.mean_speed - episode.target_speed) / w.speed_sigma)
+    share = m.clip(turn.dx / length, 0.0, 1.0)
+    return share * k_size * k_amp * k_speed * turn.valid_fraction
+
+
+def symmetry_error(turn: CompletedTurn, sigma: float) -> Scalar:
+    """S: squared, scaled differences of this turn and the previous one (amplitude with
+    σ_β, duration and lateral span relative to their means)."""
+    mean_dur = 0.5 * (turn.duration + turn.prev_duration)
+    mean_span = 0.5 * (turn.span + turn.prev_span)
+    return (
+        ((turn.amplitude - turn.prev_amplitude) / sigma) ** 2
+        + ((turn.duration - turn.prev_duration) / (0.15 * mean_dur + 1e-9)) ** 2
+        + ((turn.span - turn.prev_span) / (0.15 * mean_span + 0.05)) ** 2
+    )
+
+
+def _smoothness(action: Any, prev_action: Any, weight: float, m: Any) -> Scalar:
+    if m is np:
+        return -weight * np.mean((action - prev_action) ** 2, axis=0)
+    total = 0.0
+    for a, p in zip(action, prev_action, strict=True):
+        total += (a - p) * (a - p)
+    return -weight * total / len(action)
+
+
+def _credit(state: TaskState, phys: Physical, m: Any) -> Scalar:
+    """Φ = clip(min(φ_β, φ_x), 0, 1) of the current turn at ``phys``: φ_β = (dβ + β*)/(2β*)
+    is how far β has swung, φ_x = (x − x0)/L* how far the turn has advanced."""
+    ep, tr = state.episode, state.turn
+    phase_beta = (tr.direction * phys.beta + ep.target_amplitude) / (2.0 * ep.target_amplitude)
+    phase_x = (phys.x - tr.x0) / ep.target_turn_length
+    return m.clip(m.minimum(phase_beta, phase_x), 0.0, 1.0)
+
+
+def reward_v0(
+    prev: TaskState,
+    new: TaskState,
+    completed: CompletedTurn,
+    done: Scalar,
+    action: Any,
+    reason: Scalar,
+    params: TaskParams,
+) -> dict[str, Scalar]:
+    """WedgeTurn-v0's reward components (kept for reproducibility; see its docstring)."""
+    m = xp(new.phys.v)
+    w, ep = params.reward, prev.episode
+    amp_t = ep.target_amplitude
+    speed_match = _kernel(m, (new.phys.v - ep.target_speed) / w.speed_sigma)
+    progress = speed_match * prev.turn.direction * (new.phys.beta - prev.phys.beta) / amp_t
+    r_amp = r_sym = 0.0
+    if m is np or done:  # a single skier skips the turn terms on most steps (they are 0)
+        turn_speed = _kernel(m, (completed.mean_speed - ep.target_speed) / w.speed_sigma)
+        amp_match = _kernel(m, (completed.amplitude - amp_t) / w.amplitude_sigma)
+        has_prev = (completed.prev_amplitude >= 0.0) & (completed.full > 0.5)
+        shortfall = m.maximum(amp_t - completed.amplitude, 0.0)
+        progress = progress - done * turn_speed * shortfall / amp_t
+        r_amp = done * (w.turn * turn_speed * amp_match)
+        sym = symmetry_error(completed, w.amplitude_sigma)
+        r_sym = (done & has_prev) * (w.symmetry * turn_speed * amp_match * m.exp(-sym))
+    return {
+        "speed": w.speed * params.dt * speed_match,
+        "progress": w.progress * progress,
+        "amplitude": r_amp,
+        "symmetry": r_sym,
+        "smoothness": _smoothness(action, prev.prev_action, w.smoothness, m),
+        "termination": (reason > 0) * -w.termination,
+    }
+
+
+# -- termination --------------------------------------------------------------------------------
+def terminate(
+    v_min: Scalar, abs_beta_max: Scalar, phys: Physical, params: TaskParams, m: Any = None
+) -> Scalar:
+    """Termination code (0: running), detected at every RK4 stage (first match wins)."""
+    m = m or xp(phys.v)
+    return m.where(
+        v_min < params.stop_speed,
+        STOPPED,
+        m.where(
+            abs_beta_max >= 0.5 * math.pi,
+            TURNED_UPHILL,
+            m.where(
+                m.abs(phys.y) > params.corridor_half_width,
+                LEFT_CORRIDOR,
+                m.where(phys.v > params.max_speed, TOO_FAST, 0),
+            ),
+        ),
+    )
+
+
+# -- reset and step -----------------------------------------------------------------------------
+def initial_state(params: TaskParams, episode: Episode, v0: Scalar, beta0: Scalar) -> TaskState:
+    """The state at reset.  The first turn goes away from the side β0 lies on."""
+    m = xp(v0, beta0, *episode)
+    n = next((np.shape(v) for v in (v0, beta0, *episode) if np.ndim(v)), None)
+    zero = 0.0 if n is None else np.zeros(n)
+    direction = m.where(beta0 > 0.0, -1.0, 1.0) + zero
+    amp = episode.target_amplitude
+    full = m.where(-direction * beta0 >= MIN_TURN_FRACTION * amp, 1.0, 0.0) + zero
+    held = initial_controls(params)
+    # v1: the action that holds the initial stance; v0: zeros.
+    if params.version == "v1":
+        prev = np.clip(controls_to_action(held, params), -1.0, 1.0)
+    else:
+        prev = np.zeros(params.action_dim)
+    return TaskState(
+        phys=Physical(zero, v0 + zero, beta0 + zero, zero, zero, zero),
+        episode=Episode(*(e + zero for e in episode)),
+        turn=TurnTracker(
+            direction=direction,
+            t0=zero,
+            x0=zero,
+            y_min=zero,
+            y_max=zero,
+            distance=zero,
+            extreme=direction * beta0 + zero,
+            full=full,
+            credit=zero,
+            invalid_time=zero,
+            prev_amplitude=zero - 1.0,
+            prev_duration=zero,
+            prev_span=zero,
+            count=zero,
+        ),
+        controls=SkiControls(*(c + zero for c in held)),
+        prev_action=tuple(prev.tolist()) if n is None else prev[:, None] + zero,
+    )
 
 
 def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
@@ -361,208 +966,181 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
 
     ``action`` is a length-k float sequence (scalar state) or a ``(k, N)`` array.
     """
-    array = isinstance(state.v, np.ndarray)
-    where = np.where if array else _select_scalar
-    exp = np.exp if array else math.exp
-    w = params.reward
+    p, ep, _tr = state.phys, state.episode, state.turn
+    m = xp(p.v)
     dt = params.dt
-    alpha_trig = slope_trig(state.slope)
-    controls, mu_eff, turn_coef = balance_limit(
-        action_to_controls(action, params), state.slope, state.beta, alpha_trig, params
+    alpha_trig = slope_trig(ep.slope, m)
+    held = hold_controls(action_to_controls(action, params), state.controls, params, m)
+    applied, mu_eff, turn_coef, scale, terms = balance(
+        held, p.beta, ep.slope, alpha_trig, params, m
     )
     res = rk4(
-        State(state.v, state.beta, state.x, state.y),
-        state.slope,
+        State(p.v, p.beta, p.x, p.y),
+        ep.slope,
         mu_eff,
         turn_coef,
         dt,
         params.n_substeps,
         alpha_trig=alpha_trig,
+        m=m,
     )
     v, beta, x, y = res.state
-    t = state.t + dt
     # dβ/dt = g F / V (Eq. 12) at the new state under the controls just applied: what the
     # skier feels.  V is floored as in the RK4 stages; below stop_speed the episode ends.
-    v_safe = np.maximum(v, V_FLOOR) if array else (v if v > V_FLOOR else V_FLOOR)
-    f_end = F(state.slope, beta, turn_coef, alpha_trig)
-    beta_dot = GRAVITY * f_end / v_safe
-
-    # Termination, detected at every RK4 stage inside the step (first match wins).
-    reason = where(
-        res.v_min < params.stop_speed,
-        STOPPED,
-        where(
-            res.abs_beta_max >= 0.5 * math.pi,
-            TURNED_UPHILL,
-            where(
-                abs(y) > params.corridor_half_width,
-                LEFT_CORRIDOR,
-                where(v > params.max_speed, TOO_FAST, 0),
-            ),
-        ),
+    beta_dot = GRAVITY * F(ep.slope, beta, turn_coef, alpha_trig, m) / m.maximum(v, V_FLOOR)
+    phys = Physical(p.t + dt, v, beta, x, y, beta_dot)
+    reason = terminate(res.v_min, res.abs_beta_max, phys, params, m)
+    val = validity(phys, terms, params, m) if params.version == "v1" else _ALWAYS_VALID
+    turn, completed, done = track_turn(state, phys, val.valid, reason, params, m)
+    new = TaskState(
+        phys,
+        ep,
+        turn,
+        held,
+        action.copy() if m is np else tuple(action),
     )
-    running = reason == 0
-
-    # Turn bookkeeping.  A turn ends when β reaches ±0.9999 of the target amplitude, or
-    # when β reverses after passing MIN_TURN_FRACTION of it.
-    d = state.direction
-    amp_t = state.target_amplitude
-    d_beta = d * beta
-    extreme = where(d_beta > state.turn_extreme, d_beta, state.turn_extreme)
-    y_min = where(y < state.turn_y_min, y, state.turn_y_min)
-    y_max = where(y > state.turn_y_max, y, state.turn_y_max)
-    distance = state.turn_distance + 0.5 * (state.v + v) * dt
-    progress = d * (beta - state.beta)
-    reached = d_beta >= TURN_END_FRACTION * amp_t
-    reversed_ = (progress < 0.0) & (extreme >= MIN_TURN_FRACTION * amp_t)
-    done = (reached | reversed_) & running
-    duration = t - state.turn_t0
-    span = y_max - y_min
-
-    # Reward components (formulas in the env docstring).  Boolean masks multiply, so the
-    # same expressions serve floats and arrays.
-    speed_match = exp(-(((v - state.target_speed) / w.speed_sigma) ** 2))
-    r_speed = w.speed * dt * speed_match
-    mean_speed = distance / duration
-    # Terms of a completed turn.  A single skier skips them on the other steps (most of
-    # them); where done is false they are exactly 0 and the old trackers, as computed below.
-    if array or done:
-        turn_speed_match = exp(-(((mean_speed - state.target_speed) / w.speed_sigma) ** 2))
-        amp_err = (extreme - amp_t) / w.amplitude_sigma
-        r_amplitude = done * (w.amplitude * turn_speed_match * exp(-(amp_err * amp_err)))
-        has_prev = (state.prev_amplitude >= 0.0) & (state.turn_full > 0.5)
-        mean_dur = 0.5 * (duration + state.prev_duration)
-        mean_span = 0.5 * (span + state.prev_span)
-        sym = (
-            ((extreme - state.prev_amplitude) / w.amplitude_sigma) ** 2
-            + ((duration - state.prev_duration) / (0.15 * mean_dur + 1e-9)) ** 2
-            + ((span - state.prev_span) / (0.15 * mean_span + 0.05)) ** 2
-        )
-        # Symmetric turns only count at the target amplitude.
-        amp_match = exp(-(amp_err * amp_err))
-        r_shortfall_scale = done * turn_speed_match
-        r_symmetry = (done & has_prev) * (w.symmetry * turn_speed_match * amp_match * exp(-sym))
-        # On a completed turn the direction flips and the turn trackers restart.
-        new_d = where(done, -d, d)
-        trackers = (
-            where(done, t, state.turn_t0),
-            where(done, x, state.turn_x0),
-            where(done, y, y_min),
-            where(done, y, y_max),
-            where(done, 0.0, distance),
-            where(done, new_d * beta, extreme),
-            where(done, 1.0, state.turn_full),
-            where(done, where(state.turn_full > 0.5, extreme, -1.0), state.prev_amplitude),
-            where(done, duration, state.prev_duration),
-            where(done, span, state.prev_span),
-        )
+    if params.version == "v1":
+        components = reward(state, new, completed, done, action, reason, val.valid, params)
     else:
-        r_amplitude = r_symmetry = r_shortfall_scale = 0.0
-        new_d = d
-        trackers = (
-            state.turn_t0,
-            state.turn_x0,
+        components = reward_v0(state, new, completed, done, action, reason, params)
+    total = sum(components.values())
+    return StepOutput(
+        state=new,
+        reward=total,
+        components=components,
+        reason=reason,
+        controls=applied,
+        mu_eff=mu_eff,
+        lean=m.arctan(m.abs(turn_coef)),
+        balance_scale=scale,
+        validity=val,
+        turn_done=done,
+        completed=completed,
+    )
+
+
+def track_turn(
+    state: TaskState,
+    phys: Physical,
+    valid: Scalar,
+    reason: Scalar,
+    params: TaskParams,
+    m: Any = None,
+) -> tuple[TurnTracker, CompletedTurn | None, Scalar]:
+    """(new tracker, the turn just completed, whether one completed).  A single skier
+    gets None for the turn on the steps that complete none.
+
+    A turn ends when β reaches ±0.9999 of the target amplitude, or when β reverses after
+    passing MIN_TURN_FRACTION of it; on completion the direction flips and the trackers
+    restart.
+    """
+    tr, ep = state.turn, state.episode
+    m = m or xp(phys.v)
+    d = tr.direction
+    amp_t = ep.target_amplitude
+    d_beta = d * phys.beta
+    extreme = m.maximum(d_beta, tr.extreme)
+    y_min = m.minimum(phys.y, tr.y_min)
+    y_max = m.maximum(phys.y, tr.y_max)
+    distance = tr.distance + 0.5 * (state.phys.v + phys.v) * params.dt
+    invalid_time = tr.invalid_time + params.dt * (1.0 - valid)
+    reached = d_beta >= TURN_END_FRACTION * amp_t
+    reversed_ = (d * (phys.beta - state.phys.beta) < 0.0) & (extreme >= MIN_TURN_FRACTION * amp_t)
+    done = (reached | reversed_) & (reason == 0)
+    credit = _credit(state, phys, m) if params.version == "v1" else tr.credit
+    if m is not np and not done:  # most scalar steps: only the running trackers move
+        tracker = TurnTracker(
+            d,
+            tr.t0,
+            tr.x0,
             y_min,
             y_max,
             distance,
             extreme,
-            state.turn_full,
-            state.prev_amplitude,
-            state.prev_duration,
-            state.prev_span,
+            tr.full,
+            credit,
+            invalid_time,
+            tr.prev_amplitude,
+            tr.prev_duration,
+            tr.prev_span,
+            tr.count,
         )
-    if array:
-        r_smooth = -w.smoothness * np.mean((action - state.prev_action) ** 2, axis=0)
-    else:
-        r_smooth = (
-            -w.smoothness
-            * sum((a - p) * (a - p) for a, p in zip(action, state.prev_action, strict=True))
-            / len(action)
-        )
-    r_term = (~running if array else not running) * -w.termination
-    # Turning towards the current turn's target, paid only at the target speed.  A turn
-    # that ends short of β* pays back (β* − β_ext)/β*, so a symmetric turn of amplitude A
-    # nets (3A − β*)/β*: 0.5 for a half-amplitude wiggle, 2 for a full turn.  (Without it,
-    # and with symmetry not tied to the amplitude, PPO farmed 78 wiggles of 20.7° for 251;
-    # paying back twice as much made the first small turns a loss, and PPO never turned.)
-    shortfall = np.maximum(amp_t - extreme, 0.0) if array else max(amp_t - extreme, 0.0)
-    r_progress = w.progress * (
-        speed_match * progress / amp_t - r_shortfall_scale * shortfall / amp_t
+        return tracker, None, done
+    duration = phys.t - tr.t0
+    span = y_max - y_min
+    completed = CompletedTurn(
+        direction=d,
+        amplitude=extreme,
+        duration=duration,
+        dx=phys.x - tr.x0,
+        span=span,
+        mean_speed=distance / duration,
+        valid_fraction=m.clip(1.0 - invalid_time / duration, 0.0, 1.0),
+        full=tr.full,
+        prev_amplitude=tr.prev_amplitude,
+        prev_duration=tr.prev_duration,
+        prev_span=tr.prev_span,
     )
-    reward = r_speed + r_progress + r_amplitude + r_symmetry + r_smooth + r_term
-    components = {
-        "speed": r_speed,
-        "progress": r_progress,
-        "amplitude": r_amplitude,
-        "symmetry": r_symmetry,
-        "smoothness": r_smooth,
-        "termination": r_term,
-    }
-
-    new_state = TaskState(
-        t,
-        v,
-        beta,
-        x,
-        y,
-        beta_dot,
-        new_d,
-        state.slope,
-        state.target_speed,
-        amp_t,
-        *trackers,
-        turns=state.turns + done,
-        prev_action=action.copy() if array else tuple(action),
+    new_d = m.where(done, -d, d)
+    tracker = TurnTracker(
+        direction=new_d,
+        t0=m.where(done, phys.t, tr.t0),
+        x0=m.where(done, phys.x, tr.x0),
+        y_min=m.where(done, phys.y, y_min),
+        y_max=m.where(done, phys.y, y_max),
+        distance=m.where(done, 0.0, distance),
+        extreme=m.where(done, new_d * phys.beta, extreme),
+        full=m.where(done, 1.0, tr.full),
+        credit=m.where(done, 0.0, credit),
+        invalid_time=m.where(done, 0.0, invalid_time),
+        prev_amplitude=m.where(done, m.where(tr.full > 0.5, extreme, -1.0), tr.prev_amplitude),
+        prev_duration=m.where(done, duration, tr.prev_duration),
+        prev_span=m.where(done, span, tr.prev_span),
+        count=tr.count + done,
     )
-    return StepOutput(
-        state=new_state,
-        reward=reward,
-        components=components,
-        reason=reason,
-        controls=controls,
-        mu_eff=mu_eff,
-        turn_done=done,
-        turn_direction=d,
-        turn_amplitude=extreme,
-        turn_duration=duration,
-        turn_dx=x - state.turn_x0,
-        turn_span=span,
-        turn_mean_speed=mean_speed,
-    )
+    return tracker, completed, done
 
 
+_REASON_NAMES = np.asarray(TERMINATION_REASONS, dtype=object)
+
+
+# -- info and observation -----------------------------------------------------------------------
 def _as_int(value: Scalar) -> Any:
     return value.astype(np.int64) if isinstance(value, np.ndarray) else int(value)
 
 
 def reset_info(state: TaskState) -> dict[str, Any]:
     """The ``info`` of a reset (floats, or arrays for the batched env)."""
-    s = state
+    p, ep = state.phys, state.episode
     return {
-        "t": s.t,
-        "x": s.x,
-        "y": s.y,
-        "speed": s.v,
-        "beta": s.beta,
-        "turn_direction": s.direction,
-        "slope": s.slope,
-        "target_speed": s.target_speed,
-        "target_amplitude": s.target_amplitude,
-        "turns_completed": _as_int(s.turns),
+        "t": p.t,
+        "x": p.x,
+        "y": p.y,
+        "speed": p.v,
+        "beta": p.beta,
+        "turn_direction": state.turn.direction,
+        "slope": ep.slope,
+        "target_speed": ep.target_speed,
+        "target_amplitude": ep.target_amplitude,
+        "target_turn_length": ep.target_turn_length,
+        "turns_completed": _as_int(state.turn.count),
     }
 
 
-def step_info(out: StepOutput) -> dict[str, Any]:
-    """The ``info`` entries present on every step: state, controls, μ_eff, reward parts."""
+def info(out: StepOutput, params: TaskParams) -> list[tuple[dict[str, Any], Any]]:
+    """The ``info`` of a step as (entries, where) groups: ``where`` is None (every step) or
+    the mask of the skiers that report the entries (a bool for one skier).  The scalar env
+    merges the groups that apply; the vector env batches them with their masks."""
     s, c = out.state, out.controls
-    info: dict[str, Any] = {
-        "t": s.t,
-        "x": s.x,
-        "y": s.y,
-        "speed": s.v,
-        "beta": s.beta,
-        "beta_dot": s.beta_dot,
-        "turn_direction": s.direction,
+    p = s.phys
+    every: dict[str, Any] = {
+        "t": p.t,
+        "x": p.x,
+        "y": p.y,
+        "speed": p.v,
+        "beta": p.beta,
+        "beta_dot": p.beta_dot,
+        "turn_direction": s.turn.direction,
         "load_left": c.load_left,
         "load_right": 1.0 - c.load_left,  # Eq. (8)
         "gamma_left": c.gamma_left,
@@ -570,62 +1148,104 @@ def step_info(out: StepOutput) -> dict[str, Any]:
         "psi_left": c.psi_left,
         "psi_right": c.psi_right,
         "mu_eff": out.mu_eff,
-        "turns_completed": _as_int(s.turns),
+        "turns_completed": _as_int(s.turn.count),
     }
-    for name in REWARD_COMPONENTS:
-        info["reward_" + name] = out.components[name]
-    return info
-
-
-def turn_info(out: StepOutput) -> dict[str, Any]:
-    """The ``info`` entries of a step that completes a turn (where ``out.turn_done``)."""
-    return {
-        "turn_direction_done": out.turn_direction,
-        "turn_beta_extreme": out.turn_direction * out.turn_amplitude,
-        "turn_duration": out.turn_duration,
-        "turn_dx": out.turn_dx,
-        "turn_lateral_span": out.turn_span,
-        "turn_mean_speed": out.turn_mean_speed,
+    if params.version == "v1":
+        v = out.validity
+        every.update(
+            lean=out.lean,
+            balance_scale=out.balance_scale,
+            turn_radius=v.radius,
+            reversed_slip=v.reversed_slip,
+            valid=v.valid,
+        )
+    for name in REWARD_COMPONENTS[params.version]:
+        every["reward_" + name] = out.components[name]
+    t = out.completed
+    if t is None:  # a single skier on a step that completes no turn
+        return [(every, None)] + (
+            []
+            if not out.reason
+            else [({"termination_reason": TERMINATION_REASONS[out.reason]}, True)]
+        )
+    turn = {
+        "turn_direction_done": t.direction,
+        "turn_beta_extreme": t.direction * t.amplitude,
+        "turn_duration": t.duration,
+        "turn_dx": t.dx,
+        "turn_lateral_span": t.span,
+        "turn_mean_speed": t.mean_speed,
     }
-
-
-def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) of the observation, in the order of :data:`OBS_NAMES`."""
-    vmax = params.max_speed
-    w = params.corridor_half_width
-    rate = params.max_beta_rate
-    low = np.array([0.0, -vmax, -1.0, -1.0, -rate, -w, -1.0, 0.0, 0.0], dtype=np.float32)
-    high = np.array(
-        [vmax, vmax, 1.0, 1.0, rate, w, 1.0, 0.5 * math.pi, 0.25 * math.pi], dtype=np.float32
-    )
-    return low, high
-
-
-def _obs_components(state: TaskState, sin_b: Scalar, cos_b: Scalar) -> list[Scalar]:
-    """The observation entries in the order of :data:`OBS_NAMES` (one definition for both
-    paths)."""
+    if params.version == "v1":
+        turn["turn_valid_fraction"] = t.valid_fraction
     return [
-        state.v,
-        state.v - state.target_speed,
-        sin_b,
-        cos_b,
-        state.beta_dot,
-        state.y,
-        state.direction,
-        state.target_amplitude,
-        state.slope,
+        (every, None),
+        (turn, out.turn_done),
+        ({"termination_reason": _REASON_NAMES[out.reason]}, out.reason > 0),
     ]
 
 
-def observe(state: TaskState, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """Observation (float32, clipped to [low, high]); shape (9,) or (N, 9)."""
-    b = state.beta
-    if isinstance(b, np.ndarray):
-        # Component-first (9, N) with in-place bounds is ~1.6x faster than np.clip of an
-        # (N, 9) stack; clipping in float64 then casting equals casting then clipping.
-        obs = np.stack(_obs_components(state, np.sin(b), np.cos(b)))
+def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the observation, in the order of ``params.obs_names``."""
+    vmax = params.max_speed
+    w = params.corridor_half_width
+    rate = params.max_beta_rate
+    low = [0.0, -vmax, -1.0, -1.0, -rate, -w, -1.0, 0.0, 0.0]
+    high = [vmax, vmax, 1.0, 1.0, rate, w, 1.0, 0.5 * math.pi, 0.25 * math.pi]
+    if params.version == "v1":
+        lim = params.control_limits
+        low += [1.0, 0.0, 0.0, -lim.gamma_left, 0.0, 0.0, 0.0]
+        high += [30.0, MAX_TURN_ADVANCE_OBS, 1.0, 0.0, lim.gamma_right, lim.psi_left, lim.psi_right]
+    return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
+
+
+def _obs_components(state: TaskState, m: Any, version: str) -> list[Scalar]:
+    """The observation entries in the order of ``obs_names`` (one definition for both)."""
+    p, ep, tr = state.phys, state.episode, state.turn
+    out = [
+        p.v,
+        p.v - ep.target_speed,
+        m.sin(p.beta),
+        m.cos(p.beta),
+        p.beta_dot,
+        p.y,
+        tr.direction,
+        ep.target_amplitude,
+        ep.slope,
+    ]
+    if version == "v1":
+        out += [ep.target_turn_length, p.x - tr.x0, *state.controls]
+    return out
+
+
+def observe(state: TaskState, low: np.ndarray, high: np.ndarray, version: str) -> np.ndarray:
+    """Observation (float32, clipped to [low, high]); shape (k,) or (N, k)."""
+    m = xp(state.phys.v)
+    if m is np:
+        # Component-first (k, N) with in-place bounds is ~1.6x faster than np.clip of an
+        # (N, k) stack; clipping in float64 then casting equals casting then clipping.
+        obs = np.stack(_obs_components(state, m, version))
         np.maximum(obs, low[:, None], out=obs)
         np.minimum(obs, high[:, None], out=obs)
         return obs.T.astype(np.float32, order="C")
-    obs = np.array(_obs_components(state, math.sin(b), math.cos(b)), dtype=np.float32)
+    obs = np.array(_obs_components(state, m, version), dtype=np.float32)
     return np.minimum(np.maximum(obs, low), high)
+
+
+__all__ = [
+    "OBS_NAMES",
+    "OBS_NAMES_V0",
+    "RESET_OPTIONS",
+    "TERMINATION_REASONS",
+    "CompletedTurn",
+    "Episode",
+    "FloatMath",
+    "Physical",
+    "RewardWeights",
+    "TaskParams",
+    "TaskState",
+    "TurnTracker",
+    "make_task_params",
+    "reward",
+    "task_step",
+]

@@ -1,10 +1,10 @@
-"""Native NumPy-batched WedgeTurn-v0 and its Stable-Baselines3 ``VecEnv`` adapter.
+"""Native NumPy-batched WedgeTurn-v1 and its Stable-Baselines3 ``VecEnv`` adapter.
 
 :class:`WedgeTurnVectorEnv` runs N skiers at once with the task functions of
 :mod:`wedge_env.task` (which call :mod:`wedge_env.physics`) on ``(N,)`` arrays: the same
 code as the scalar env, with no second copy of any formula.  The state is component-first
 (a :class:`~wedge_env.task.TaskState` of ``(N,)`` arrays, ``prev_action`` of shape
-``(k, N)``).  ``gym.make_vec("WedgeTurn-v0", num_envs=N)`` returns it (it is the
+``(k, N)``).  ``gym.make_vec("WedgeTurn-v1", num_envs=N)`` returns it (it is the
 ``vector_entry_point`` of the registration).
 
 :func:`make_sb3_vec_env` wraps it in an SB3 ``VecEnv`` (:class:`SB3VecEnvAdapter`, built
@@ -14,6 +14,7 @@ lazily so that importing this module does not import torch).
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 from collections.abc import Sequence
 from typing import Any, ClassVar
@@ -26,26 +27,21 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from wedge_env.env import ACTION_NAMES, make_task_params
-from wedge_env.env import draw_reset_values as _draw_reset_values
+from wedge_env.env import ACTION_NAMES, env_signature, make_task_params, reset_state
 from wedge_env.task import (
-    TERMINATION_REASONS,
     StepOutput,
     TaskState,
-    initial_state,
+    info,
     observation_bounds,
     observe,
     reset_info,
-    step_info,
     task_step,
-    turn_info,
+    tree_map,
 )
 
 #: The registration's time limit (30 s at dt = 0.02 s); kept equal to
 #: ``wedge_env.MAX_EPISODE_STEPS`` (a test checks it) without importing the package here.
 DEFAULT_MAX_EPISODE_STEPS = 1500
-
-_REASONS = np.array(TERMINATION_REASONS, dtype=object)
 
 
 class _DrawBuffer:
@@ -102,11 +98,13 @@ class _EnvRngs:
 
 def _column(value: Any, n: int) -> np.ndarray:
     """``value`` as an array of shape (n,) (broadcasting constants to float64); integer
-    arrays keep their dtype, as the scalar env's ints do in Gymnasium's batched info."""
+    and bool arrays keep their dtype, as the scalar env's ints and bools do in Gymnasium's
+    batched info."""
     arr = np.asarray(value)
     if arr.ndim == 0:
-        return np.full(n, float(arr))
-    return arr if arr.dtype == np.int64 else arr.astype(np.float64, copy=False)
+        return np.full(n, arr.item() if arr.dtype == np.bool_ else float(arr))
+    keep = arr.dtype in (np.int64, np.bool_) or arr.dtype == object
+    return arr if keep else arr.astype(np.float64, copy=False)
 
 
 def _masked(value: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
@@ -166,7 +164,7 @@ class WedgeTurnVectorEnv(VectorEnv):
 
     N independent copies of :class:`wedge_env.env.WedgeTurnEnv` (see its docstring for
     the dynamics, spaces, rewards and episode ends) stepped together with NumPy.  Env i
-    reset with seed ``s + i`` behaves exactly like a scalar ``gym.make("WedgeTurn-v0")``
+    reset with seed ``s + i`` behaves exactly like a scalar ``gym.make("WedgeTurn-v1")``
     reset with seed ``s + i``: observations, rewards, terminations, truncations and infos
     agree to floating-point round-off (a test asserts 1e-12), across autoresets.
 
@@ -409,7 +407,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         if self.render_mode is None:
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "
-                'Set render_mode at initialization, e.g. gym.make_vec("WedgeTurn-v0", '
+                'Set render_mode at initialization, e.g. gym.make_vec("WedgeTurn-v1", '
                 'num_envs=4, render_mode="rgb_array")'
             )
             return None
@@ -456,10 +454,9 @@ class WedgeTurnVectorEnv(VectorEnv):
         """The :class:`TaskState` of env ``i`` as Python floats (as the scalar env holds it)."""
         if self._state is None:
             return None
-        s = self._state
-        return TaskState(
-            *(float(f[i]) for f in s[:-1]),
-            prev_action=tuple(float(a) for a in s.prev_action[:, i]),
+        return tree_map(
+            lambda f: float(f[i]) if f.ndim == 1 else tuple(float(a) for a in f[:, i]),
+            self._state,
         )
 
     def _env_last(self, i: int) -> StepOutput | None:
@@ -507,32 +504,23 @@ class WedgeTurnVectorEnv(VectorEnv):
         for chunk in chunks:
             opts = {**options, **{k: v[chunk] for k, v in per_env.items()}}
             rngs = _EnvRngs(self._draws, chunk, [generators[i] for i in chunk])
-            values = _draw_reset_values(self.params, opts, rngs, len(chunk))
-            parts.append(
-                initial_state(
-                    self.params,
-                    slope=values["slope"],
-                    target_speed=values["target_speed"],
-                    target_amplitude=values["target_amplitude"],
-                    initial_speed=values["initial_speed"],
-                    initial_beta=values["initial_beta"],
-                    n=len(chunk),
-                )
-            )
+            parts.append(reset_state(self.params, opts, rngs, len(chunk)))
         if len(parts) == 1:
             return parts[0]
-        return TaskState(*(np.concatenate(f, axis=-1) for f in zip(*parts, strict=True)))
+        return tree_map(lambda *fs: np.concatenate(fs, axis=-1), *parts)
 
     def _write(self, idx: np.ndarray, fresh: TaskState) -> None:
         """Overwrite the envs ``idx`` of the current state with ``fresh`` (in place)."""
         assert self._state is not None
-        for field, value in zip(self._state[:-1], fresh[:-1], strict=True):
-            field[idx] = value
-        self._state.prev_action[:, idx] = fresh.prev_action
+
+        def write(field: np.ndarray, value: np.ndarray) -> None:
+            field[..., idx] = value
+
+        tree_map(write, self._state, fresh)
 
     def _observe(self) -> np.ndarray:
         assert self._state is not None
-        return observe(self._state, self._obs_low, self._obs_high)
+        return observe(self._state, self._obs_low, self._obs_high, self.params.version)
 
     def _validated_actions(self, actions: Any, pending: np.ndarray | None) -> np.ndarray:
         """Clipped actions as a (k, N) float64 array; raises ValueError on a bad action.
@@ -572,21 +560,22 @@ class WedgeTurnVectorEnv(VectorEnv):
 
     def _add_step_info(
         self,
-        info: dict[str, Any],
+        info_dict: dict[str, Any],
         out: StepOutput,
         terminated: np.ndarray,
         mask: np.ndarray | None,
     ) -> None:
-        """Add the scalar env's step info (``WedgeTurnEnv._step_info``) for envs ``mask``."""
+        """Add the scalar env's step info (:func:`wedge_env.task.info`) for envs ``mask``."""
         n = self.num_envs
-        columns = {key: _column(value, n) for key, value in step_info(out).items()}
-        _add_columns(info, columns, mask, n)
-        done = out.turn_done if mask is None else out.turn_done & mask
-        if done.any():
-            _add_columns(info, turn_info(out), done, n)
-        ended = terminated if mask is None else terminated & mask
-        if ended.any():
-            _add_columns(info, {"termination_reason": _REASONS[out.reason]}, ended, n)
+        for entries, where in info(out, self.params):
+            if where is not None:
+                where = where if mask is None else where & mask
+                if not where.any():
+                    continue
+            else:
+                where = mask
+            columns = {key: _column(value, n) for key, value in entries.items()}
+            _add_columns(info_dict, columns, where, n)
 
     def _record_trails(self) -> None:
         assert self._state is not None
@@ -594,7 +583,19 @@ class WedgeTurnVectorEnv(VectorEnv):
             if self._steps[j] == 0:
                 self._trails[j] = [(0.0, 0.0)]
             else:
-                self._trails[j].append((float(self._state.x[j]), float(self._state.y[j])))
+                self._trails[j].append((float(self._state.phys.x[j]), float(self._state.phys.y[j])))
+
+
+_P = inspect.Parameter
+WedgeTurnVectorEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-defined]
+    _P("self", _P.POSITIONAL_OR_KEYWORD),
+    _P("num_envs", _P.POSITIONAL_OR_KEYWORD, default=1),
+    _P("max_episode_steps", _P.POSITIONAL_OR_KEYWORD, default=DEFAULT_MAX_EPISODE_STEPS),
+    _P("render_mode", _P.POSITIONAL_OR_KEYWORD, default=None),
+    _P("autoreset_mode", _P.POSITIONAL_OR_KEYWORD, default=AutoresetMode.NEXT_STEP),
+    _P("reset_options", _P.POSITIONAL_OR_KEYWORD, default=None),
+    _P("render_envs", _P.POSITIONAL_OR_KEYWORD, default=1),
+)
 
 
 # -- Stable-Baselines3 adapter ------------------------------------------------------------------
@@ -752,7 +753,7 @@ def make_sb3_vec_env(
     env_kwargs: dict[str, Any] | None = None,
     monitor: bool = True,
     *,
-    env_id: str = "WedgeTurn-v0",
+    env_id: str = "WedgeTurn-v1",
     full_info: bool = False,
     monitor_kwargs: dict[str, Any] | None = None,
 ) -> Any:

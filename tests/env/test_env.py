@@ -1,4 +1,4 @@
-"""WedgeTurn-v0: registration, API conventions, checkers, bad input, reset options, rendering."""
+"""WedgeTurn-v1: registration, API conventions, checkers, bad input, reset options, rendering."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ FULL_BRAKE = np.array([0.0, 1.0, 1.0, 1.0, 1.0], dtype=np.float32)  # symmetric,
 def test_registration_in_fresh_process():
     code = (
         "import gymnasium as gym\n"
-        "env = gym.make('wedge_env:WedgeTurn-v0')\n"
+        "env = gym.make('wedge_env:WedgeTurn-v1')\n"
         "obs, info = env.reset(seed=0)\n"
         "print(env.spec.max_episode_steps, obs.dtype, env.action_space.shape)\n"
     )
@@ -42,7 +42,7 @@ def test_registration_in_fresh_process():
 
 
 def test_make_after_import():
-    env = gym.make("WedgeTurn-v0")
+    env = gym.make("WedgeTurn-v1")
     assert isinstance(env.unwrapped, WedgeTurnEnv)
     assert env.spec.max_episode_steps == wedge_env.MAX_EPISODE_STEPS
 
@@ -52,10 +52,10 @@ def test_make_after_import():
 def test_checkers_pass_without_warnings(action_mode, render_mode):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        env = gym.make("WedgeTurn-v0", action_mode=action_mode, render_mode=render_mode)
+        env = gym.make("WedgeTurn-v1", action_mode=action_mode, render_mode=render_mode)
         gym_check_env(env.unwrapped, skip_render_check=render_mode is None)
         sb3_check_env(
-            gym.make("WedgeTurn-v0", action_mode=action_mode, render_mode=render_mode).unwrapped
+            gym.make("WedgeTurn-v1", action_mode=action_mode, render_mode=render_mode).unwrapped
         )
         env.close()
     assert [str(w.message) for w in caught] == []
@@ -82,8 +82,12 @@ def test_info_contents():
     assert math.isclose(parts, reward, rel_tol=1e-12, abs_tol=1e-12)
 
 
+NO_RATE_LIMITS = {"max_load_rate": math.inf, "max_attack_rate_deg": math.inf,
+                  "max_edge_rate_deg": math.inf}  # fmt: skip
+
+
 def test_physical_action_mapping():
-    env = WedgeTurnEnv(max_lateral_accel_g=10.0)  # no edge release
+    env = WedgeTurnEnv(max_lean_deg=80.0, **NO_RATE_LIMITS)  # no edge release
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([1.0, 1.0, 1.0, 1.0, 1.0], dtype=np.float32))
     p = env.params
@@ -94,7 +98,7 @@ def test_physical_action_mapping():
 
 
 def test_paper_action_mapping():
-    env = WedgeTurnEnv(action_mode="paper", wedge_deg=20.0, leg_angle_deg=34.0)
+    env = WedgeTurnEnv(action_mode="paper", wedge_deg=20.0, leg_angle_deg=34.0, **NO_RATE_LIMITS)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([0.0, 0.0, 1.0], dtype=np.float32))
     assert math.isclose(info["gamma_right"] - info["gamma_left"], math.radians(20.0))
@@ -149,8 +153,8 @@ def test_terminates_too_fast():
 def test_balance_limit_releases_the_edges():
     # Nearly flat attack with the outside ski fully edged would "carve" at > 0.8 g (Eq. 12);
     # the edges are released until the lateral acceleration g|F| is at the 0.6 g limit.
-    limited = WedgeTurnEnv(initial_beta_deg=0.0)
-    free = WedgeTurnEnv(initial_beta_deg=0.0, max_lateral_accel_g=5.0)
+    limited = WedgeTurnEnv(task_version="v0", initial_beta_deg=0.0)
+    free = WedgeTurnEnv(task_version="v0", initial_beta_deg=0.0, max_lateral_accel_g=5.0)
     limited.reset(seed=0)
     free.reset(seed=0)
     action = np.array([-0.6, -1.0, -0.45, -1.0, 1.0], dtype=np.float32)
@@ -166,7 +170,7 @@ def test_balance_limit_releases_the_edges():
 
 
 def test_balance_limit_leaves_feasible_controls_alone():
-    env = WedgeTurnEnv(initial_beta_deg=-39.99)
+    env = WedgeTurnEnv(task_version="v0", initial_beta_deg=-39.99)
     obs, _ = env.reset(seed=0)
     policy = speed_holding_turner(env.params)
     for _ in range(200):
@@ -179,7 +183,7 @@ def test_balance_limit_leaves_feasible_controls_alone():
 def test_stop_detected_inside_step():
     # One long control interval of full braking from a low speed: V crosses stop_speed
     # inside the step; it is caught at the RK4 stages and nothing goes non-finite.
-    env = WedgeTurnEnv(initial_beta_deg=0.0, initial_speed=0.5, dt=0.5)
+    env = WedgeTurnEnv(initial_beta_deg=0.0, initial_speed=0.32, dt=0.1, **NO_RATE_LIMITS)
     env.reset(seed=0)
     obs, reward, terminated, _, info = env.step(FULL_BRAKE)
     assert terminated and info["termination_reason"] == "stopped"
@@ -187,7 +191,7 @@ def test_stop_detected_inside_step():
 
 
 def test_truncation_at_time_limit():
-    env = gym.make("WedgeTurn-v0", initial_beta_deg=0.0)
+    env = gym.make("WedgeTurn-v1", initial_beta_deg=0.0)
     env.reset(seed=0)
     # A symmetric wedge at the critical angle of Eq. 41 holds its speed straight down.
     from wedge_env.physics import SkiControls
@@ -265,7 +269,7 @@ def test_step_before_reset_raises():
     with pytest.raises(ResetNeeded, match="reset"):
         WedgeTurnEnv().step(np.zeros(5, dtype=np.float32))
     with pytest.raises(ResetNeeded):
-        gym.make("WedgeTurn-v0").step(np.zeros(5, dtype=np.float32))
+        gym.make("WedgeTurn-v1").step(np.zeros(5, dtype=np.float32))
 
 
 @pytest.mark.parametrize(
@@ -321,18 +325,20 @@ def test_reset_options_set_the_task():
             "target_amplitude_deg": 30.0,
         },
     )
-    s = env.state
-    assert math.isclose(s.slope, math.radians(10.0))
-    assert s.target_speed == 4.0 and s.v == 2.5
+    s, ep = env.state.phys, env.state.episode
+    assert math.isclose(ep.slope, math.radians(10.0))
+    assert ep.target_speed == 4.0 and s.v == 2.5
     assert math.isclose(s.beta, math.radians(20.0))
-    assert math.isclose(s.target_amplitude, math.radians(30.0))
-    assert s.direction == -1.0  # starting on the left side, the first turn is a right turn
+    assert math.isclose(ep.target_amplitude, math.radians(30.0))
+    assert (
+        env.state.turn.direction == -1.0
+    )  # starting on the left side, the first turn is a right turn
     assert math.isclose(obs[0], 2.5) and math.isclose(obs[1], -1.5)
     assert math.isclose(obs[8], math.radians(10.0), rel_tol=1e-6)
     assert info["turn_direction"] == -1.0
     # Options apply to one episode only.
     env.reset()
-    assert math.isclose(env.state.slope, math.radians(7.0))
+    assert math.isclose(env.state.episode.slope, math.radians(7.0))
 
 
 def test_reset_option_ranges_are_drawn_with_np_random():
@@ -341,12 +347,13 @@ def test_reset_option_ranges_are_drawn_with_np_random():
     draws = []
     for seed in range(20):
         env.reset(seed=seed, options=options)
-        s = env.state
-        assert math.radians(4.0) <= s.slope <= math.radians(12.0)
-        assert 2.0 <= s.v <= 4.0 and 2.5 <= s.target_speed <= 3.5
-        draws.append((s.slope, s.v, s.target_speed, s.beta))
+        s, ep = env.state.phys, env.state.episode
+        assert math.radians(4.0) <= ep.slope <= math.radians(12.0)
+        assert 2.0 <= s.v <= 4.0 and 2.5 <= ep.target_speed <= 3.5
+        draws.append((ep.slope, s.v, ep.target_speed, s.beta))
     env.reset(seed=7, options=options)
-    assert (env.state.slope, env.state.v, env.state.target_speed, env.state.beta) == draws[7]
+    s, ep = env.state.phys, env.state.episode
+    assert (ep.slope, s.v, ep.target_speed, s.beta) == draws[7]
     assert len(set(draws)) == 20
 
 
@@ -387,7 +394,7 @@ def test_bad_reset_option_leaves_the_generator_alone():
 
 def test_determinism_bit_for_bit():
     def rollout():
-        env = gym.make("WedgeTurn-v0")
+        env = gym.make("WedgeTurn-v1")
         rng = np.random.default_rng(123)
         obs, _ = env.reset(seed=42, options={"slope_deg": (5.0, 9.0)})
         out = [obs]
@@ -428,7 +435,7 @@ def test_turn_metrics_reported():
 
 # -- rendering --------------------------------------------------------------------------------
 def test_rgb_array_rendering_reads_state_only():
-    env = gym.make("WedgeTurn-v0", render_mode="rgb_array", initial_beta_deg=-39.99)
+    env = gym.make("WedgeTurn-v1", render_mode="rgb_array", initial_beta_deg=-39.99)
     obs, _ = env.reset(seed=0)
     policy = speed_holding_turner(env.unwrapped.params)
     for _ in range(30):

@@ -1,4 +1,4 @@
-"""The reward ranks policies the way a ski instructor would (hand-written policies)."""
+"""WedgeTurn-v0's reward ranks policies as it did at v0's release (hand-written policies)."""
 
 from __future__ import annotations
 
@@ -7,13 +7,13 @@ import pytest
 from _policies import drifting_turner, half_turn_wiggler, speed_holding_turner, straight_wedge
 
 from wedge_env.env import WedgeTurnEnv
-from wedge_env.task import REWARD_COMPONENTS, RewardWeights
+from wedge_env.task import REWARD_COMPONENTS
 
 SEEDS = (0, 1, 2)
 
 
 def mean_return(make_policy, **env_kwargs) -> float:
-    env = WedgeTurnEnv(**env_kwargs)
+    env = WedgeTurnEnv(task_version="v0", **env_kwargs)
     returns = []
     for seed in SEEDS:
         obs, _ = env.reset(seed=seed)
@@ -61,19 +61,21 @@ def test_half_amplitude_wiggles_do_not_pay(returns):
 
 
 def test_reward_is_sum_of_weighted_components():
-    env = WedgeTurnEnv(initial_beta_deg=-39.99)
+    env = WedgeTurnEnv(task_version="v0", initial_beta_deg=-39.99)
     obs, _ = env.reset(seed=0)
     policy = speed_holding_turner(env.params)
     for _ in range(300):
         obs, reward, terminated, _, info = env.step(policy(obs))
-        assert reward == pytest.approx(sum(info[f"reward_{c}"] for c in REWARD_COMPONENTS))
+        assert reward == pytest.approx(sum(info[f"reward_{c}"] for c in REWARD_COMPONENTS["v0"]))
         assert not terminated
 
 
 def test_weights_scale_components():
-    base = WedgeTurnEnv(initial_beta_deg=-39.99)
+    base = WedgeTurnEnv(task_version="v0", initial_beta_deg=-39.99)
     double = WedgeTurnEnv(
-        initial_beta_deg=-39.99, reward_weights={"speed": 2.0, "progress": 0.0, "amplitude": 4.0}
+        task_version="v0",
+        initial_beta_deg=-39.99,
+        reward_weights={"speed": 2.0, "progress": 0.0, "turn": 4.0},
     )
     pb, pd = speed_holding_turner(base.params), speed_holding_turner(double.params)
     ob, _ = base.reset(seed=0)
@@ -84,10 +86,3 @@ def test_weights_scale_components():
         assert id_["reward_speed"] == pytest.approx(2.0 * ib["reward_speed"])
         assert id_["reward_progress"] == 0.0
         assert id_["reward_amplitude"] == pytest.approx(2.0 * ib["reward_amplitude"])
-
-
-def test_reward_weights_defaults_documented():
-    w = RewardWeights()
-    doc = WedgeTurnEnv.__doc__
-    assert f"w_amplitude = w_symmetry = {w.amplitude:g}" in doc
-    assert f"σ_v = {w.speed_sigma:g} m/s" in doc

@@ -97,14 +97,14 @@ def run_pair(ref, nat, policy, steps, reset_kwargs) -> Counter:
 
 
 def test_make_vec_returns_native_env():
-    env = gym.make_vec("WedgeTurn-v0", num_envs=3)
+    env = gym.make_vec("WedgeTurn-v1", num_envs=3)
     assert isinstance(env, WedgeTurnVectorEnv)
     assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert env.max_episode_steps == wedge_env.MAX_EPISODE_STEPS == DEFAULT_MAX_EPISODE_STEPS
-    assert env.observation_space.shape == (3, 9) and env.action_space.shape == (3, 5)
-    env2 = gym.make_vec("WedgeTurn-v0", num_envs=2, max_episode_steps=7, action_mode="paper")
+    assert env.observation_space.shape == (3, 16) and env.action_space.shape == (3, 5)
+    env2 = gym.make_vec("WedgeTurn-v1", num_envs=2, max_episode_steps=7, action_mode="paper")
     assert env2.max_episode_steps == 7 and env2.single_action_space.shape == (3,)
-    same = gym.make_vec("WedgeTurn-v0", num_envs=2, autoreset_mode="same_step")
+    same = gym.make_vec("WedgeTurn-v1", num_envs=2, autoreset_mode="same_step")
     assert same.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
 
 
@@ -114,13 +114,13 @@ def test_equivalence_with_sync_vector_env(mode, action_mode):
     n, steps, limit = 8, 600, 150
     kw = {"max_episode_steps": limit, "action_mode": action_mode}
     ref = gym.make_vec(
-        "WedgeTurn-v0",
+        "WedgeTurn-v1",
         num_envs=n,
         vectorization_mode="sync",
         vector_kwargs={"autoreset_mode": mode},
         **kw,
     )
-    nat = gym.make_vec("WedgeTurn-v0", num_envs=n, autoreset_mode=mode, **kw)
+    nat = gym.make_vec("WedgeTurn-v1", num_envs=n, autoreset_mode=mode, **kw)
     policy = StressPolicy(nat.params, n, seed=1)
     reset = {"seed": 11, "options": {"slope_deg": (5.0, 12.0), "target_speed": (2.0, 4.0)}}
     seen = run_pair(ref, nat, policy, steps, reset)
@@ -139,7 +139,7 @@ def test_per_env_option_arrays_match_scalar_envs():
     actions = rng.uniform(-0.1, 0.1, (20, n, 5))  # gentle: no episode ends
     scalar_obs = []
     for i in range(n):
-        env = gym.make("WedgeTurn-v0")
+        env = gym.make("WedgeTurn-v1")
         o, inf = env.reset(
             seed=100 + i,
             options={
@@ -162,7 +162,7 @@ def test_per_env_arrays_survive_a_two_env_reset_mask():
     mask = np.array([True, False, True, False])
     speeds = np.array([2.0, 3.0, 4.0, 5.0])
     nat.reset(options={"initial_speed": speeds, "reset_mask": mask})
-    np.testing.assert_array_equal(nat.state.v, [2.0, 3.0, 4.0, 3.0])
+    np.testing.assert_array_equal(nat.state.phys.v, [2.0, 3.0, 4.0, 3.0])
 
 
 def test_reset_mask_resets_only_selected_envs():
@@ -170,11 +170,11 @@ def test_reset_mask_resets_only_selected_envs():
     nat.reset(seed=0)
     for _ in range(5):
         nat.step(np.zeros((3, 5)))
-    before = nat.state.t.copy()
+    before = nat.state.phys.t.copy()
     obs, info = nat.reset(seed=50, options={"reset_mask": np.array([False, True, False])})
-    np.testing.assert_array_equal(nat.state.t, [before[0], 0.0, before[2]])
+    np.testing.assert_array_equal(nat.state.phys.t, [before[0], 0.0, before[2]])
     np.testing.assert_array_equal(info["_t"], [False, True, False])
-    ref = gym.make("WedgeTurn-v0")
+    ref = gym.make("WedgeTurn-v1")
     o, _ = ref.reset(seed=51)
     np.testing.assert_array_equal(obs[1], o)
     with pytest.raises(ValueError, match="reset_mask"):
@@ -184,10 +184,10 @@ def test_reset_mask_resets_only_selected_envs():
 def test_seeding_is_reproducible_and_per_env():
     a, b = WedgeTurnVectorEnv(num_envs=4), WedgeTurnVectorEnv(num_envs=4)
     np.testing.assert_array_equal(a.reset(seed=9)[0], b.reset(seed=9)[0])
-    assert len(set(a.state.beta.tolist())) == 4
+    assert len(set(a.state.phys.beta.tolist())) == 4
     c = WedgeTurnVectorEnv(num_envs=4)
     c.reset(seed=[9, 10, 11, 12])
-    np.testing.assert_array_equal(c.state.beta, a.state.beta)
+    np.testing.assert_array_equal(c.state.phys.beta, a.state.phys.beta)
     assert not np.array_equal(a.reset(seed=10)[0], b.reset(seed=9)[0])
     with pytest.raises(ValueError, match="length must match"):
         a.reset(seed=[1, 2])
@@ -248,7 +248,7 @@ def test_time_limit_none_and_constructor_errors():
 def test_render_env0_matches_scalar_and_grid():
     pytest.importorskip("pygame")
     nat = WedgeTurnVectorEnv(num_envs=4, render_mode="rgb_array", render_envs=3)
-    ref = gym.make("WedgeTurn-v0", render_mode="rgb_array")
+    ref = gym.make("WedgeTurn-v1", render_mode="rgb_array")
     nat.reset(seed=4)
     ref.reset(seed=4)
     for a in np.random.default_rng(0).uniform(-1, 1, (10, 4, 5)):
@@ -276,7 +276,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor  # noqa: E4
 
 def _dummy(n: int, limit: int, **kwargs: Any) -> DummyVecEnv:
     return DummyVecEnv(
-        [lambda: gym.make("WedgeTurn-v0", max_episode_steps=limit, **kwargs) for _ in range(n)]
+        [lambda: gym.make("WedgeTurn-v1", max_episode_steps=limit, **kwargs) for _ in range(n)]
     )
 
 
@@ -357,7 +357,7 @@ def test_sb3_adapter_attributes_and_methods():
     gens = nat.get_attr("np_random")
     assert len(gens) == 3 and len({id(g) for g in gens}) == 3
     states = nat.get_attr("state", indices=[2])
-    assert states[0].v == pytest.approx(3.0)
+    assert states[0].phys.v == pytest.approx(3.0)
     nat.set_attr("reset_options", {"initial_speed": 4.0})
     assert nat.venv.reset_options == {"initial_speed": 4.0}
     with pytest.raises(ValueError, match="all envs"):

@@ -1,0 +1,66 @@
+"""WedgeTurn-v0 stays reproducible: its trajectories equal, bit for bit, those recorded with
+the v0 release code (commit 80b8c36, before v1), in tests/data/v0_golden.json."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import warnings
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wedge_env  # noqa: F401
+
+GOLDEN = json.loads((Path(__file__).parent.parent / "data" / "v0_golden.json").read_text())
+
+
+def trajectory(kwargs: dict, seed: int, steps: int = 400) -> dict:
+    """Seeded Gaussian actions through WedgeTurn-v0, with resets; what the golden file hashes."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # "v0 is out of date"
+        env = gym.make("WedgeTurn-v0", **kwargs)
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    rows, rewards, infos = [obs.astype(float)], [], []
+    for _ in range(steps):
+        a = np.clip(rng.normal(0.0, 0.5, env.action_space.shape), -1, 1).astype(np.float32)
+        obs, r, te, tr, info = env.step(a)
+        rows.append(obs.astype(float))
+        rewards.append(r)
+        infos.append([info[k] for k in ("speed", "beta", "x", "y", "mu_eff", "turns_completed")])
+        if te or tr:
+            obs, _ = env.reset()
+            rows.append(obs.astype(float))
+    return {
+        "obs": np.array(rows),
+        "rewards": np.array(rewards, dtype=float),
+        "info": np.array(infos, dtype=float),
+    }
+
+
+def digest(traj: dict) -> str:
+    h = hashlib.sha256()
+    for key in ("obs", "rewards", "info"):
+        h.update(np.ascontiguousarray(traj[key], dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("case", GOLDEN, ids=lambda c: json.dumps(c["kwargs"]))
+def test_v0_trajectories_are_bit_identical(case):
+    traj = trajectory(case["kwargs"], case["seed"])
+    assert traj["rewards"].sum() == case["reward_sum"]
+    np.testing.assert_array_equal(traj["obs"][-1], case["last_obs"])
+    assert digest(traj) == case["sha256"]
+
+
+def test_v0_keeps_its_spaces_and_reward_names():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        env = gym.make("WedgeTurn-v0")
+    assert env.observation_space.shape == (9,)
+    env.reset(seed=0)
+    info = env.step(np.zeros(5, np.float32))[4]
+    assert "reward_amplitude" in info and "reward_turn" not in info and "valid" not in info
