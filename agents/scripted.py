@@ -1,16 +1,22 @@
-"""Simple hand-written baselines with the SB3 ``predict`` API of :class:`TextbookPolicy`.
+"""Hand-written baselines and exploit rules with the SB3 ``predict`` API of
+:class:`TextbookPolicy`.
 
 - :class:`StraightWedgePolicy`: a symmetric wedge at the critical wedge angle of Eq. 41,
   which glides straight down the fall line at constant speed (no turns);
 - :class:`NeutralPolicy`: the all-zero action (every control at mid-range);
-- :class:`RandomPolicy`: uniform random actions, seeded.
+- :class:`RandomPolicy`: uniform random actions, seeded;
+- :class:`RulePolicy`: a family of rules that stand in for what an optimiser finds when a
+  reward or a limit leaves it room (:data:`EXPLOITS` names them): bang-bang turning at the
+  action limits, near-zero-attack carving, maximum-frequency turning with speed control
+  (the rule that tied PPO on WedgeTurn-v0), half-amplitude wiggles and stop-and-go.
 
 All read only the observation and the env's public configuration, and accept a single
-observation (9,) or a batch (N, 9).
+observation or a batch (N, k).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -21,6 +27,7 @@ from wedge_env.physics import SkiControls
 from wedge_env.task import OBS_NAMES, TaskParams, controls_to_action
 
 _SLOPE = OBS_NAMES.index("slope")
+_OBS = {name: i for i, name in enumerate(OBS_NAMES)}
 
 
 class _ScriptedPolicy(ObservationPolicy):
@@ -96,4 +103,125 @@ class RandomPolicy(_ScriptedPolicy):
         return self.rng.uniform(-1.0, 1.0, size=(obs.shape[0], self.params.action_dim))
 
 
-__all__ = ["NeutralPolicy", "RandomPolicy", "StraightWedgePolicy"]
+class RulePolicy(_ScriptedPolicy):
+    """A scripted turning rule (see :data:`EXPLOITS` for the named variants).
+
+    In a turn of direction d the outside ski (the right ski in a left turn, d = +1) carries
+    ``outside_load`` at attack ``outside_attack_deg`` and edge ``outside_edge_deg``; the
+    inside ski runs at ``inside_attack_deg`` with ``inside_edge_deg``.  ``speed_gain``
+    [° of outside edge per m/s of speed error] adds proportional speed control.  The rule
+    follows the env's turn direction, or with ``reverse_at`` (a fraction of β*) reverses by
+    itself where d·β passes it.  ``stop_and_go`` replaces turning by a straight wedge that
+    brakes hard below V* + 1 m/s… above it and glides below V* − 1 m/s (hysteresis).
+    """
+
+    def __init__(
+        self,
+        params: TaskParams,
+        outside_load: float = 0.95,
+        outside_attack_deg: float = 30.0,
+        outside_edge_deg: float = 45.0,
+        inside_attack_deg: float = 0.0,
+        inside_edge_deg: float = 0.0,
+        speed_gain: float = 0.0,
+        reverse_at: float | None = None,
+        stop_and_go: bool = False,
+    ) -> None:
+        super().__init__(params)
+        if params.action_mode != "physical":
+            raise ValueError("RulePolicy needs action_mode='physical'")
+        self.outside_load = outside_load
+        self.attack = (math.radians(outside_attack_deg), math.radians(inside_attack_deg))
+        self.edge = (math.radians(outside_edge_deg), math.radians(inside_edge_deg))
+        self.speed_gain = math.radians(speed_gain)
+        self.reverse_at = reverse_at
+        self.stop_and_go = stop_and_go
+        self._side: np.ndarray | None = None
+        self._braking: np.ndarray | None = None
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """As :meth:`ObservationPolicy.predict`; the rule keeps a side (``reverse_at``) or a
+        braking flag (``stop_and_go``) per env, cleared where ``episode_start`` is true."""
+        if episode_start is not None:
+            start = np.atleast_1d(np.asarray(episode_start, dtype=bool))
+            for memory in (self._side, self._braking):
+                if memory is not None and len(memory) == len(start):
+                    memory[start] = np.nan if memory.dtype.kind == "f" else False
+        return super().predict(observation, state, episode_start, deterministic)
+
+    def _actions(self, obs: np.ndarray) -> np.ndarray:
+        n = obs.shape[0]
+        p = self.params
+        err = obs[:, _OBS["speed_error"]]
+        if self.stop_and_go:
+            if self._braking is None or len(self._braking) != n:
+                self._braking = np.zeros(n, dtype=bool)
+            self._braking = np.where(err > 1.0, True, np.where(err < -1.0, False, self._braking))
+            half = np.where(self._braking, p.max_attack, math.radians(3.0))
+            edge = np.where(self._braking, p.max_edge, 0.0)
+            controls = SkiControls(np.full(n, 0.5), -half, half, edge, edge)
+            return controls_to_action(controls, p).T
+        d = np.where(obs[:, _OBS["turn_direction"]] >= 0.0, 1.0, -1.0)
+        if self.reverse_at is not None:
+            if self._side is None or len(self._side) != n:
+                self._side = d.copy()
+            self._side = np.where(np.isnan(self._side), d, self._side)
+            sin_b = obs[:, _OBS["sin_beta"]]
+            limit = np.sin(self.reverse_at * obs[:, _OBS["target_amplitude"]])
+            self._side = np.where(self._side * sin_b >= limit, -self._side, self._side)
+            d = self._side
+        out_edge = np.clip(self.edge[0] + self.speed_gain * err, 0.0, p.max_edge)
+        left_outside = d < 0.0  # a right turn: the left ski is the outside ski
+        load_left = np.where(left_outside, self.outside_load, 1.0 - self.outside_load)
+        att_out, att_in = self.attack
+        controls = SkiControls(
+            load_left=load_left,
+            gamma_left=-np.where(left_outside, att_out, att_in),
+            gamma_right=np.where(left_outside, att_in, att_out),
+            psi_left=np.where(left_outside, out_edge, self.edge[1]),
+            psi_right=np.where(left_outside, self.edge[1], out_edge),
+        )
+        return controls_to_action(controls, p).T
+
+
+#: The exploit rules of the task audit: name -> RulePolicy keyword arguments.
+EXPLOITS: dict[str, dict[str, Any]] = {
+    # everything at the limit, outside ski only, switching where the env's turn ends
+    "bang_bang": {},
+    # the rule that scored 253 on v0 (PPO: 257): outside edge held by a speed term
+    "max_frequency": {"outside_attack_deg": 20.0, "outside_edge_deg": 30.0, "speed_gain": 8.0},
+    # near-zero attack, full edge: a "carve" outside the snow-machining model
+    "carving": {"outside_attack_deg": 3.0, "inside_attack_deg": 3.0, "speed_gain": 8.0},
+    # quick turns that reverse at half the target amplitude
+    "half_wiggle": {
+        "outside_attack_deg": 20.0,
+        "outside_edge_deg": 30.0,
+        "speed_gain": 8.0,
+        "reverse_at": 0.5,
+    },
+    # straight down, alternating hard braking and gliding
+    "stop_and_go": {"stop_and_go": True},
+}
+
+
+def exploit(name: str, params: TaskParams) -> RulePolicy:
+    """The :data:`EXPLOITS` rule ``name`` for an env's parameters."""
+    if name not in EXPLOITS:
+        raise ValueError(f"unknown exploit {name!r}; known: {sorted(EXPLOITS)}")
+    return RulePolicy(params, **EXPLOITS[name])
+
+
+__all__ = [
+    "EXPLOITS",
+    "NeutralPolicy",
+    "RandomPolicy",
+    "RulePolicy",
+    "StraightWedgePolicy",
+    "exploit",
+]

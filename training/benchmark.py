@@ -34,7 +34,8 @@ import gymnasium as gym
 import numpy as np
 
 import wedge_env  # noqa: F401  (registers WedgeTurn-v0)
-from training.plotting import save_figure, write_json, write_text
+from training.plotting import save_figure
+from training.report import write_json, write_text
 from wedge_env.control_functions import control_functions
 from wedge_env.params import TURN_END_FRACTION, PaperSetup
 from wedge_env.physics import State, force_coefficients, rhs, rk4

@@ -64,7 +64,7 @@ from training.config import (
     parse_key_values,
     resolve_hyperparams,
 )
-from training.plotting import write_json, write_text
+from training.report import write_json, write_text
 from wedge_env.task import REWARD_COMPONENTS
 
 PROG = "wedge-evaluate"

@@ -30,7 +30,7 @@ import numpy as np
 
 import wedge_env
 from agents.textbook import TextbookPolicy
-from training.plotting import write_text
+from training.report import write_text
 from wedge_env.params import PaperSetup
 from wedge_env.reference import ReferenceSolution, solve_reference
 

@@ -10,12 +10,8 @@ version metadata, so regenerating an unchanged figure gives no diff.
 from __future__ import annotations
 
 import io
-import json
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 import matplotlib
 
@@ -25,6 +21,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+
+from training.report import atomic_write_bytes, write_json, write_text  # noqa: F401  (re-exported)
 
 #: Colours of the two turn directions, used by every figure that tells them apart.
 LEFT_TURN_COLOR = "tab:blue"
@@ -92,30 +90,6 @@ def add_direction_arrows(
             xytext=(x[i], y[i]),
             arrowprops={"arrowstyle": "-|>", "color": color, "lw": 0, "mutation_scale": size},
         )
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same folder and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def write_text(path: Path, text: str) -> None:
-    """Atomically write UTF-8 text."""
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
-def write_json(path: Path, obj: Any) -> None:
-    """Atomically write ``obj`` as indented JSON with a trailing newline (stable key order)."""
-    write_text(path, json.dumps(obj, indent=2, ensure_ascii=False) + "\n")
 
 
 def save_figure(fig: Figure, path: Path) -> None:

@@ -566,7 +566,7 @@ FIGURES = {
 
 def run(out_dir: Path = DEFAULT_OUT_DIR, n_turns: int = 6, figures: bool = True) -> dict[str, Any]:
     """Compute the reproduction and write its files into ``out_dir``; returns the JSON dict."""
-    from training.plotting import write_json, write_text
+    from training.report import write_json, write_text
 
     rep = compute(n_turns)
     result = to_json(rep)
