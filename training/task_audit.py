@@ -23,8 +23,13 @@ import gymnasium as gym
 import numpy as np
 
 import wedge_env
-from agents import FittedTextbookPolicy, NeutralPolicy, RandomPolicy, StraightWedgePolicy
-from agents import TextbookPolicy
+from agents import (
+    FittedTextbookPolicy,
+    NeutralPolicy,
+    RandomPolicy,
+    StraightWedgePolicy,
+    TextbookPolicy,
+)
 from agents.scripted import EXPLOITS, exploit
 from training.report import markdown_table, rounded, write_json, write_text
 
