@@ -95,10 +95,17 @@ def as_batch(obs: Any, n_features: int) -> tuple[np.ndarray, bool]:
 
 class ObservationPolicy:
     """Base of the observation-only policies: SB3's ``predict`` over single or batched
-    observations.  Subclasses set ``params`` and implement ``_actions(obs (N, 9)) -> (N, k)``.
+    observations.  Subclasses set ``params`` and implement ``_actions(obs (N, n)) -> (N, k)``,
+    n the width of the env's observation (``params.obs_names``: 9 entries in WedgeTurn-v0,
+    more in v1, whose first 9 are v0's, so the column indices of :data:`OBS_NAMES` hold).
     """
 
     params: TaskParams
+
+    @property
+    def obs_names(self) -> tuple[str, ...]:
+        """The names of the observation entries of the env this policy was built for."""
+        return tuple(getattr(self.params, "obs_names", OBS_NAMES))
 
     def predict(
         self,
@@ -107,9 +114,9 @@ class ObservationPolicy:
         episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """Actions for one observation (9,) -> (k,) or a batch (N, 9) -> (N, k), float32,
+        """Actions for one observation (n,) -> (k,) or a batch (N, n) -> (N, k), float32,
         inside [−1, 1].  Stateless: ``state`` is returned unchanged."""
-        obs, single = as_batch(observation, len(OBS_NAMES))
+        obs, single = as_batch(observation, len(self.obs_names))
         action = np.clip(self._actions(obs), -1.0, 1.0).astype(np.float32)
         return (action[0] if single else action), state
 
@@ -194,20 +201,31 @@ class TextbookPolicy(ObservationPolicy):
 
     def _actions(self, obs: np.ndarray) -> np.ndarray:
         out = np.empty((obs.shape[0], self.params.action_dim), dtype=np.float64)
-        alpha = obs[:, _OBS["slope"]]
-        amp = obs[:, _OBS["target_amplitude"]] if self.track_amplitude else np.zeros(len(obs))
         # control_functions takes one slope (A_m of Eq. 31 is scalar): one call per group.
-        keys = np.stack([alpha, amp], axis=1)
+        keys = self._group_keys(obs)
         if np.all(keys == keys[0]):
             groups, inverse = keys[:1], np.zeros(len(keys), dtype=np.intp)
         else:
             groups, inverse = np.unique(keys, axis=0, return_inverse=True)
-        for g, (a, m) in enumerate(groups):
+        for g, key in enumerate(groups):
             rows = np.flatnonzero(inverse.ravel() == g)
-            control = self.control if not self.track_amplitude else self._with_amplitude(m)
-            controls = self._controls(obs[rows], float(a), control)
+            controls = self._controls(obs[rows], float(key[0]), self._group_control(key))
             out[rows] = controls_to_action(controls, self.params).T
         return out
+
+    # -- hooks for subclasses ----------------------------------------------------------
+    def _group_keys(self, obs: np.ndarray) -> np.ndarray:
+        """(N, k) keys of the observation rows: rows with equal keys share one
+        :class:`ControlParams` (from :meth:`_group_control`).  Column 0 must be the slope α,
+        column 1 is the target amplitude (0 when it is not tracked); subclasses may append
+        columns."""
+        alpha = obs[:, _OBS["slope"]]
+        amp = obs[:, _OBS["target_amplitude"]] if self.track_amplitude else np.zeros(len(obs))
+        return np.stack([alpha, amp], axis=1)
+
+    def _group_control(self, key: np.ndarray) -> ControlParams:
+        """The control parameters of one group of rows (one row of :meth:`_group_keys`)."""
+        return self.control if not self.track_amplitude else self._with_amplitude(key[1])
 
     # -- internals ---------------------------------------------------------------------
     def _with_amplitude(self, amplitude: float) -> ControlParams:

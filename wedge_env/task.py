@@ -799,14 +799,7 @@ def reward(
     # Progress: the potential Φ of the turn so far, telescoping within a turn; on a
     # completed turn the old turn's final Φ is paid and the new turn starts at Φ = 0.
     r_progress = w.progress * (_credit(prev, new.phys, m) - prev.turn.credit)
-    if m is np or done:  # a single skier skips the turn terms on most steps (they are 0)
-        quality = turn_quality(completed, ep, params)
-        r_turn = done * (w.turn * quality)
-        sym = symmetry_error(completed, w.amplitude_sigma)
-        has_prev = (completed.prev_amplitude >= 0.0) & (completed.full > 0.5)
-        r_symmetry = (done & has_prev) * (w.symmetry * quality * m.exp(-sym))
-    else:
-        r_turn = r_symmetry = 0.0
+    r_turn, r_symmetry = on_completed(_turn_terms, completed, ep, done, params, m, 2)
     return {
         "speed": w.speed * dt * speed_match,
         "progress": r_progress,
@@ -816,6 +809,41 @@ def reward(
         "validity": -w.validity * dt * (1.0 - valid),
         "termination": (reason > 0) * -w.termination,
     }
+
+
+def on_completed(
+    terms: Callable[..., tuple[Scalar, ...]],
+    completed: CompletedTurn | None,
+    episode: Episode,
+    done: Scalar,
+    params: TaskParams,
+    m: Any,
+    count: int,
+) -> tuple[Scalar, ...]:
+    """``terms(completed, episode, params)`` where a turn is done, 0 elsewhere.
+
+    Few skiers complete a turn on a given step, so the batched path evaluates the terms
+    on those skiers only, and a single skier only on its completing steps.
+    """
+    if m is not np:
+        return terms(completed, episode, params) if done else (0.0,) * count
+    out = tuple(np.zeros(done.shape) for _ in range(count))
+    idx = np.flatnonzero(done)
+    if idx.size:
+        pick = lambda f: f[idx] if np.ndim(f) else f  # noqa: E731
+        values = terms(tree_map(pick, completed), tree_map(pick, episode), params)
+        for o, v in zip(out, values, strict=True):
+            o[idx] = v
+    return out
+
+
+def _turn_terms(turn: CompletedTurn, episode: Episode, params: TaskParams) -> tuple[Scalar, ...]:
+    """(turn, symmetry) reward of a completed v1 turn: w_turn Q and w_symmetry Q e^(−S)."""
+    w = params.reward
+    quality = turn_quality(turn, episode, params)
+    has_prev = (turn.prev_amplitude >= 0.0) & (turn.full > 0.5)
+    sym = symmetry_error(turn, w.amplitude_sigma)
+    return w.turn * quality, has_prev * (w.symmetry * quality * xp(sym).exp(-sym))
 
 
 def turn_quality(turn: CompletedTurn, episode: Episode, params: TaskParams) -> Scalar:
@@ -866,6 +894,23 @@ def _credit(state: TaskState, phys: Physical, m: Any) -> Scalar:
     return m.clip(m.minimum(phase_beta, phase_x), 0.0, 1.0)
 
 
+def _turn_terms_v0(turn: CompletedTurn, episode: Episode, params: TaskParams) -> tuple[Scalar, ...]:
+    """(progress payback, amplitude, symmetry) of a completed v0 turn."""
+    m = xp(turn.amplitude)
+    w = params.reward
+    amp_t = episode.target_amplitude
+    turn_speed = _kernel(m, (turn.mean_speed - episode.target_speed) / w.speed_sigma)
+    amp_match = _kernel(m, (turn.amplitude - amp_t) / w.amplitude_sigma)
+    has_prev = (turn.prev_amplitude >= 0.0) & (turn.full > 0.5)
+    shortfall = m.maximum(amp_t - turn.amplitude, 0.0)
+    sym = m.exp(-symmetry_error(turn, w.amplitude_sigma))
+    return (
+        turn_speed * shortfall / amp_t,
+        w.turn * turn_speed * amp_match,
+        has_prev * (w.symmetry * turn_speed * amp_match * sym),
+    )
+
+
 def reward_v0(
     prev: TaskState,
     new: TaskState,
@@ -880,17 +925,9 @@ def reward_v0(
     w, ep = params.reward, prev.episode
     amp_t = ep.target_amplitude
     speed_match = _kernel(m, (new.phys.v - ep.target_speed) / w.speed_sigma)
-    progress = speed_match * prev.turn.direction * (new.phys.beta - prev.phys.beta) / amp_t
-    r_amp = r_sym = 0.0
-    if m is np or done:  # a single skier skips the turn terms on most steps (they are 0)
-        turn_speed = _kernel(m, (completed.mean_speed - ep.target_speed) / w.speed_sigma)
-        amp_match = _kernel(m, (completed.amplitude - amp_t) / w.amplitude_sigma)
-        has_prev = (completed.prev_amplitude >= 0.0) & (completed.full > 0.5)
-        shortfall = m.maximum(amp_t - completed.amplitude, 0.0)
-        progress = progress - done * turn_speed * shortfall / amp_t
-        r_amp = done * (w.turn * turn_speed * amp_match)
-        sym = symmetry_error(completed, w.amplitude_sigma)
-        r_sym = (done & has_prev) * (w.symmetry * turn_speed * amp_match * m.exp(-sym))
+    progress = speed_match * (prev.turn.direction * (new.phys.beta - prev.phys.beta)) / amp_t
+    short, r_amp, r_sym = on_completed(_turn_terms_v0, completed, ep, done, params, m, 3)
+    progress = progress - short
     return {
         "speed": w.speed * params.dt * speed_match,
         "progress": w.progress * progress,
