@@ -1,4 +1,4 @@
-"""Native NumPy-batched WedgeTurn-v1 and its Stable-Baselines3 ``VecEnv`` adapter.
+"""Native NumPy-batched WedgeTurn (v1 and v0).
 
 :class:`WedgeTurnVectorEnv` runs N skiers at once with the task functions of
 :mod:`wedge_env.task` (which call :mod:`wedge_env.physics`) on ``(N,)`` arrays: the same
@@ -7,13 +7,12 @@ code as the scalar env, with no second copy of any formula.  The state is compon
 ``(k, N)``).  ``gym.make_vec("WedgeTurn-v1", num_envs=N)`` returns it (it is the
 ``vector_entry_point`` of the registration).
 
-:func:`make_sb3_vec_env` wraps it in an SB3 ``VecEnv`` (:class:`SB3VecEnvAdapter`, built
-lazily so that importing this module does not import torch).
+Its Stable-Baselines3 ``VecEnv`` adapter lives with its consumer, in :mod:`agents.sb3`
+(``make_sb3_vec_env``), so that wedge_env imports neither SB3 nor torch.
 """
 
 from __future__ import annotations
 
-import functools
 import inspect
 import math
 from collections.abc import Sequence
@@ -114,7 +113,7 @@ def _masked(value: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
     return np.where(mask, value, np.zeros((), dtype=value.dtype))
 
 
-def _add_columns(
+def add_columns(
     info: dict[str, Any], columns: dict[str, np.ndarray], mask: np.ndarray | None, n: int
 ) -> None:
     """Merge ``columns`` (valid where ``mask``; None: everywhere) into a batched info dict.
@@ -338,7 +337,7 @@ class WedgeTurnVectorEnv(VectorEnv):
                 self._trails[j] = [(0.0, 0.0)]
         mask = None if reset_mask is None else reset_mask
         info: dict[str, Any] = {}
-        _add_columns(info, self._reset_columns(self._state), mask, n)
+        add_columns(info, self._reset_columns(self._state), mask, n)
         return self._observe(), info
 
     def step(
@@ -374,7 +373,7 @@ class WedgeTurnVectorEnv(VectorEnv):
                 steps[idx] = 0
             self._add_step_info(info, out, terminated, stepped)
             if stepped is not None:
-                _add_columns(info, self._reset_columns(self._state), pending, n)
+                add_columns(info, self._reset_columns(self._state), pending, n)
             self._autoreset = terminated | truncated
             obs = self._observe()
         else:
@@ -391,7 +390,7 @@ class WedgeTurnVectorEnv(VectorEnv):
                 self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
                 steps[idx] = 0
                 self._add_step_info(info, out, terminated, ~done)
-                _add_columns(info, self._reset_columns(self._state), done, n)
+                add_columns(info, self._reset_columns(self._state), done, n)
                 info["final_obs"], info["_final_obs"] = final, done.copy()
                 info["final_info"], info["_final_info"] = final_info, done.copy()
             else:
@@ -575,7 +574,7 @@ class WedgeTurnVectorEnv(VectorEnv):
             else:
                 where = mask
             columns = {key: _column(value, n) for key, value in entries.items()}
-            _add_columns(info_dict, columns, where, n)
+            add_columns(info_dict, columns, where, n)
 
     def _record_trails(self) -> None:
         assert self._state is not None
@@ -598,194 +597,4 @@ WedgeTurnVectorEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-
 )
 
 
-# -- Stable-Baselines3 adapter ------------------------------------------------------------------
-
-
-def _info_dicts(info: dict[str, Any], n: int, envs: Sequence[int] | None = None) -> list[dict]:
-    """Per-env info dicts (Python scalars) from a batched info dict, for ``envs`` (all)."""
-    keys = [k for k in info if not k.startswith("_") and k not in ("final_obs", "final_info")]
-    values = {k: info[k].tolist() for k in keys}
-    masks = {k: info["_" + k].tolist() for k in keys}
-    envs = range(n) if envs is None else envs
-    return [{k: values[k][i] for k in keys if masks[k][i]} for i in envs]
-
-
-def _same_options(a: dict[str, Any], b: dict[str, Any]) -> bool:
-    try:
-        return bool(a == b)
-    except ValueError:  # NumPy arrays inside: compare by identity
-        return a is b
-
-
-@functools.cache
-def _sb3_adapter_class() -> type:
-    """Build :class:`SB3VecEnvAdapter` on first use (SB3 imports torch)."""
-    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
-
-    class SB3VecEnvAdapter(VecEnv):
-        """An SB3 ``VecEnv`` over :class:`WedgeTurnVectorEnv` (in SAME_STEP autoreset mode).
-
-        ``step_wait`` returns SB3's auto-reset semantics: a finished env's observation is
-        already the next episode's first one, ``info["terminal_observation"]`` holds the
-        last one, ``info["TimeLimit.truncated"]`` is ``truncated and not terminated``, and
-        ``reset_infos[i]`` the reset info.  Rewards are float32, as in ``DummyVecEnv``.
-
-        ``full_info=False`` (default) fills the info dicts of finished envs only (their
-        last step's info, which is what ``VecMonitor`` and SB3's algorithms read); the other
-        envs get ``{"TimeLimit.truncated": False}``, which saves building N dicts of ~30
-        keys per step.  ``full_info=True`` gives every env its full info, exactly like a
-        ``DummyVecEnv`` of scalar envs.
-
-        There is one vector env, not N env objects: ``get_attr`` returns the vector env's
-        attribute for each index (``np_random`` gives each env's generator, ``state`` its
-        :class:`TaskState`), ``set_attr`` sets it for all envs (a subset raises
-        ``ValueError``), and ``env_method`` calls the vector env's method once and returns
-        its result for each index.  ``env_is_wrapped`` is False for every wrapper.
-        """
-
-        def __init__(self, venv: WedgeTurnVectorEnv, full_info: bool = False):
-            if venv.autoreset_mode != AutoresetMode.SAME_STEP:
-                raise ValueError("SB3VecEnvAdapter needs a vector env with SAME_STEP autoreset")
-            self.venv = venv
-            self.full_info = full_info
-            self._actions: np.ndarray | None = None
-            super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
-
-        def reset(self) -> np.ndarray:
-            n = self.num_envs
-            seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
-            groups: list[tuple[dict[str, Any], list[int]]] = []
-            for i, opts in enumerate(self._options):
-                for group_opts, members in groups:
-                    if _same_options(group_opts, opts):
-                        members.append(i)
-                        break
-                else:
-                    groups.append((opts, [i]))
-            if len(groups) == 1:
-                obs, info = self.venv.reset(seed=seeds, options=groups[0][0] or None)
-            else:
-                # Different options per env: reset each group by reset_mask, re-seeding it
-                # so that its draws are those of a fresh reset with its seed.
-                if self.venv.state is None:
-                    self.venv.reset(seed=seeds)
-                for opts, members in groups:
-                    mask = np.zeros(n, dtype=np.bool_)
-                    mask[members] = True
-                    obs, _ = self.venv.reset(seed=seeds, options={**opts, "reset_mask": mask})
-                info = {}
-                _add_columns(info, self.venv._reset_columns(self.venv.state), None, n)
-            self.reset_infos = _info_dicts(info, n)
-            self._reset_seeds()
-            self._reset_options()
-            return obs
-
-        def step_async(self, actions: np.ndarray) -> None:
-            self._actions = actions
-
-        def step_wait(self):
-            obs, reward, terminated, truncated, info = self.venv.step(self._actions)
-            n = self.num_envs
-            dones = terminated | truncated
-            timeouts = (truncated & ~terminated).tolist()
-            if self.full_info:
-                infos = _info_dicts(info, n)
-            else:
-                infos = [{} for _ in range(n)]
-            if dones.any():
-                idx = np.flatnonzero(dones).tolist()
-                finals = _info_dicts(info["final_info"], n, idx)
-                resets = _info_dicts(info, n, idx)
-                for i, final, first in zip(idx, finals, resets, strict=True):
-                    final["terminal_observation"] = info["final_obs"][i]
-                    infos[i] = final
-                    self.reset_infos[i] = first
-            for i, info_i in enumerate(infos):
-                info_i["TimeLimit.truncated"] = timeouts[i]
-            return obs, reward.astype(np.float32), dones, infos
-
-        def close(self) -> None:
-            self.venv.close()
-
-        def get_images(self) -> Sequence[np.ndarray | None]:
-            return [self.venv.render()]
-
-        def render(self, mode: str | None = None) -> np.ndarray | None:
-            if mode is not None and mode != self.venv.render_mode:
-                gym.logger.warn(f"render mode {mode!r} differs from {self.venv.render_mode!r}")
-                return None
-            return self.venv.render()
-
-        def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
-            ids = list(self._get_indices(indices))
-            if attr_name == "np_random":
-                return [self.venv.env_generators[i] for i in ids]
-            if attr_name == "state":
-                return [self.venv.env_state(i) for i in ids]
-            value = getattr(self.venv, attr_name)
-            return [value for _ in ids]
-
-        def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
-            ids = list(self._get_indices(indices))
-            if sorted(ids) != list(range(self.num_envs)):
-                raise ValueError(
-                    "the native vector env shares its attributes across envs: set_attr "
-                    f"{attr_name!r} on all envs (indices=None), not on {ids}"
-                )
-            setattr(self.venv, attr_name, value)
-
-        def env_method(
-            self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any
-        ) -> list[Any]:
-            ids = list(self._get_indices(indices))
-            result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-            return [result for _ in ids]
-
-        def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
-            return [False for _ in self._get_indices(indices)]
-
-    return SB3VecEnvAdapter
-
-
-def make_sb3_vec_env(
-    n_envs: int,
-    seed: int | None = None,
-    env_kwargs: dict[str, Any] | None = None,
-    monitor: bool = True,
-    *,
-    env_id: str = "WedgeTurn-v1",
-    full_info: bool = False,
-    monitor_kwargs: dict[str, Any] | None = None,
-) -> Any:
-    """An SB3 ``VecEnv`` of ``n_envs`` native batched envs (``gym.make_vec`` of ``env_id``).
-
-    ``seed`` is applied like ``VecEnv.seed(seed)`` (env i gets ``seed + i`` at the first
-    ``reset()``).  ``env_kwargs`` are the env's keyword arguments (the registration's
-    ``max_episode_steps`` applies unless it is given there).  With ``monitor`` the result
-    is wrapped in ``VecMonitor(**monitor_kwargs)`` for episode statistics; pass
-    ``monitor=False`` to wrap it yourself.  ``full_info``: see :class:`SB3VecEnvAdapter`.
-    """
-    if gym.spec(env_id).vector_entry_point is None:
-        raise ValueError(f"{env_id} has no native WedgeTurnVectorEnv vector entry point")
-    kwargs = dict(env_kwargs or {})
-    kwargs["autoreset_mode"] = AutoresetMode.SAME_STEP
-    venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **kwargs)
-    if not isinstance(venv.unwrapped, WedgeTurnVectorEnv):
-        raise ValueError(f"{env_id} has no native WedgeTurnVectorEnv vector entry point")
-    adapter = _sb3_adapter_class()(venv.unwrapped, full_info=full_info)
-    if seed is not None:
-        adapter.seed(seed)
-    if monitor:
-        from stable_baselines3.common.vec_env import VecMonitor
-
-        return VecMonitor(adapter, **(monitor_kwargs or {}))
-    return adapter
-
-
-def __getattr__(name: str) -> Any:
-    if name == "SB3VecEnvAdapter":
-        return _sb3_adapter_class()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-__all__ = ["DEFAULT_MAX_EPISODE_STEPS", "WedgeTurnVectorEnv", "make_sb3_vec_env"]
+__all__ = ["DEFAULT_MAX_EPISODE_STEPS", "WedgeTurnVectorEnv", "add_columns"]

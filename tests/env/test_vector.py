@@ -8,65 +8,15 @@ rewards, terminations, truncations and infos as the native vector env, across au
 from __future__ import annotations
 
 from collections import Counter
-from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from _oracles import ATOL, StressPolicy, assert_infos_equal
 from gymnasium.vector import AutoresetMode
 
 import wedge_env
-from wedge_env.vector import DEFAULT_MAX_EPISODE_STEPS, WedgeTurnVectorEnv, make_sb3_vec_env
-
-ATOL = 1e-12
-
-
-def assert_infos_equal(expected: dict[str, Any], actual: dict[str, Any], path: str = "") -> None:
-    """Batched infos agree: same keys and masks, same dtypes, values to ATOL."""
-    assert set(expected) == set(actual), (path, sorted(set(expected) ^ set(actual)))
-    for key, want in expected.items():
-        got = actual[key]
-        if isinstance(want, dict):
-            assert_infos_equal(want, got, f"{path}{key}.")
-            continue
-        assert got.dtype == want.dtype, (path + key, want.dtype, got.dtype)
-        assert got.shape == want.shape, (path + key, want.shape, got.shape)
-        if want.dtype == object:
-            for w, g in zip(want, got, strict=True):
-                if isinstance(w, np.ndarray):
-                    np.testing.assert_array_equal(g, w, err_msg=path + key)
-                else:
-                    assert g == w, (path + key, w, g)
-        elif want.dtype.kind in "biu":
-            np.testing.assert_array_equal(got, want, err_msg=path + key)
-        else:
-            np.testing.assert_allclose(got, want, rtol=0, atol=ATOL, err_msg=path + key)
-
-
-class StressPolicy:
-    """Actions that exercise every episode end: a third of the envs follow the paper's
-    textbook controls (with a little noise) and complete turns, a third hold sticky extreme
-    actions (|u| = 3, clipped to ±1) that stop skiers, turn them uphill or out of the
-    corridor (some at the balance limit), and a third act at random, out of range too."""
-
-    def __init__(self, params, n: int, seed: int):
-        from agents.textbook import TextbookPolicy
-
-        self.textbook = TextbookPolicy(params, beta_m_deg=None)
-        self.rng = np.random.default_rng(seed)
-        self.k = params.action_dim
-        self.sticky = self.rng.choice([-3.0, 3.0], (n, self.k))
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        n = len(obs)
-        a = self.rng.uniform(-1.3, 1.3, (n, self.k))
-        a[0::3] = self.textbook.predict(obs[0::3])[0] + self.rng.normal(
-            0.0, 0.05, (len(a[0::3]), self.k)
-        )
-        flip = self.rng.random(n) < 0.02
-        self.sticky[flip] = self.rng.choice([-3.0, 3.0], (int(flip.sum()), self.k))
-        a[1::3] = self.sticky[1::3]
-        return a.astype(np.float32)
+from wedge_env.vector import DEFAULT_MAX_EPISODE_STEPS, WedgeTurnVectorEnv
 
 
 def run_pair(ref, nat, policy, steps, reset_kwargs) -> Counter:
@@ -266,130 +216,6 @@ def test_render_env0_matches_scalar_and_grid():
     nat.close()
     single.close()
     ref.close()
-
-
-# -- SB3 adapter -------------------------------------------------------------------------------
-
-sb3 = pytest.importorskip("stable_baselines3")
-from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor  # noqa: E402
-
-
-def _dummy(n: int, limit: int, **kwargs: Any) -> DummyVecEnv:
-    return DummyVecEnv(
-        [lambda: gym.make("WedgeTurn-v1", max_episode_steps=limit, **kwargs) for _ in range(n)]
-    )
-
-
-def test_sb3_adapter_matches_dummy_vec_env():
-    n, limit, steps = 6, 80, 400
-    # A narrow corridor, so that episodes also terminate within the short time limit.
-    ref = _dummy(n, limit, corridor_half_width=1.5)
-    nat = make_sb3_vec_env(
-        n,
-        env_kwargs={"max_episode_steps": limit, "corridor_half_width": 1.5},
-        monitor=False,
-        full_info=True,
-    )
-    ref.seed(21)
-    nat.seed(21)
-    ref.set_options({"slope_deg": (6.0, 15.0)})
-    nat.set_options({"slope_deg": (6.0, 15.0)})
-    o_r = ref.reset()
-    np.testing.assert_array_equal(nat.reset(), o_r)
-    for want, got in zip(ref.reset_infos, nat.reset_infos, strict=True):
-        assert want == pytest.approx(got, abs=ATOL)
-    ends = Counter()
-    policy = StressPolicy(nat.venv.params, n, seed=2)
-    for _ in range(steps):
-        a = policy(o_r)
-        o_r, r_r, d_r, i_r = ref.step(a)
-        o_n, r_n, d_n, i_n = nat.step(a)
-        np.testing.assert_allclose(o_n, o_r, rtol=0, atol=ATOL)
-        assert r_n.dtype == r_r.dtype == np.float32
-        np.testing.assert_array_equal(r_n, r_r)
-        np.testing.assert_array_equal(d_n, d_r)
-        for want, got in zip(i_r, i_n, strict=True):
-            assert set(want) == set(got)
-            for key, value in want.items():
-                if key == "terminal_observation":
-                    np.testing.assert_array_equal(got[key], value)
-                elif isinstance(value, str | bool):
-                    assert got[key] == value
-                else:
-                    assert got[key] == pytest.approx(value, abs=ATOL)
-        for i in np.flatnonzero(d_r):
-            assert nat.reset_infos[i] == pytest.approx(ref.reset_infos[i], abs=ATOL)
-            ends["truncated" if i_r[i]["TimeLimit.truncated"] else "terminated"] += 1
-    assert ends["truncated"] > 0 and ends["terminated"] > 0, ends
-
-
-def test_sb3_adapter_light_infos_and_vec_monitor():
-    n, limit = 4, 50
-    ref = VecMonitor(_dummy(n, limit))
-    nat = make_sb3_vec_env(n, seed=3, env_kwargs={"max_episode_steps": limit})
-    assert isinstance(nat, VecMonitor)
-    ref.seed(3)
-    o_r = ref.reset()
-    np.testing.assert_array_equal(nat.reset(), o_r)
-    episodes = 0
-    policy = StressPolicy(nat.unwrapped.venv.params, n, seed=3)
-    for _ in range(200):
-        a = policy(o_r)
-        o_r, _, d_r, i_r = ref.step(a)
-        _, _, d_n, i_n = nat.step(a)
-        np.testing.assert_array_equal(d_n, d_r)
-        for i in range(n):
-            if d_r[i]:
-                episodes += 1
-                assert i_n[i]["episode"]["l"] == i_r[i]["episode"]["l"]
-                assert i_n[i]["episode"]["r"] == pytest.approx(i_r[i]["episode"]["r"], abs=1e-5)
-                assert "terminal_observation" in i_n[i] and "speed" in i_n[i]
-            else:
-                assert i_n[i] == {"TimeLimit.truncated": False}  # light infos by default
-    assert episodes >= n
-
-
-def test_sb3_adapter_attributes_and_methods():
-    nat = make_sb3_vec_env(3, seed=0, monitor=False)
-    nat.reset()
-    assert nat.get_attr("dt") == [0.02] * 3
-    assert nat.get_attr("render_mode", indices=[1]) == [None]
-    gens = nat.get_attr("np_random")
-    assert len(gens) == 3 and len({id(g) for g in gens}) == 3
-    states = nat.get_attr("state", indices=[2])
-    assert states[0].phys.v == pytest.approx(3.0)
-    nat.set_attr("reset_options", {"initial_speed": 4.0})
-    assert nat.venv.reset_options == {"initial_speed": 4.0}
-    with pytest.raises(ValueError, match="all envs"):
-        nat.set_attr("reset_options", None, indices=[0])
-    assert nat.env_is_wrapped(gym.Wrapper) == [False] * 3
-    assert nat.env_method("env_state", 1, indices=[0, 1]) == [nat.venv.env_state(1)] * 2
-    with pytest.raises(ValueError, match="no native"):
-        make_sb3_vec_env(2, env_id="Pendulum-v1")
-
-
-def test_sb3_adapter_per_env_options():
-    n = 3
-    ref, nat = _dummy(n, 100), make_sb3_vec_env(n, monitor=False)
-    opts = [{"initial_speed": 2.0}, {}, {"initial_speed": 5.0, "slope_deg": (5.0, 9.0)}]
-    for venv in (ref, nat):
-        venv.seed(7)
-        venv.set_options(opts)
-    np.testing.assert_array_equal(nat.reset(), ref.reset())
-
-
-def test_ppo_trains_through_the_adapter():
-    from stable_baselines3 import PPO
-
-    venv = make_sb3_vec_env(8, seed=0, env_kwargs={"max_episode_steps": 100})
-    model = PPO("MlpPolicy", venv, n_steps=128, batch_size=256, n_epochs=2, seed=0, device="cpu")
-    model.learn(total_timesteps=3072)
-    assert model.num_timesteps >= 3072
-    assert len(model.ep_info_buffer) > 0  # VecMonitor reported finished episodes
-    obs = venv.reset()
-    action, _ = model.predict(obs, deterministic=True)
-    assert action.shape == (8, 5)
-    venv.close()
 
 
 def test_benchmark_integration_error_orders():
