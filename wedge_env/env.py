@@ -397,9 +397,10 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         self._last = out
         if self.render_mode is not None:
             self._trail.append((out.state.phys.x, out.state.phys.y))
-        step_info: dict[str, Any] = {}
-        for entries, where in info(out, self.params):
-            if where is None or where:
+        groups = info(out, self.params)
+        step_info = groups[0][0]
+        for entries, where in groups[1:]:
+            if where:
                 step_info.update(entries)
         if self.render_mode == "human":
             self.render()
@@ -437,26 +438,22 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     def _validated_action(self, action: Any) -> list[float]:
         k = self.params.action_dim
         try:
-            a = np.asarray(action)
-            if a.dtype.kind not in "iuf":
-                raise TypeError
-            a = a.astype(np.float64)
+            a = action if isinstance(action, np.ndarray) else np.asarray(action)
         except (TypeError, ValueError, OverflowError):
-            raise ValueError(
-                f"action must be a real numeric array of shape ({k},), got {action!r}"
-            ) from None
+            a = None
+        if a is None or a.dtype.kind not in "iuf":
+            raise ValueError(f"action must be a real numeric array of shape ({k},), got {action!r}")
         if a.shape != (k,):
             raise ValueError(f"action must have shape ({k},), got shape {a.shape}")
-        u = a.tolist()
+        u = a.astype(np.float64).tolist() if a.dtype.kind != "f" else a.tolist()
         for i, value in enumerate(u):
+            if -1.0 <= value <= 1.0:
+                continue
             if not math.isfinite(value):
                 raise ValueError(
                     f"action[{i}] ({self.action_names[i]}) is {value}; actions must be finite"
                 )
-            if value > 1.0:
-                u[i] = 1.0
-            elif value < -1.0:
-                u[i] = -1.0
+            u[i] = 1.0 if value > 1.0 else -1.0
         return u
 
 

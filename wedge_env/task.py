@@ -29,7 +29,6 @@ from wedge_env.physics import (
     Scalar,
     SkiControls,
     SkiTerms,
-    State,
     force_coefficients,
     rk4,
     ski_terms,
@@ -1012,7 +1011,7 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         held, p.beta, ep.slope, alpha_trig, params, m
     )
     res = rk4(
-        State(p.v, p.beta, p.x, p.y),
+        (p.v, p.beta, p.x, p.y),
         ep.slope,
         mu_eff,
         turn_coef,
@@ -1029,30 +1028,15 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     reason = terminate(res.v_min, res.abs_beta_max, phys, params, m)
     val = validity(phys, terms, params, m) if params.version == "v1" else _ALWAYS_VALID
     turn, completed, done = track_turn(state, phys, val.valid, reason, params, m)
-    new = TaskState(
-        phys,
-        ep,
-        turn,
-        held,
-        action.copy() if m is np else tuple(action),
-    )
+    new = TaskState(phys, ep, turn, held, action.copy() if m is np else tuple(action))
     if params.version == "v1":
         components = reward(state, new, completed, done, action, reason, val.valid, params)
     else:
         components = reward_v0(state, new, completed, done, action, reason, params)
     total = sum(components.values())
+    lean = m.arctan(m.abs(turn_coef))
     return StepOutput(
-        state=new,
-        reward=total,
-        components=components,
-        reason=reason,
-        controls=applied,
-        mu_eff=mu_eff,
-        lean=m.arctan(m.abs(turn_coef)),
-        balance_scale=scale,
-        validity=val,
-        turn_done=done,
-        completed=completed,
+        new, total, components, reason, applied, mu_eff, lean, scale, val, done, completed
     )
 
 
@@ -1139,6 +1123,9 @@ def track_turn(
 
 
 _REASON_NAMES = np.asarray(TERMINATION_REASONS, dtype=object)
+_REWARD_KEYS = {
+    v: tuple(("reward_" + n, n) for n in names) for v, names in REWARD_COMPONENTS.items()
+}
 
 
 # -- info and observation -----------------------------------------------------------------------
@@ -1189,15 +1176,14 @@ def info(out: StepOutput, params: TaskParams) -> list[tuple[dict[str, Any], Any]
     }
     if params.version == "v1":
         v = out.validity
-        every.update(
-            lean=out.lean,
-            balance_scale=out.balance_scale,
-            turn_radius=v.radius,
-            reversed_slip=v.reversed_slip,
-            valid=v.valid,
-        )
-    for name in REWARD_COMPONENTS[params.version]:
-        every["reward_" + name] = out.components[name]
+        every["lean"] = out.lean
+        every["balance_scale"] = out.balance_scale
+        every["turn_radius"] = v.radius
+        every["reversed_slip"] = v.reversed_slip
+        every["valid"] = v.valid
+    components = out.components
+    for key, name in _REWARD_KEYS[params.version]:
+        every[key] = components[name]
     t = out.completed
     if t is None:  # a single skier on a step that completes no turn
         return [(every, None)] + (
