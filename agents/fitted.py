@@ -32,11 +32,50 @@ where γ_edge is the wedge at which the zero-drift Ψ_m reaches max_edge (itself
 ``brentq`` on γ_w at Ψ_m = max_edge).  A first fit costs about 40 single-turn solves
 (≈ 2.5 s), a further L* on a known slope about 20.
 
-## Zero drift is neutral
+## Zero drift is neutral: the speed trim
 
 Because V_end/V_start does not depend on V_start, a zero-drift turn keeps whatever speed
-it starts with: a run that reaches the turn boundary slower than V* stays slower (and
-its turns shorter by (V/V*)²).  The policy does not correct such an offset.
+it starts with: a run that reaches the turn boundary slower than V* stays slower, and its
+turns shorter by (V/V*)² (Eq. 17).  In WedgeTurn-v1 the first, partial turn from a
+random β0 and the symmetric-wedge stance at reset (with v1's rate limits) costs 1–5 % of
+speed, so the untrimmed policy ran at ≈ 2.95 m/s with ≈ 4.2 m turns.
+
+:class:`FittedTextbookPolicy` therefore trims the edging.  The fit's own reference turn
+gives the speed profile u(s) = V(β)/V_start over s = d β/β_m ∈ [−0.9999, 0.9999] (d the
+turn direction; :meth:`TextbookFit.speed_profile`, tabulated once per fit and read with
+``np.interp``).  It is scale-free, since Eq. 15 is linear in V: a turn on the fitted
+controls that starts at V* runs at V* u(s).  From the observation alone (V, V* = V −
+speed_error, β, d) each step has the speed error against that profile,
+
+    e = (V − V* u(d β/β_m)) / V*,
+
+and the policy edges with
+
+    κ_eff = κ (1 + gain e),   Ψ_m = κ_eff γ_w   (Eq. 29),
+
+so a skier who is too fast edges more and brakes more (μ_eff of Eq. 37 grows with tan Ψ,
+dV/dt = g G, Eqs. 10, 19) and one who is too slow edges less.  A_m of Eq. 31 is
+recomputed with κ_eff (TextbookPolicy evaluates Eqs. 22–34 and its phase look-ahead with
+the trimmed :class:`~wedge_env.params.ControlParams`), so the load condition of Eq. 30,
+which makes F(±β_m) = 0 (Eq. 21), still holds and every trimmed turn still ends at β_m.
+On the profile e = 0 and the controls are exactly the fitted ones, so the fitted turn
+(V* at every boundary, Δx = L*) is the trim's equilibrium.  Off it, a speed ratio
+c = V/(V* u) ≠ 1 gives e ≈ c − 1 and a per-turn drift of about −gain·S·(c − 1), where
+S = −∂ln(V_end/V_start)/∂ln κ ≈ 0.5 (5°) … 1.05 (11°) at L* = 4.5 m, V* = 3 m/s.  κ_eff
+is clipped to [max(κ (1 − MAX_TRIM), κ at A_m = 0), min(κ (1 + MAX_TRIM), max_edge/γ_w)],
+so Ψ_m stays inside the action space and ControlParams' limit, and the load share inside
+[0, 1].  ``speed_gain=0`` switches the trim off (exactly the untrimmed controls).
+
+The default gain, :data:`SPEED_GAIN` = 4, was tuned on WedgeTurn-v1's defaults (seeds
+0–4, random β0): after the first two turns the median Δx is 4.512 m (+0.3 %), the speed at
+turn completions drifts by ≤ 0.013 %/turn, every step is valid and the return is ≈ 111
+(untrimmed: 4.20 m, ≈ 104).  Slopes 5–10° reach L* within 0.6 %; 11° (a fit at the 30°
+wedge limit) holds V* with its 4.43 m turns.  Gains 2–8 all meet these targets; larger
+ones converge faster but made rare invalid steps when the episode starts far above V*.
+The env samples a turn's end (``turn_dx``, and the speed then) on the step where β
+reverses or reaches 0.9999 β*, so a change of the peak by a thousandth of a degree moves
+it by one step: single turns show a ±1-step jitter (≈ 1 % in Δx, ≈ 0.35 % in speed) that
+the trim does not see and that is no drift.
 
 ## Where no fit exists
 
@@ -53,21 +92,21 @@ limit, and the nearest feasible parameters:
 * ``no zero-drift turn`` (the reference turn cannot even be solved at both limits, e.g.
   A_m outside [0, 1] on a very steep slope): both limits, with NaN turn statistics.
 
-:class:`FittedTextbookPolicy` uses these parameters as they are.
+:class:`FittedTextbookPolicy` uses these parameters as they are, with its speed trim.
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any, NamedTuple
 
 import numpy as np
 from scipy.optimize import brentq
 
-from agents.textbook import TextbookPolicy, env_task_params
-from wedge_env.params import ControlParams, PaperSetup, Slope, a_m
+from agents.textbook import TextbookPolicy, as_batch, env_task_params
+from wedge_env.params import TURN_END_FRACTION, ControlParams, PaperSetup, Slope, a_m
 from wedge_env.physics import F, SkiControls, force_coefficients
 from wedge_env.reference import TurnFailedError, solve_reference
 from wedge_env.task import TaskParams
@@ -83,6 +122,13 @@ _GUESS_WIDTH = 0.01
 STATS_SAMPLES = 1001
 #: Decimals of the policy's cache keys: the observation is float32 (≈ 1e-7 relative).
 KEY_DECIMALS = 3
+#: Default gain of the policy's speed trim, κ_eff = κ (1 + gain e) (module docstring),
+#: tuned on WedgeTurn-v1's defaults.
+SPEED_GAIN = 4.0
+#: The trim moves κ by at most this fraction of the fitted κ either way.
+MAX_TRIM = 0.5
+#: Samples of the reference speed profile u(s) over one turn (Eq. 15).
+PROFILE_SAMPLES = 401
 
 
 @dataclass(frozen=True)
@@ -129,6 +175,17 @@ class TextbookFit:
 
     def control(self) -> ControlParams:
         return ControlParams.from_deg(self.beta_m_deg, self.gamma_w_deg, self.kappa, self.a0)
+
+    def speed_profile(self) -> tuple[np.ndarray, np.ndarray]:
+        """(s, u): the reference speed profile of the fitted turn, u(s) = V(β)/V_start at
+        s = d β/β_m ∈ [−0.9999, 0.9999] (d the turn direction, Eq. 15; scale-free, see
+        the module docstring), :data:`PROFILE_SAMPLES` samples.  A turn with residual
+        drift (a fit at a limit) is scaled by (V_end/V_start)^−(s+0.9999)/1.9998 so that
+        u = 1 at both ends; u ≡ 1 where the turn cannot be solved.  Cached; the arrays
+        are read-only."""
+        return _speed_profile(
+            self.slope_deg, self.beta_m_deg, self.gamma_w_deg, self.kappa, self.a0
+        )
 
     def to_dict(self) -> dict[str, Any]:
         return {**asdict(self), "psi_m_deg": self.psi_m_deg}
@@ -190,6 +247,27 @@ def _turn_stats(
         v_mean=float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t)) / duration),
         turn_time=duration,
     )
+
+
+@functools.lru_cache(maxsize=1024)
+def _speed_profile(
+    alpha_deg: float, beta_m_deg: float, gamma_w_deg: float, kappa: float, a0: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(s, u) of one left turn from 1 m/s (see :meth:`TextbookFit.speed_profile`)."""
+    try:
+        sol = solve_reference(
+            _setup(alpha_deg, beta_m_deg, gamma_w_deg, kappa, a0), 1, PROFILE_SAMPLES
+        )
+        s = np.asarray(sol["beta"]) / math.radians(beta_m_deg)  # a left turn: d = +1
+        u = np.asarray(sol["v"], dtype=np.float64) / float(sol["v"][0])
+        # Close the profile (u = 1 at both ends) where the fit could not reach zero drift
+        # (a no-op for a zero-drift fit): the trim then still aims at V* at every boundary.
+        u = u * u[-1] ** (-(s - s[0]) / (s[-1] - s[0]))
+    except (ValueError, TurnFailedError):
+        s, u = np.array([-TURN_END_FRACTION, TURN_END_FRACTION]), np.ones(2)
+    s.setflags(write=False)
+    u.setflags(write=False)
+    return s, u
 
 
 #: Marks of a wedge without a zero-drift κ: the speed grows even at κ γ_w = max_edge
@@ -451,19 +529,32 @@ def fit_textbook(
     )
 
 
+class _Trim(NamedTuple):
+    """What the speed trim of one group needs: the profile u(s) and the bounds of κ_eff."""
+
+    s: np.ndarray
+    u: np.ndarray
+    kappa_lo: float
+    kappa_hi: float
+
+
 class FittedTextbookPolicy(TextbookPolicy):
-    """:class:`TextbookPolicy` with (γ_w, κ) from :func:`fit_textbook` per episode.
+    """:class:`TextbookPolicy` with (γ_w, κ) from :func:`fit_textbook` per episode, and a
+    speed trim of κ (module docstring, "Zero drift is neutral: the speed trim").
 
     It reads only the observation: the slope α, the target speed V* = speed − speed_error,
-    the target amplitude β* (used as β_m) and ``target_turn_length`` L*.  Rows with equal
-    (α, β*, V*, L*) share one fit; the values are rounded to :data:`KEY_DECIMALS` (degrees,
-    m/s, m) before fitting, so float32 noise does not trigger refits.  The first call for a
-    new episode's parameters solves the fit (≈ 2.5 s, ≈ 1.3 s for a further L*/V*² on a
-    slope already fitted); later calls hit the cache (≈ 0.5 ms a step in all).  Where no
-    fit exists the nearest feasible parameters are used (see :func:`fit_textbook`); V* and
-    L* are floored at 0.1, α at 0.1° and β* kept in [0.1°, 89.9°].  The fit knows only the
-    env's ``max_attack`` / ``max_edge``; v1's rate limits, attack floor and lean limit are
-    not part of it.
+    the target amplitude β* (used as β_m) and ``target_turn_length`` L*; the trim also the
+    speed V, β and the turn direction.  Rows with equal (α, β*, V*, L*) share one fit; the
+    values are rounded to :data:`KEY_DECIMALS` (degrees, m/s, m) before fitting, so
+    float32 noise does not trigger refits.  The first call for a new episode's parameters
+    solves the fit (≈ 2.5 s, ≈ 1.3 s for a further L*/V*² on a slope already fitted) and
+    its speed profile; later calls hit the cache (≈ 0.5 ms a step in all; a batch of N
+    rows with the trim on costs N single-row evaluations, since each row has its own κ).
+    Where no fit exists the nearest feasible parameters are used (see
+    :func:`fit_textbook`); V* and L* are floored at 0.1, α at 0.1° and β* kept in
+    [0.1°, 89.9°].  The fit knows only the env's ``max_attack`` / ``max_edge``; v1's rate
+    limits, attack floor and lean limit are not part of it (the trim corrects the speed
+    they cost).
 
     Args:
         params: the env's public task configuration; ``action_mode`` must be "physical"
@@ -472,6 +563,8 @@ class FittedTextbookPolicy(TextbookPolicy):
         transition: as in :class:`TextbookPolicy`.
         turn_length: a fixed L* [m] instead of the observation's (for observation spaces
             without ``target_turn_length``); None reads the observation.
+        speed_gain: gain of the speed trim κ_eff = κ (1 + gain e); 0 switches it off (the
+            untrimmed fitted controls).
     """
 
     def __init__(
@@ -480,12 +573,15 @@ class FittedTextbookPolicy(TextbookPolicy):
         a0: float = 0.8,
         transition: str = "lookahead",
         turn_length: float | None = None,
+        speed_gain: float = SPEED_GAIN,
     ) -> None:
         if params.action_mode != "physical":
             raise ValueError(
                 "FittedTextbookPolicy needs action_mode='physical': in 'paper' mode the env "
                 "fixes the wedge and leg angles that this policy fits"
             )
+        if not (math.isfinite(speed_gain) and speed_gain >= 0.0):
+            raise ValueError(f"speed_gain must be a finite number >= 0, got {speed_gain!r}")
         self.max_wedge_deg = math.degrees(params.max_attack)
         self.max_edge_deg = math.degrees(params.max_edge)
         # Placeholder controls inside the limits; every group gets its fitted ones.
@@ -502,9 +598,12 @@ class FittedTextbookPolicy(TextbookPolicy):
         else:
             self._length_index = None
         self.turn_length = turn_length
+        self.speed_gain = float(speed_gain)
         self._speed_index = names.index("speed")
         self._error_index = names.index("speed_error")
+        self._trim_index = [names.index(c) for c in ("sin_beta", "cos_beta", "turn_direction")]
         self._fitted: dict[tuple[float, ...], ControlParams] = {}
+        self._trims: dict[tuple[float, ControlParams], _Trim] = {}
 
     @classmethod
     def from_env(  # type: ignore[override]
@@ -513,9 +612,10 @@ class FittedTextbookPolicy(TextbookPolicy):
         a0: float = 0.8,
         transition: str = "lookahead",
         turn_length: float | None = None,
+        speed_gain: float = SPEED_GAIN,
     ) -> FittedTextbookPolicy:
         """Build from an env's public configuration."""
-        return cls(env_task_params(env), a0, transition, turn_length)
+        return cls(env_task_params(env), a0, transition, turn_length, speed_gain)
 
     def fit(self, slope: float, amplitude: float, speed: float, length: float) -> TextbookFit:
         """The fit for one observation's (α [rad], β* [rad], V* [m/s], L* [m])."""
@@ -527,6 +627,18 @@ class FittedTextbookPolicy(TextbookPolicy):
             self.control.a0,
             self.max_wedge_deg,
             self.max_edge_deg,
+        )
+
+    def trimmed_kappa(self, obs: np.ndarray) -> np.ndarray:
+        """κ_eff of each row of ``obs`` (N, n): κ_fit (1 + gain e), e the speed error
+        against the fitted turn's profile, clipped to the bounds of the module docstring."""
+        obs, _ = as_batch(obs, len(self.obs_names))
+        keys = self._group_keys(obs)
+        return np.array(
+            [
+                self._kappa_eff(obs[i : i + 1], float(k[0]), self._group_control(k))[0]
+                for i, k in enumerate(keys)
+            ]
         )
 
     def _group_keys(self, obs: np.ndarray) -> np.ndarray:
@@ -550,8 +662,56 @@ class FittedTextbookPolicy(TextbookPolicy):
             )
             if len(self._fitted) >= 4096:  # one entry per episode: keep it bounded
                 self._fitted.clear()
+                self._trims.clear()
             self._fitted[k] = control
+            if (k[0], control) not in self._trims:
+                self._trims[k[0], control] = _Trim(
+                    *fit.speed_profile(), *self._kappa_bounds(k[0], control)
+                )
         return control
+
+    def _kappa_bounds(self, alpha: float, control: ControlParams) -> tuple[float, float]:
+        """(lo, hi) of κ_eff: κ (1 ∓ MAX_TRIM), hi <= max_edge/γ_w (the action space and
+        ControlParams' Ψ_m <= 80°), lo >= the κ at which A_m of Eq. 31 reaches 0."""
+        k, g = control.kappa, control.gamma_w
+        hi = min(k * (1.0 + MAX_TRIM), min(self.params.max_edge, math.radians(80.0)) / g)
+        lo = k * (1.0 - MAX_TRIM)
+
+        def am(kappa: float) -> float:
+            return a_m(alpha, replace(control, kappa=kappa))
+
+        if am(lo) < 0.0:  # A_m grows with κ (Eq. 31)
+            lo = brentq(am, lo, k, xtol=1e-14) * (1.0 + 1e-7) if am(k) > 0.0 else k
+        return min(lo, k), max(hi, k)
+
+    def _kappa_eff(self, obs: np.ndarray, alpha: float, control: ControlParams) -> np.ndarray:
+        """κ_eff = κ (1 + gain e), e = (V − V* u(d β/β_m))/V*, clipped (module docstring)."""
+        trim = self._trims[alpha, control]
+        v = obs[:, self._speed_index]
+        v_star = np.maximum(v - obs[:, self._error_index], 0.1)
+        sin_beta, cos_beta, direction = (obs[:, i] for i in self._trim_index)
+        beta = np.arctan2(sin_beta, cos_beta)
+        d = np.where(direction >= 0.0, 1.0, -1.0)
+        u = np.interp(d * beta / control.beta_m, trim.s, trim.u)
+        error = (v - v_star * u) / v_star
+        kappa = control.kappa * (1.0 + self.speed_gain * error)
+        return np.clip(kappa, trim.kappa_lo, trim.kappa_hi)
+
+    def _controls(self, obs: np.ndarray, alpha: float, control: ControlParams) -> SkiControls:
+        if self.speed_gain == 0.0:
+            return super()._controls(obs, alpha, control)
+        kappas = self._kappa_eff(obs, alpha, control)
+        rows = [
+            super(FittedTextbookPolicy, self)._controls(
+                obs[i : i + 1], alpha, replace(control, kappa=float(k))
+            )
+            for i, k in enumerate(kappas)
+        ]
+        if len(rows) == 1:
+            return rows[0]
+        return SkiControls(
+            *(np.concatenate([np.atleast_1d(r[j]) for r in rows]) for j in range(len(rows[0])))
+        )
 
 
 __all__ = ["FittedTextbookPolicy", "TextbookFit", "fit_textbook", "zero_drift_kappa"]

@@ -366,6 +366,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         self._state: TaskState | None = None
         self._last: StepOutput | None = None
         self._trail: list[tuple[float, float]] = []
+        self._return = 0.0
         self._renderer = None
 
     # -- Gymnasium API -------------------------------------------------------------------
@@ -379,6 +380,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         self._state = state
         self._last = None
         self._trail = [(0.0, 0.0)]
+        self._return = 0.0
         if self.render_mode == "human":
             self.render()
         return self._observe(), reset_info(self._state)
@@ -395,6 +397,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         out = task_step(self._state, u, self.params)
         self._state = out.state
         self._last = out
+        self._return += out.reward
         if self.render_mode is not None:
             self._trail.append((out.state.phys.x, out.state.phys.y))
         groups = info(out, self.params)
@@ -418,7 +421,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
             from wedge_env.rendering import Renderer
 
             self._renderer = Renderer(self.params, self.render_mode, self.metadata["render_fps"])
-        return self._renderer.render(self._state, self._last, self._trail)
+        return self._renderer.render(self._state, self._last, self._trail, self._return)
 
     def close(self) -> None:
         if self._renderer is not None:

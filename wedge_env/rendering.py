@@ -1,9 +1,15 @@
 """Top-down pygame rendering of the slope plane.  Reads state only; never changes it.
 
-The fall line (x) points down the screen and y across it; the camera follows the skier
-down the slope.  Drawn: the corridor edges, the fall-line arrow, the trail of the centre
-of mass, both skis at β + γ with their width set by their load share and their colour by
-their edge angle (grey flat, red at the edge limit), and a speed read-out with a bar.
+Layout (600 × 600 px): a heads-up band at the top (time, speed against the target, β,
+turns and the last turn's size against the target, return so far, slope, validity and,
+at the end, the termination reason), the slope view below it, and a legend band at the
+bottom.  The slope view is seen from above: the fall line (x) points down the screen and
+y to the screen's right, which is the skier's left as they head down towards you.  The
+camera keeps the skier at 80 % of the view's height, so most of the
+view shows the trail behind.  Each ski is drawn at heading β + γ, labelled L/R, its width
+set by its load share and its colour by its edge angle (grey flat → red at the limit).
+The corridor edges are drawn where they are; the scale shrinks so that a wide corridor
+still fits.
 """
 
 from __future__ import annotations
@@ -14,16 +20,20 @@ from typing import Any
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
-from wedge_env.task import StepOutput, TaskParams, TaskState
+from wedge_env.task import TERMINATION_REASONS, StepOutput, TaskParams, TaskState
 
 WIDTH, HEIGHT = 600, 600
-PX_PER_M = 40.0
-SKI_LENGTH_M = 1.6
-SKIER_ROW = 0.35  # the skier sits at this fraction of the screen height
+HUD_HEIGHT, LEGEND_HEIGHT = 64, 30
+MARGIN_PX = 40
+SKIER_ROW = 0.8  # the skier sits at this fraction of the slope view's height
+SKI_HALF_GAP_M = 0.15  # each ski's centre sits this far beside the centre of mass
 BACKGROUND = (236, 244, 252)
+BAND = (250, 250, 252)
 CORRIDOR = (70, 110, 200)
 TRAIL = (200, 60, 60)
 TEXT = (20, 20, 40)
+INVALID = (200, 40, 40)
+VALID = (30, 140, 60)
 
 
 def _import_pygame():
@@ -34,6 +44,11 @@ def _import_pygame():
             "pygame is not installed, run `pip install wedge-env[render]` (or `pip install pygame`)"
         ) from err
     return pygame
+
+
+def _edge_colour(edge_share: float) -> tuple[int, int, int]:
+    e = min(max(edge_share, 0.0), 1.0)
+    return int(120 + 135 * e), int(120 - 100 * e), int(120 - 100 * e)
 
 
 class Renderer:
@@ -47,6 +62,10 @@ class Renderer:
         self.screen = None
         self.clock = None
         self.font = None
+        self.small = None
+        view_w = WIDTH - 2 * MARGIN_PX
+        self.px_per_m = min(40.0, view_w / (2.0 * params.corridor_half_width))
+        self.edge_limit = params.control_limits.psi_left
 
     def _init(self) -> None:
         pg = self.pygame
@@ -60,10 +79,12 @@ class Renderer:
             self.screen = pg.Surface((WIDTH, HEIGHT))
         pg.font.init()
         self.font = pg.font.Font(None, 22)
+        self.small = pg.font.Font(None, 18)
 
     def _to_screen(self, x: float, y: float, x_cam: float) -> tuple[int, int]:
-        sx = WIDTH / 2 + y * PX_PER_M
-        sy = SKIER_ROW * HEIGHT + (x - x_cam) * PX_PER_M
+        view = HEIGHT - HUD_HEIGHT - LEGEND_HEIGHT
+        sx = WIDTH / 2 + y * self.px_per_m
+        sy = HUD_HEIGHT + SKIER_ROW * view + (x - x_cam) * self.px_per_m
         return round(sx), round(sy)
 
     def render(
@@ -71,6 +92,7 @@ class Renderer:
         state: TaskState | None,
         last: StepOutput | None,
         trail: list[tuple[float, float]],
+        episode_return: float = 0.0,
     ) -> np.ndarray | None:
         if self.screen is None:
             self._init()
@@ -79,21 +101,24 @@ class Renderer:
         surf.fill(BACKGROUND)
         x_cam = 0.0 if state is None else float(state.phys.x)
         w = self.params.corridor_half_width
-        # corridor edges and the fall-line arrow
+        top, bottom = HUD_HEIGHT, HEIGHT - LEGEND_HEIGHT
         for side in (-1.0, 1.0):
             sx = self._to_screen(0.0, side * w, x_cam)[0]
-            pg.draw.line(surf, CORRIDOR, (sx, 0), (sx, HEIGHT), 3)
+            pg.draw.line(surf, CORRIDOR, (sx, top), (sx, bottom), 3)
         cx = self._to_screen(0.0, 0.0, x_cam)[0]
-        pg.draw.line(surf, (170, 185, 210), (cx, 0), (cx, HEIGHT), 1)
-        pg.draw.line(surf, CORRIDOR, (30, 40), (30, 110), 3)
-        pg.draw.polygon(surf, CORRIDOR, [(22, 105), (38, 105), (30, 122)])
-        surf.blit(self.font.render("fall line", True, TEXT), (10, 18))
+        pg.draw.line(surf, (170, 185, 210), (cx, top), (cx, bottom), 1)
+        # 1-m ticks down the fall line, so the scale and the motion are visible
+        for k in range(math.floor(x_cam) - 20, math.floor(x_cam) + 10):
+            sy = self._to_screen(float(k), 0.0, x_cam)[1]
+            if top < sy < bottom:
+                pg.draw.line(surf, (190, 200, 220), (cx - 4, sy), (cx + 4, sy), 1)
         if len(trail) > 1:
-            pts = [self._to_screen(px, py, x_cam) for px, py in trail[-2000:]]
+            pts = [self._to_screen(px, py, x_cam) for px, py in trail[-3000:]]
             pg.draw.lines(surf, TRAIL, False, pts, 2)
         if state is not None:
             self._draw_skis(surf, state, last, x_cam)
-            self._draw_speed(surf, state)
+        self._draw_hud(surf, state, last, episode_return)
+        self._draw_legend(surf)
         if self.render_mode == "human":
             pg.event.pump()
             self.clock.tick(self.fps)
@@ -103,50 +128,85 @@ class Renderer:
 
     def _draw_skis(self, surf: Any, state: TaskState, last: StepOutput | None, x_cam: float):
         pg = self.pygame
-        p = self.params
         c = state.controls if last is None else last.controls
-        load_l, gam_l, gam_r = float(c.load_left), float(c.gamma_left), float(c.gamma_right)
-        psi_l, psi_r = float(c.psi_left), float(c.psi_right)
-        x, y = float(state.phys.x), float(state.phys.y)
-        beta = float(state.phys.beta)
-        edge_limit = p.max_edge if p.action_mode == "physical" else p.leg_angle
-        # Each ski's centre sits 0.15 m beside the CM along p = (−sin β, cos β), which points
-        # to the skier's left (ĵ is left of î, Eq. 5); the ski points along β + γ.
-        for side, load, gamma, psi in (
-            (-1.0, load_l, gam_l, psi_l),
-            (1.0, 1.0 - load_l, gam_r, psi_r),
+        load_l = float(c.load_left)
+        x, y, beta = float(state.phys.x), float(state.phys.y), float(state.phys.beta)
+        ski = self.params.ski_length
+        # The skier's left is p = (−sin β, cos β) (ĵ is left of î, Eq. 5); the left ski
+        # sits on that side, the right ski on the other.  Each ski points along β + γ.
+        for label, side, load, gamma, psi in (
+            ("L", 1.0, load_l, float(c.gamma_left), float(c.psi_left)),
+            ("R", -1.0, 1.0 - load_l, float(c.gamma_right), float(c.psi_right)),
         ):
-            ox = x + side * 0.15 * math.sin(beta)
-            oy = y - side * 0.15 * math.cos(beta)
+            ox = x - side * SKI_HALF_GAP_M * math.sin(beta)
+            oy = y + side * SKI_HALF_GAP_M * math.cos(beta)
             heading = beta + gamma
-            tip = (
-                ox + SKI_LENGTH_M * 0.5 * math.cos(heading),
-                oy + SKI_LENGTH_M * 0.5 * math.sin(heading),
-            )
-            tail = (
-                ox - SKI_LENGTH_M * 0.5 * math.cos(heading),
-                oy - SKI_LENGTH_M * 0.5 * math.sin(heading),
-            )
-            edge = min(max(psi / edge_limit, 0.0), 1.0)
-            colour = (int(120 + 135 * edge), int(120 - 100 * edge), int(120 - 100 * edge))
+            dx, dy = 0.5 * ski * math.cos(heading), 0.5 * ski * math.sin(heading)
+            tail = self._to_screen(ox - dx, oy - dy, x_cam)
+            tip = self._to_screen(ox + dx, oy + dy, x_cam)
             width = max(2, round(2 + 10 * min(max(load, 0.0), 1.0)))
-            pg.draw.line(
-                surf, colour, self._to_screen(*tail, x_cam), self._to_screen(*tip, x_cam), width
-            )
+            pg.draw.line(surf, _edge_colour(psi / self.edge_limit), tail, tip, width)
+            lx = ox - 0.45 * ski * math.cos(heading) + side * 0.35 * -math.sin(beta)
+            ly = oy - 0.45 * ski * math.sin(heading) + side * 0.35 * math.cos(beta)
+            sx, sy = self._to_screen(lx, ly, x_cam)
+            surf.blit(self.small.render(label, True, TEXT), (sx - 4, sy - 6))
         pg.draw.circle(surf, TEXT, self._to_screen(x, y, x_cam), 5)
 
-    def _draw_speed(self, surf: Any, state: TaskState) -> None:
+    def _draw_hud(
+        self, surf: Any, state: TaskState | None, last: StepOutput | None, episode_return: float
+    ) -> None:
         pg = self.pygame
-        v, vt = float(state.phys.v), float(state.episode.target_speed)
-        beta_deg = math.degrees(float(state.phys.beta))
-        text = f"V = {v:4.2f} m/s (target {vt:.1f})   beta = {beta_deg:+5.1f} deg"
-        surf.blit(self.font.render(text, True, TEXT), (70, HEIGHT - 30))
-        frac = min(max(v / (2.0 * vt), 0.0), 1.0)
-        pg.draw.rect(surf, (200, 200, 200), (70, HEIGHT - 50, 300, 12))
-        pg.draw.rect(surf, (40, 160, 60), (70, HEIGHT - 50, int(300 * frac), 12))
-        pg.draw.line(surf, TEXT, (220, HEIGHT - 54), (220, HEIGHT - 34), 2)
+        pg.draw.rect(surf, BAND, (0, 0, WIDTH, HUD_HEIGHT))
+        pg.draw.line(surf, (200, 205, 215), (0, HUD_HEIGHT), (WIDTH, HUD_HEIGHT), 1)
+        if state is None:
+            return
+        p, ep = state.phys, state.episode
+        v, vt = float(p.v), float(ep.target_speed)
+        beta, amp = math.degrees(float(p.beta)), math.degrees(float(ep.target_amplitude))
+        line1 = (
+            f"t {float(p.t):5.1f} s   V {v:4.2f} m/s (target {vt:.1f})   "
+            f"beta {beta:+5.1f}° (±{amp:.0f})"
+        )
         turns = int(state.turn.count)
-        surf.blit(self.font.render(f"turns: {turns}", True, TEXT), (WIDTH - 110, 18))
+        size = f", last {float(state.turn.prev_dx):.1f} m" if turns else ""
+        line2 = (
+            f"turns {turns} (target {float(ep.target_turn_length):.1f} m each{size})   "
+            f"return {episode_return:6.1f}   slope {math.degrees(float(ep.slope)):.0f}°"
+        )
+        surf.blit(self.font.render(line1, True, TEXT), (10, 8))
+        surf.blit(self.font.render(line2, True, TEXT), (10, 28))
+        # speed bar: full at twice the target, the target marked
+        frac = min(max(v / (2.0 * vt), 0.0), 1.0)
+        pg.draw.rect(surf, (205, 205, 205), (10, 50, 200, 8))
+        pg.draw.rect(surf, (40, 160, 60), (10, 50, int(200 * frac), 8))
+        pg.draw.line(surf, TEXT, (110, 47), (110, 61), 2)
+        if last is not None and self.params.version == "v1":
+            valid = bool(last.validity.valid)
+            text = "valid" if valid else "outside model validity"
+            colour = VALID if valid else INVALID
+            surf.blit(self.small.render(text, True, colour), (225, 48))
+        if last is not None and int(last.reason) > 0:
+            msg = f"episode ended: {TERMINATION_REASONS[int(last.reason)]}"
+            surf.blit(self.font.render(msg, True, INVALID), (WIDTH - 250, 46))
+
+    def _draw_legend(self, surf: Any) -> None:
+        pg = self.pygame
+        y0 = HEIGHT - LEGEND_HEIGHT
+        pg.draw.rect(surf, BAND, (0, y0, WIDTH, LEGEND_HEIGHT))
+        pg.draw.line(surf, (200, 205, 215), (0, y0), (WIDTH, y0), 1)
+        x = 10
+        for share, label in ((0.0, "flat"), (1.0, "edge limit")):
+            pg.draw.line(surf, _edge_colour(share), (x, y0 + 15), (x + 24, y0 + 15), 6)
+            surf.blit(self.small.render(label, True, TEXT), (x + 30, y0 + 9))
+            x += 100
+        pg.draw.line(surf, TEXT, (x, y0 + 15), (x + 24, y0 + 15), 2)
+        pg.draw.line(surf, TEXT, (x + 34, y0 + 15), (x + 58, y0 + 15), 10)
+        surf.blit(self.small.render("ski width = load", True, TEXT), (x + 64, y0 + 9))
+        x += 190
+        pg.draw.line(surf, TRAIL, (x, y0 + 15), (x + 24, y0 + 15), 2)
+        surf.blit(self.small.render("trail", True, TEXT), (x + 30, y0 + 9))
+        pg.draw.line(surf, CORRIDOR, (x + 80, y0 + 6), (x + 80, y0 + 24), 3)
+        surf.blit(self.small.render("corridor", True, TEXT), (x + 88, y0 + 9))
 
     def close(self) -> None:
         if self.screen is not None:
@@ -154,3 +214,14 @@ class Renderer:
                 self.pygame.display.quit()
             self.pygame.font.quit()
             self.screen = None
+
+
+def tile(frames: tuple[np.ndarray, ...] | list[np.ndarray]) -> np.ndarray:
+    """Frames of equal shape in a grid of ⌈√n⌉ columns (blank tiles fill the last row)."""
+    cols = math.ceil(math.sqrt(len(frames)))
+    rows = math.ceil(len(frames) / cols)
+    blank = np.zeros_like(frames[0])
+    cells = list(frames) + [blank] * (rows * cols - len(frames))
+    return np.concatenate(
+        [np.concatenate(cells[r * cols : (r + 1) * cols], axis=1) for r in range(rows)], axis=0
+    )

@@ -540,6 +540,7 @@ class TurnTracker(NamedTuple):
     prev_amplitude: Scalar  # < 0: no previous full turn yet
     prev_duration: Scalar
     prev_span: Scalar
+    prev_dx: Scalar  # x-advance of the previous completed turn (0: none yet)
     count: Scalar
 
 
@@ -990,6 +991,7 @@ def initial_state(params: TaskParams, episode: Episode, v0: Scalar, beta0: Scala
             prev_amplitude=zero - 1.0,
             prev_duration=zero,
             prev_span=zero,
+            prev_dx=zero,
             count=zero,
         ),
         controls=SkiControls(*(c + zero for c in held)),
@@ -1084,16 +1086,18 @@ def track_turn(
             tr.prev_amplitude,
             tr.prev_duration,
             tr.prev_span,
+            tr.prev_dx,
             tr.count,
         )
         return tracker, None, done
     duration = phys.t - tr.t0
     span = y_max - y_min
+    dx = phys.x - tr.x0
     completed = CompletedTurn(
         direction=d,
         amplitude=extreme,
         duration=duration,
-        dx=phys.x - tr.x0,
+        dx=dx,
         span=span,
         mean_speed=distance / duration,
         valid_fraction=m.clip(1.0 - invalid_time / duration, 0.0, 1.0),
@@ -1117,6 +1121,7 @@ def track_turn(
         prev_amplitude=m.where(done, m.where(tr.full > 0.5, extreme, -1.0), tr.prev_amplitude),
         prev_duration=m.where(done, duration, tr.prev_duration),
         prev_span=m.where(done, span, tr.prev_span),
+        prev_dx=m.where(done, dx, tr.prev_dx),
         count=tr.count + done,
     )
     return tracker, completed, done

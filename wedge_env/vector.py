@@ -14,7 +14,6 @@ Its Stable-Baselines3 ``VecEnv`` adapter lives with its consumer, in :mod:`agent
 from __future__ import annotations
 
 import inspect
-import math
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -210,8 +209,9 @@ class WedgeTurnVectorEnv(VectorEnv):
 
     ## Rendering
 
-    ``render_mode="rgb_array"`` only.  ``render()`` returns env 0's frame, or with
-    ``render_envs = m > 1`` a grid (⌈√m⌉ columns) of the frames of envs 0..m−1.
+    ``render_mode="rgb_array"`` only.  ``render()`` returns a tuple of frames, one per
+    env, as ``SyncVectorEnv`` does; ``render_envs = m`` renders envs 0..m−1 only (default:
+    all).  :func:`wedge_env.rendering.tile` puts frames in a grid.
 
     ## Arguments
 
@@ -232,7 +232,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         render_mode: str | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         reset_options: dict[str, Any] | None = None,
-        render_envs: int = 1,
+        render_envs: int | None = None,
         **kwargs: Any,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
@@ -253,6 +253,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         mode = _autoreset_mode(autoreset_mode)
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
             raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
+        render_envs = num_envs if render_envs is None else render_envs
         if not isinstance(render_envs, int) or not 1 <= render_envs <= num_envs:
             raise ValueError(
                 f"render_envs must be an integer in [1, num_envs], got {render_envs!r}"
@@ -285,6 +286,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         self._generators: list[np.random.Generator | None] = [None] * n
         self._draws = _DrawBuffer(n)
         self._steps = np.zeros(n, dtype=np.int64)
+        self._returns = np.zeros(n)
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._renderers: list[Any] | None = None
         self._trails: list[list[tuple[float, float]]] = [[] for _ in range(render_envs)]
@@ -329,6 +331,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         else:
             self._write(idx, fresh)
         self._steps[idx] = 0
+        self._returns[idx] = 0.0
         self._autoreset[idx] = False
         if reset_mask is None:
             self._last = None
@@ -397,12 +400,14 @@ class WedgeTurnVectorEnv(VectorEnv):
                 self._add_step_info(info, out, terminated, None)
             obs = self._observe()
         self._steps = steps
+        self._returns += reward
+        self._returns[steps == 0] = 0.0
         self._last = out
         if self.render_mode is not None:
             self._record_trails()
         return obs, np.asarray(reward, dtype=np.float64), terminated, truncated, info
 
-    def render(self) -> np.ndarray | None:
+    def render(self) -> tuple[np.ndarray, ...] | None:
         if self.render_mode is None:
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "
@@ -417,19 +422,9 @@ class WedgeTurnVectorEnv(VectorEnv):
             self._renderers = [
                 Renderer(self.params, self.render_mode, fps) for _ in range(self.render_envs)
             ]
-        frames = [
-            r.render(self.env_state(j), self._env_last(j), self._trails[j])
+        return tuple(
+            r.render(self.env_state(j), self._env_last(j), self._trails[j], self._returns[j])
             for j, r in enumerate(self._renderers)
-        ]
-        if len(frames) == 1:
-            return frames[0]
-        cols = math.ceil(math.sqrt(len(frames)))
-        rows = math.ceil(len(frames) / cols)
-        blank = np.zeros_like(frames[0])
-        frames += [blank] * (rows * cols - len(frames))
-        return np.concatenate(
-            [np.concatenate(frames[r * cols : (r + 1) * cols], axis=1) for r in range(rows)],
-            axis=0,
         )
 
     def close_extras(self, **kwargs: Any) -> None:
@@ -459,12 +454,17 @@ class WedgeTurnVectorEnv(VectorEnv):
         )
 
     def _env_last(self, i: int) -> StepOutput | None:
-        """Env ``i``'s last step output, enough for the renderer (controls)."""
+        """Env ``i``'s last step output, what the renderer reads (controls, validity, end)."""
         if self._last is None or self._steps[i] == 0:
             return None
-        c = self._last.controls
-        return self._last._replace(
-            controls=type(c)(*(float(_column(f, self.num_envs)[i]) for f in c))
+        n, last = self.num_envs, self._last
+        c, v = last.controls, last.validity
+        return last._replace(
+            controls=type(c)(*(float(_column(f, n)[i]) for f in c)),
+            validity=type(v)(*(_column(f, n)[i].item() for f in v)),
+            reason=int(_column(last.reason, n)[i]),
+            turn_done=bool(last.turn_done[i]),
+            completed=None,
         )
 
     # -- helpers ----------------------------------------------------------------------------
@@ -593,7 +593,7 @@ WedgeTurnVectorEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-
     _P("render_mode", _P.POSITIONAL_OR_KEYWORD, default=None),
     _P("autoreset_mode", _P.POSITIONAL_OR_KEYWORD, default=AutoresetMode.NEXT_STEP),
     _P("reset_options", _P.POSITIONAL_OR_KEYWORD, default=None),
-    _P("render_envs", _P.POSITIONAL_OR_KEYWORD, default=1),
+    _P("render_envs", _P.POSITIONAL_OR_KEYWORD, default=None),
 )
 
 

@@ -195,27 +195,32 @@ def test_time_limit_none_and_constructor_errors():
         nat.reset(options={"bogus": 1.0})
 
 
-def test_render_env0_matches_scalar_and_grid():
+def test_render_gives_the_per_env_frames_of_sync_mode():
     pytest.importorskip("pygame")
-    nat = WedgeTurnVectorEnv(num_envs=4, render_mode="rgb_array", render_envs=3)
-    ref = gym.make("WedgeTurn-v1", render_mode="rgb_array")
+    from wedge_env.rendering import tile
+
+    nat = WedgeTurnVectorEnv(num_envs=3, render_mode="rgb_array")
+    sync = gym.make_vec(
+        "WedgeTurn-v1", num_envs=3, vectorization_mode="sync", render_mode="rgb_array"
+    )
     nat.reset(seed=4)
-    ref.reset(seed=4)
-    for a in np.random.default_rng(0).uniform(-1, 1, (10, 4, 5)):
+    sync.reset(seed=4)
+    for a in np.random.default_rng(0).uniform(-1, 1, (10, 3, 5)):
         nat.step(a)
-        ref.step(a[0])
-    grid = nat.render()
-    frame = ref.render()
-    assert grid.shape == (2 * frame.shape[0], 2 * frame.shape[1], 3)
-    np.testing.assert_array_equal(grid[: frame.shape[0], : frame.shape[1]], frame)
-    assert not np.array_equal(grid[: frame.shape[0], frame.shape[1] :], frame)  # env 1 differs
-    assert not grid[frame.shape[0] :, frame.shape[1] :].any()  # blank tile
-    single = WedgeTurnVectorEnv(num_envs=2, render_mode="rgb_array")
-    single.reset(seed=0)
-    assert single.render().shape == frame.shape
-    nat.close()
-    single.close()
-    ref.close()
+        sync.step(a)
+    frames, want = nat.render(), sync.render()
+    assert len(frames) == len(want) == 3
+    for got, ref in zip(frames, want, strict=True):
+        np.testing.assert_array_equal(got, ref)
+    assert not np.array_equal(frames[0], frames[1])
+    grid = tile(frames)
+    assert grid.shape == (2 * frames[0].shape[0], 2 * frames[0].shape[1], 3)
+    assert not grid[frames[0].shape[0] :, frames[0].shape[1] :].any()  # blank tile
+    two = WedgeTurnVectorEnv(num_envs=4, render_mode="rgb_array", render_envs=2)
+    two.reset(seed=0)
+    assert len(two.render()) == 2
+    for env in (nat, sync, two):
+        env.close()
 
 
 def test_benchmark_integration_error_orders():
