@@ -12,7 +12,9 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
+from wedge_env.control_functions import critical_wedge_angle
 from wedge_env.params import TURN_END_FRACTION
+from wedge_env.physics import SkiControls
 from wedge_env.task import (
     KWARGS,
     RESET_OPTIONS,
@@ -21,6 +23,7 @@ from wedge_env.task import (
     StepOutput,
     TaskParams,
     TaskState,
+    controls_to_action,
     info,
     initial_state,
     kwarg_defaults,
@@ -427,6 +430,45 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+    def get_keys_to_action(self) -> dict[tuple[str, ...], np.ndarray]:
+        """Gentle keyboard controls for :func:`gymnasium.utils.play.play` (see
+        :func:`wedge_env.play.main`): ``a`` turn left, ``d`` turn right, ``s`` brake (a wider,
+        more edged wedge), ``w`` glide (a narrow, flat wedge); ``a``/``d`` with ``s`` turn
+        and brake.  No key holds a wedge that keeps the speed on the default slope.
+
+        A left turn loads and edges the right (outside) ski, 70 % of the weight at 15° of
+        attack and 22° of edge, the inside ski nearly flat at 4°: a gentler version of the
+        paper's controls at the fall line (Eqs. 22–34: 80 %, 20°, 33°), so that a held key
+        turns at about 0.25 g and takes ~3 s to turn uphill from a traverse.
+        """
+        return {keys: action for keys, action in self._key_actions().items() if keys}
+
+    def _key_actions(self) -> dict[tuple[str, ...], np.ndarray]:
+        p = self.params
+        deg = math.radians
+        hold = critical_wedge_angle(p.slope, 1.67) / 2.0  # Eq. 41: constant speed down
+
+        def act(load_l, g_l, g_r, psi_l, psi_r):
+            controls = SkiControls(load_l, -deg(g_l), deg(g_r), deg(psi_l), deg(psi_r))
+            return np.clip(controls_to_action(controls, p), -1, 1).astype(np.float32)
+
+        h = math.degrees(hold)
+        left, right = act(0.3, 4, 15, 3, 22), act(0.7, 15, 4, 22, 3)
+        return {
+            (): act(0.5, h, h, 1.67 * h, 1.67 * h),
+            ("a",): left,
+            ("d",): right,
+            ("s",): act(0.5, 1.6 * h, 1.6 * h, 2.2 * h, 2.2 * h),
+            ("w",): act(0.5, 0.5 * h, 0.5 * h, 0.5 * h, 0.5 * h),
+            ("a", "s"): act(0.3, 8, 20, 8, 28),
+            ("d", "s"): act(0.7, 20, 8, 28, 8),
+        }
+
+    @property
+    def noop(self) -> np.ndarray:
+        """The action of no key in :meth:`get_keys_to_action` (a speed-holding wedge)."""
+        return self._key_actions()[()]
 
     # -- helpers ----------------------------------------------------------------------------
     @property
