@@ -221,7 +221,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | 4   | dβ/dt (Eq. 12, at the new state under the last controls) | −ω_max | ω_max | rad/s |
     | 5   | lateral position y | −w       | w        | m     |
     | 6   | turn direction (+1 left, −1 right) | −1 | 1 | –     |
-    | 7   | target amplitude β* | 0       | π/2      | rad   |
+    | 7   | target amplitude β* | 0       | 85°      | rad   |
     | 8   | slope angle α     | 0         | π/4      | rad   |
     | 9   | target turn length L* | 1     | 30       | m     |
     | 10  | turn advance x − x_turn start | 0 | 100 | m     |
@@ -231,8 +231,11 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | 14  | held Ψ^(l)        | 0         | Ψ_max    | rad   |
     | 15  | held Ψ^(r)        | 0         | Ψ_max    | rad   |
 
-    ω_max = g (1 + min(tan Ψ_max, tan max_lean)) / stop_speed bounds |dβ/dt| while the
-    episode runs; w is ``corridor_half_width``; in paper mode γ_max = γ_w, Ψ_max = Ψ_m.
+    ω_max = g max_α(sin α + T_max cos α) / stop_speed over α ∈ (0°, 45°], with T_max =
+    min(tan Ψ_max, tan max_lean), bounds |dβ/dt| = g|F|/V (Eqs. 12, 20) while the episode
+    runs (38.4 rad/s at the defaults: the bound is set by the slowest running speed; the
+    textbook stays below 2 rad/s); w is ``corridor_half_width``; in paper mode
+    γ_max = γ_w, Ψ_max = Ψ_m.
     Values beyond the bounds (at termination, or a turn advance over 100 m) are clipped.
 
     ## Rewards

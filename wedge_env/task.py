@@ -391,8 +391,16 @@ class TaskParams:
 
     @property
     def max_beta_rate(self) -> float:
-        """Bound of |dβ/dt| = g|F|/V (Eq. 12) while the episode runs (V ≥ stop_speed)."""
-        return GRAVITY * (1.0 + self.max_turn_coefficient) / self.stop_speed
+        """Bound of |dβ/dt| = g|F|/V (Eq. 12) while the episode runs (V ≥ stop_speed).
+
+        |F| ≤ sin α + T_max cos α (Eq. 20); v1 takes its maximum over slopes α ∈ (0°, 45°]
+        (at tan α = 1/T_max, or at 45°), v0 the looser 1 + T_max.
+        """
+        t = self.max_turn_coefficient
+        if self.version == "v0":
+            return GRAVITY * (1.0 + t) / self.stop_speed
+        alpha = min(math.atan2(1.0, t), 0.25 * math.pi)
+        return GRAVITY * (math.sin(alpha) + t * math.cos(alpha)) / self.stop_speed
 
     @property
     def control_limits(self) -> SkiControls:
@@ -1221,6 +1229,7 @@ def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
     low = [0.0, -vmax, -1.0, -1.0, -rate, -w, -1.0, 0.0, 0.0]
     high = [vmax, vmax, 1.0, 1.0, rate, w, 1.0, 0.5 * math.pi, 0.25 * math.pi]
     if params.version == "v1":
+        high[7] = 85.0 * DEG  # the largest target amplitude
         lim = params.control_limits
         low += [1.0, 0.0, 0.0, -lim.gamma_left, 0.0, 0.0, 0.0]
         high += [30.0, MAX_TURN_ADVANCE_OBS, 1.0, 0.0, lim.gamma_right, lim.psi_left, lim.psi_right]
