@@ -1,4 +1,5 @@
-"""Stable-Baselines3 glue: the native vector env as an SB3 ``VecEnv``.
+"""Stable-Baselines3 glue: the native vector env as an SB3 ``VecEnv``, and monitored VecEnvs
+of any env id (:func:`make_monitored_vec_env`).
 
 Importing this module imports SB3 (and torch); :mod:`agents` imports it only on demand.
 """
@@ -6,12 +7,13 @@ Importing this module imports SB3 (and torch); :mod:`agents` imports it only on 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import partial
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
-from stable_baselines3.common.vec_env import VecMonitor
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from wedge_env.task import reset_info
@@ -190,4 +192,34 @@ def make_sb3_vec_env(
     return adapter
 
 
-__all__ = ["SB3VecEnvAdapter", "make_sb3_vec_env"]
+VEC_KINDS = ("native", "dummy", "subproc")
+
+
+def make_monitored_vec_env(
+    env_id: str,
+    n_envs: int,
+    seed: int | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    vec: str = "native",
+    filename: str | None = None,
+    full_info: bool = False,
+) -> VecMonitor:
+    """A ``VecMonitor`` (CSV ``filename``) over ``n_envs`` envs of ``env_id``: ``vec`` is
+    ``native`` (:func:`make_sb3_vec_env`), ``dummy`` or ``subproc`` (SB3's DummyVecEnv or
+    SubprocVecEnv of ``gym.make``).  WedgeTurn episodes add ``turns_completed`` to the CSV."""
+    spec = gym.spec(env_id)
+    kwargs = dict(env_kwargs or {})
+    if vec == "native":
+        venv = make_sb3_vec_env(n_envs, seed, kwargs, False, env_id=env_id, full_info=full_info)
+    elif vec in VEC_KINDS:
+        make = partial(gym.make, spec, **kwargs)  # a spec reaches workers that lack wedge_env
+        venv = (SubprocVecEnv if vec == "subproc" else DummyVecEnv)([make] * n_envs)
+        venv.seed(seed)
+    else:
+        raise ValueError(f"vec must be one of {', '.join(VEC_KINDS)}, got {vec!r}")
+    venv.spec = spec  # VecMonitor writes spec.id into the CSV header
+    wedge = str(spec.entry_point).startswith("wedge_env.")
+    return VecMonitor(venv, filename, info_keywords=("turns_completed",) if wedge else ())
+
+
+__all__ = ["VEC_KINDS", "SB3VecEnvAdapter", "make_monitored_vec_env", "make_sb3_vec_env"]

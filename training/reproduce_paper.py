@@ -1,43 +1,31 @@
-"""Reproduce the results section of Komissarov (2022), "Mechanics of wedge turns".
+"""Reproduce the results of Komissarov (2022), "Mechanics of wedge turns", into ./results/paper/.
 
-    python -m training.reproduce_paper                 # writes results/paper/ (under the cwd)
-    python -m training.reproduce_paper --out /tmp/paper --no-figures
-
-Writes, into the output folder:
-
-    reproduction.json             per-turn records of the paper's set-up and of the two
-                                  degenerate (A0, κ) pairs, A_m, Ψ_m, Fig. 7's curve, and
-                                  every claim with its measurement, tolerance and verdict
-    REPRODUCTION.md               the claims table: paper value, measurement, tolerance, verdict
-    fig3_control_functions.png    A_γ^(l), A_N^(l), A_N^(r) over β (the paper's Fig. 3)
-    fig5_kinematics.png           β, γ, V, μ_eff, R against x (Fig. 5)
-    fig6_trajectory.png           the centre-of-mass trajectory (Fig. 6)
-    fig7_critical_wedge.png       critical wedge angle against slope angle (Fig. 7)
-
-Everything comes from the β-reference solver (``wedge_env.reference``) and the control
-functions; no formula of the model is re-typed here.  Each verdict is computed from the
-measurement (``Claim.verdict``), never written by hand.  The output is deterministic:
-re-running the command on an unchanged tree gives no diff.
+``python -m training.reproduce_paper [--out DIR] [--no-figures]`` writes reproduction.json (per-turn
+records of the paper's set-up and of the two degenerate (A0, κ) pairs, A_m, Ψ_m, Fig. 7's curve,
+and each claim with its measurement, tolerance and computed verdict), REPRODUCTION.md (the claims
+table) and Figs. 3, 5, 6 and 7, all from the β-reference solver and the control functions, and
+deterministically: re-running it on an unchanged tree gives no diff.
 """
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import math
-from collections.abc import Callable, Mapping, Sequence
+import sys
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from wedge_env.control_functions import attack_share_left, critical_wedge_angle, load_left
 from wedge_env.params import PaperSetup
-from wedge_env.reference import ATOL, RTOL, ReferenceSolution, solve_reference
+
+if TYPE_CHECKING:
+    from wedge_env.reference import ReferenceSolution
 
 COMMAND = "python -m training.reproduce_paper"
-DEFAULT_OUT_DIR = Path("results/paper")  # relative to the current working directory
 #: The paper's set-up (Section 3): α = 7°, β_m = 40°, γ_w = 20°, V0 = 3 m/s, A0 = 0.8, κ = 1.67.
 PAPER = {"slope_deg": 7.0, "beta_m_deg": 40.0, "gamma_w_deg": 20.0, "v0": 3.0}
 A0, KAPPA = 0.8, 1.67
@@ -50,6 +38,18 @@ CRITICAL_SLOPES_DEG = tuple(range(1, 26))
 DIGITS = 10
 
 
+@dataclasses.dataclass
+class Args:
+    """Reproduce the results of Komissarov (2022) into a folder."""
+
+    out: Path = Path("results/paper")
+    """output folder (relative to the working directory)"""
+    turns: int = 6
+    """turns to integrate, at least 4 (Fig. 5 shows 4)"""
+    figures: bool = True
+    """write the figures (--no-figures: only the JSON and the Markdown)"""
+
+
 def setup_for(a0: float = A0, kappa: float = KAPPA) -> PaperSetup:
     return PaperSetup.paper(a0=a0, kappa=kappa, **PAPER)
 
@@ -58,32 +58,12 @@ def pair_key(a0: float, kappa: float) -> str:
     return f"turns_a0_{a0:g}_kappa_{kappa:g}"
 
 
-def _round(value: float) -> float:
-    return float(f"{value:.{DIGITS}g}")
-
-
-def _rounded_records(solution: ReferenceSolution) -> list[dict[str, float]]:
-    return [
-        {k: (v if k == "turn" else _round(v)) for k, v in rec.items()}
-        for rec in solution.turn_records()
-    ]
-
-
-# --------------------------------------------------------------------------- measurements
-
-
-def _turn_mask(sol: ReferenceSolution, k: int) -> np.ndarray:
-    return sol["turn"] == k
-
-
 def fall_line_x(sol: ReferenceSolution) -> np.ndarray:
     """x where each turn crosses the fall line (β = 0), interpolated in β."""
     out = []
     for k in np.unique(sol["turn"]):
-        m = _turn_mask(sol, k)
-        beta, x = sol["beta"][m], sol["x"][m]
-        order = np.argsort(beta)
-        out.append(float(np.interp(0.0, beta[order], x[order])))
+        beta, x = sol["beta"][sol["turn"] == k], sol["x"][sol["turn"] == k]
+        out.append(float(np.interp(0.0, beta[np.argsort(beta)], x[np.argsort(beta)])))
     return np.array(out)
 
 
@@ -92,50 +72,39 @@ def turn_phases(sol: ReferenceSolution) -> list[dict[str, float]]:
     turn's start to the fall line) still ahead of it (> 0: before the fall line); where μ_eff
     stands there between its turn minimum (0) and maximum (1); where μ_eff peaks, as the
     fraction of the rest of the turn (fall line to end) behind it (> 0: past the fall line)."""
-    x0 = fall_line_x(sol)
-    out = []
+    x0, out = fall_line_x(sol), []
     for k in np.unique(sol["turn"]):
-        m = _turn_mask(sol, k)
-        x, mu = sol["x"][m], sol["mu_eff"][m]
+        m = sol["turn"] == k
+        x, mu, beta_deg = sol["x"][m], sol["mu_eff"][m], np.degrees(np.abs(sol["beta"][m]))
         i, j = int(np.argmax(sol["v"][m])), int(np.argmax(mu))
-        out.append(
-            {
-                "v_max_beta_deg": abs(math.degrees(sol["beta"][m][i])),
-                "v_max_dx_before": float(x0[k] - x[i]),
-                "v_max_approach": float((x0[k] - x[i]) / (x0[k] - x[0])),
-                "mu_fraction": float((mu[i] - mu.min()) / (mu.max() - mu.min())),
-                "mu_peak_beta_deg": abs(math.degrees(sol["beta"][m][j])),
-                "mu_peak_after": float((x[j] - x0[k]) / (x[-1] - x0[k])),
-            }
-        )
+        out.append({"v_max_beta_deg": float(beta_deg[i]), "v_max_dx_before": float(x0[k] - x[i]),
+                    "v_max_approach": float((x0[k] - x[i]) / (x0[k] - x[0])),
+                    "mu_fraction": float((mu[i] - mu.min()) / (mu.max() - mu.min())),
+                    "mu_peak_beta_deg": float(beta_deg[j]),
+                    "mu_peak_after": float((x[j] - x0[k]) / (x[-1] - x0[k]))})  # fmt: skip
     return out
 
 
 def speed_ratio_per_turn(setup: PaperSetup) -> float:
-    """V at the end of a turn over V at its start.
+    """V at the end of a turn over V at its start: Eq. 15 is linear in V (G and F do not
+    depend on it), so this ratio is the same for every turn and every V0."""
+    from wedge_env.reference import solve_reference
 
-    Eq. 15 is linear in V (G and F do not depend on it), so this ratio is the same for every
-    turn and every V0: the speed changes geometrically unless it is exactly 1.
-    """
-    rec = solve_reference(setup, 1, samples_per_turn=2)
-    return float(rec["v"][-1] / setup.initial.v0)
+    return float(solve_reference(setup, 1, samples_per_turn=2)["v"][-1] / setup.initial.v0)
 
 
 def zero_drift_kappa(a0: float = A0) -> float:
     """κ at which a turn ends at the speed it started with (no drift of V), for this A0."""
-    return float(
-        brentq(lambda k: math.log(speed_ratio_per_turn(setup_for(a0, k))), 1.3, 2.2, xtol=1e-6)
-    )
+    from scipy.optimize import brentq
+
+    drift = lambda k: math.log(speed_ratio_per_turn(setup_for(a0, k)))  # noqa: E731
+    return float(brentq(drift, 1.3, 2.2, xtol=1e-6))
 
 
-def relative_difference(
-    records: list[dict[str, float]], reference: list[dict[str, float]], key: str
-) -> float:
+def relative_difference(records: list[dict], reference: list[dict], key: str) -> float:
     """Largest |a − b| / |b| of one record key over all turns."""
     return max(abs(a[key] - b[key]) / abs(b[key]) for a, b in zip(records, reference, strict=True))
 
-
-# --------------------------------------------------------------------------- claims and verdicts
 
 #: Tolerances.  A number the paper states plainly is reproduced when the measurement rounds to
 #: it: within half a unit of its last quoted digit (34° ± 0.5°).  One it states as approximate
@@ -289,159 +258,112 @@ class Reproduction:
 
 
 def compute(n_turns: int = 6) -> Reproduction:
-    setup = setup_for()
-    pairs = {pair: solve_reference(setup_for(*pair), n_turns) for pair in DEGENERATE_PAIRS}
-    crit = critical_wedge_angle(np.radians(np.array(CRITICAL_SLOPES_DEG, dtype=float)), 1.0)
+    from training.report import rounded
+    from wedge_env.reference import solve_reference
+
+    setup, slopes = setup_for(), np.radians(np.array(CRITICAL_SLOPES_DEG, dtype=float))
+    crit = np.degrees(critical_wedge_angle(slopes, 1.0))
     rep = Reproduction(
-        setup=setup,
-        reference=solve_reference(setup, n_turns),
-        pairs=pairs,
-        critical_wedge_deg={
-            str(a): _round(math.degrees(g)) for a, g in zip(CRITICAL_SLOPES_DEG, crit, strict=True)
-        },
-        n_turns=n_turns,
-    )
+        setup, solve_reference(setup, n_turns),
+        {pair: solve_reference(setup_for(*pair), n_turns) for pair in DEGENERATE_PAIRS},
+        rounded({str(a): float(g) for a, g in zip(CRITICAL_SLOPES_DEG, crit, strict=True)}, DIGITS),
+        n_turns,
+    )  # fmt: skip
     return replace(rep, claims=tuple(paper_claims(rep)))
 
 
 def to_json(rep: Reproduction) -> dict[str, Any]:
-    out: dict[str, Any] = {
-        "command": COMMAND,
-        "turns": _rounded_records(rep.reference),
-        "a_m": _round(rep.setup.a_m),
-        "psi_m_deg": _round(rep.setup.control.psi_m_deg),
-    }
-    for pair, sol in rep.pairs.items():
-        out[pair_key(*pair)] = _rounded_records(sol)
+    """The contents of reproduction.json (a deviation that is not checkable, or infinitely
+    far, as a phase on the wrong side of the fall line, is null)."""
+    from training.report import rounded
+
+    out = {"command": COMMAND, "turns": rep.reference.turn_records(), "a_m": rep.setup.a_m,
+           "psi_m_deg": rep.setup.control.psi_m_deg}  # fmt: skip
+    out |= {pair_key(*pair): sol.turn_records() for pair, sol in rep.pairs.items()}
     out["critical_wedge_deg"] = rep.critical_wedge_deg
-    out["claims"] = [
-        {
-            "claim": c.text,
-            "paper": c.paper,
-            "measured": {k: _round(v) for k, v in c.measured.items()},
-            "tolerance": c.tolerance,
-            # None: not checkable, or infinitely far (a phase on the wrong side of the fall line)
-            "deviation": _round(c.deviation) if math.isfinite(c.deviation or math.inf) else None,
-            "verdict": c.verdict,
-        }
-        for c in rep.claims
-    ]
-    return out
-
-
-# --------------------------------------------------------------------------- the claims table
+    out["claims"] = [{"claim": c.text, "paper": c.paper, "measured": c.measured,
+                      "tolerance": c.tolerance, "deviation": c.deviation, "verdict": c.verdict}
+                     for c in rep.claims]  # fmt: skip
+    return rounded(out, DIGITS)
 
 
 def claims_markdown(rep: Reproduction) -> str:
-    recs, setup, n = rep.reference.turn_records(), rep.setup, rep.n_turns
+    from training.report import markdown_table
+    from wedge_env.reference import ATOL, RTOL
+
+    recs, setup, c = rep.reference.turn_records(), rep.setup, rep.setup.control
     advance = np.diff(np.concatenate([[0.0], [r["x_end"] for r in recs]]))
-    rows = [
-        f"| {i} | {c.text} | {c.paper} | {c.shown.format(**c.measured)} | {c.tolerance} | "
-        f"{'—' if c.deviation is None else f'{c.deviation:.2f}'} | {c.verdict} |"
-        for i, c in enumerate(rep.claims, 1)
-    ]
-    notes = [f"- Row {i}: {c.note}." for i, c in enumerate(rep.claims, 1) if c.note]
-    spacing = [
-        f"| {k} | {r['t_end']:.3f} | {r['x_end']:.3f} | {adv:.3f} | {r['y_end']:+.3f} | "
-        f"{r['v_min']:.3f} | {r['v_max']:.3f} | {r['mu_eff_min']:.3f} | {r['mu_eff_max']:.3f} | "
-        f"{r['r_min']:.3f} |"
-        for k, (r, adv) in enumerate(zip(recs, advance, strict=True))
-    ]
-    lines = [
-        "# Reproduction of Komissarov (2022), Mechanics of wedge turns",
-        "",
-        f"Generated by `{COMMAND}`; do not edit by hand.",
-        "",
-        f"Set-up (Section 3): α = {setup.slope.alpha_deg:g}°, "
-        f"β_m = {setup.control.beta_m_deg:g}°, γ_w = {setup.control.gamma_w_deg:g}°, "
-        f"V0 = {setup.initial.v0:g} m/s, A0 = {setup.control.a0:g}, κ = {setup.control.kappa:g} "
-        f"(Ψ_m = {setup.control.psi_m_deg:.1f}°, A_m = {setup.a_m:.4f} from Eq. 31); "
-        f"{n} turns from β = −0.9999 β_m, x = y = 0. Solver: `wedge_env.reference."
-        f"solve_reference` (Eqs. 15–18 in β, DOP853, rtol {RTOL:g}, atol {ATOL:g}), "
-        "which a time-stepped RK4 run matches to about 1e-7 (tests/test_reference.py).",
-        "",
-        "Verdicts are computed from the measurement (`Claim.verdict` in "
-        "`training/reproduce_paper.py`). *Deviation* is the worst distance of the measurement "
-        "from the paper's value in units of the tolerance: *reproduced* up to 1, *partly* up "
-        f"to {PARTLY:g}, *not reproduced* beyond; *not checkable* where the paper states the "
-        "claim against experimental numbers it does not give. A number the paper states "
-        "plainly must round to it (half a unit of its last digit), one it states as "
-        f"approximate must lie within ±{APPROX:.0%}, and a qualitative claim is read as the "
-        "numbers in its Tolerance column. Phases are measured in x, the axis of Fig. 5, as "
-        "fractions of the part of the turn they lie in, averaged over the turns.",
-        "",
-        "| # | Claim of the paper | Paper | Measured | Tolerance | Deviation | Verdict |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
-        *rows,
-        "",
-        "Notes:",
-        "",
-        *notes,
-        "",
-        "## Per-turn records of the paper's set-up (SI units)",
-        "",
-        "| turn | t_end [s] | x_end [m] | Δx [m] | y_end [m] | V min [m/s] | V max [m/s] "
-        "| μ_eff min | μ_eff max | R min [m] |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-        *spacing,
-        "",
-        "Figures: `fig3_control_functions.png` (Fig. 3), `fig5_kinematics.png` (Fig. 5), "
-        "`fig6_trajectory.png` (Fig. 6), `fig7_critical_wedge.png` (Fig. 7). "
-        "The paper's experimental curves (Sahashi and Ichino) are not reproduced: there are no "
-        "tabulated data.",
-        "",
-    ]
-    return "\n".join(lines)
+    claims = [[i, c.text, c.paper, c.shown.format(**c.measured), c.tolerance,
+               "—" if c.deviation is None else f"{c.deviation:.2f}", c.verdict]
+              for i, c in enumerate(rep.claims, 1)]  # fmt: skip
+    keys = ("v_min", "v_max", "mu_eff_min", "mu_eff_max", "r_min")
+    turns = [[k, *(f"{v:.3f}" for v in (r["t_end"], r["x_end"], dx)), f"{r['y_end']:+.3f}",
+              *(f"{r[key]:.3f}" for key in keys)]
+             for k, (r, dx) in enumerate(zip(recs, advance, strict=True))]  # fmt: skip
+    notes = "".join(f"- Row {i}: {c.note}.\n" for i, c in enumerate(rep.claims, 1) if c.note)
+    return f"""# Reproduction of Komissarov (2022), Mechanics of wedge turns
 
+Generated by `{COMMAND}`; do not edit by hand.
 
-# --------------------------------------------------------------------------- figures
+Set-up (Section 3): α = {setup.slope.alpha_deg:g}°, β_m = {c.beta_m_deg:g}°, γ_w = \
+{c.gamma_w_deg:g}°, V0 = {setup.initial.v0:g} m/s, A0 = {c.a0:g}, κ = {c.kappa:g} (Ψ_m = \
+{c.psi_m_deg:.1f}°, A_m = {setup.a_m:.4f} from Eq. 31); {rep.n_turns} turns from β = −0.9999 \
+β_m, x = y = 0. Solver: `wedge_env.reference.solve_reference` (Eqs. 15–18 in β, DOP853, rtol \
+{RTOL:g}, atol {ATOL:g}), which a time-stepped RK4 run matches to about 1e-7 \
+(tests/env/test_reference.py).
+
+Verdicts are computed from the measurement (`Claim.verdict` in `training/reproduce_paper.py`). \
+*Deviation* is the worst distance of the measurement from the paper's value in units of the \
+tolerance: *reproduced* up to 1, *partly* up to {PARTLY:g}, *not reproduced* beyond; *not \
+checkable* where the paper states the claim against experimental numbers it does not give. A \
+number the paper states plainly must round to it (half a unit of its last digit), one it \
+states as approximate must lie within ±{APPROX:.0%}, and a qualitative claim is read as the \
+numbers in its Tolerance column. Phases are measured in x, the axis of Fig. 5, as fractions of \
+the part of the turn they lie in, averaged over the turns.
+
+{markdown_table(["#", "Claim of the paper", "Paper", "Measured", "Tolerance", "Deviation",
+                 "Verdict"], claims, "rllllrl")}
+Notes:
+
+{notes}
+## Per-turn records of the paper's set-up (SI units)
+
+{markdown_table(["turn", "t_end [s]", "x_end [m]", "Δx [m]", "y_end [m]", "V min [m/s]",
+                 "V max [m/s]", "μ_eff min", "μ_eff max", "R min [m]"], turns)}
+Figures: `fig3_control_functions.png` (Fig. 3), `fig5_kinematics.png` (Fig. 5), \
+`fig6_trajectory.png` (Fig. 6), `fig7_critical_wedge.png` (Fig. 7). The paper's experimental \
+curves (Sahashi and Ichino) are not reproduced: there are no tabulated data.
+"""  # fmt: skip
 
 
 def figure_control_functions(rep: Reproduction, path: Path) -> None:
-    from training.plotting import (
-        LEFT_TURN_COLOR,
-        RIGHT_TURN_COLOR,
-        add_direction_arrows,
-        new_figure,
-        save_figure,
-    )
+    from training.plotting import LEFT_TURN_COLOR as LEFT
+    from training.plotting import RIGHT_TURN_COLOR as RIGHT
+    from training.plotting import add_direction_arrows, new_figure, save_figure
 
     c, am = rep.setup.control, rep.setup.a_m
-    fig, axes = new_figure(
-        1,
-        2,
-        width=10.0,
-        row_height=4.0,
-        title="Control functions of the paper (Fig. 3): A0 = 0.8, κ = 1.67, α = 7°, β_m = 40°",
-    )
+    fig, axes = new_figure(1, 2, width=10.0, row_height=4.0, title="Control functions of the "
+                           "paper (Fig. 3): A0 = 0.8, κ = 1.67, α = 7°, β_m = 40°")  # fmt: skip
     ax_g, ax_n = axes[0]
     b = np.linspace(-c.beta_m, c.beta_m, 401)
     deg = np.degrees(b)
-    for direction, color, name in ((1, LEFT_TURN_COLOR, "left"), (-1, RIGHT_TURN_COLOR, "right")):
+    for direction, color, name in ((1, LEFT, "left"), (-1, RIGHT, "right")):
         # The left turn runs with β increasing, the right turn with β decreasing.
         order = slice(None) if direction == 1 else slice(None, None, -1)
         share = attack_share_left(b, direction, c.beta_m)
-        ax_g.plot(
-            deg, share, color=color, label=f"{name} turn (Eq. {24 if direction == 1 else 25})"
-        )
+        eq = 24 if direction == 1 else 25
+        ax_g.plot(deg, share, color=color, label=f"{name} turn (Eq. {eq})")
         add_direction_arrows(ax_g, deg[order], share[order], color=color)
         load_l = load_left(b, direction, c.beta_m, c.a0, am)
         ax_n.plot(deg, load_l, color=color, label=f"$A_N^{{(l)}}$, {name} turn")
         ax_n.plot(deg, 1.0 - load_l, color=color, ls="--", label=f"$A_N^{{(r)}}$, {name} turn")
         add_direction_arrows(ax_n, deg[order], load_l[order], color=color)
         add_direction_arrows(ax_n, deg[order], 1.0 - load_l[order], color=color)
-    ax_g.set(
-        xlabel="traverse angle β [deg]",
-        ylabel=r"$A_\gamma^{(l)}$ (share of $\gamma_w$ on the left ski)",
-        title="angle-of-attack share, Eqs. 24–25",
-        ylim=(-0.03, 1.03),
-    )
-    ax_n.set(
-        xlabel="traverse angle β [deg]",
-        ylabel="load share $A_N$",
-        title="load distribution, Eqs. 33–34",
-        ylim=(-0.03, 1.3),
-    )
+    ax_g.set(xlabel="traverse angle β [deg]", ylim=(-0.03, 1.03),
+             ylabel=r"$A_\gamma^{(l)}$ (share of $\gamma_w$ on the left ski)",
+             title="angle-of-attack share, Eqs. 24–25")  # fmt: skip
+    ax_n.set(xlabel="traverse angle β [deg]", ylabel="load share $A_N$",
+             title="load distribution, Eqs. 33–34", ylim=(-0.03, 1.3))  # fmt: skip
     ax_g.legend(loc="center")
     ax_n.legend(loc="upper center", ncols=2)
     save_figure(fig, path)
@@ -450,26 +372,17 @@ def figure_control_functions(rep: Reproduction, path: Path) -> None:
 def figure_kinematics(rep: Reproduction, path: Path) -> None:
     from training.plotting import LEFT_TURN_COLOR, RIGHT_TURN_COLOR, new_figure, save_figure
 
-    sol = rep.reference
-    fig, axes = new_figure(
-        5,
-        1,
-        width=8.0,
-        row_height=1.9,
-        sharex=True,
-        title=f"Kinematics over {rep.n_turns} turns (Fig. 5): "
-        "A0 = 0.8, κ = 1.67, α = 7°, V0 = 3 m/s",
-    )
+    sol, x = rep.reference, rep.reference["x"]
+    fig, axes = new_figure(5, 1, width=8.0, row_height=1.9, sharex=True,
+                           title=f"Kinematics over {rep.n_turns} turns (Fig. 5): "
+                           "A0 = 0.8, κ = 1.67, α = 7°, V0 = 3 m/s")  # fmt: skip
     ax_b, ax_g, ax_v, ax_mu, ax_r = axes[:, 0]
-    x = sol["x"]
     ax_b.plot(x, np.degrees(sol["beta"]), color="k")
     ax_b.set(ylabel="β [deg]", title="traverse angle")
-    ax_g.plot(
-        x, np.degrees(sol["gamma_left"]), color=LEFT_TURN_COLOR, label=r"left ski $\gamma^{(l)}$"
-    )
-    ax_g.plot(
-        x, np.degrees(sol["gamma_right"]), color=RIGHT_TURN_COLOR, label=r"right ski $\gamma^{(r)}$"
-    )
+    ax_g.plot(x, np.degrees(sol["gamma_left"]), color=LEFT_TURN_COLOR,
+              label=r"left ski $\gamma^{(l)}$")  # fmt: skip
+    ax_g.plot(x, np.degrees(sol["gamma_right"]), color=RIGHT_TURN_COLOR,
+              label=r"right ski $\gamma^{(r)}$")  # fmt: skip
     ax_g.set(ylabel="γ [deg]", title="angles of attack", ylim=(-24.0, 34.0))
     ax_g.legend(loc="upper right", ncols=2)
     ax_v.plot(x, sol["v"], color="k")
@@ -477,15 +390,10 @@ def figure_kinematics(rep: Reproduction, path: Path) -> None:
     ax_mu.plot(x, sol["mu_eff"], color="k")
     ax_mu.set(ylabel=r"$\mu_{\rm eff}$ [–]", title="effective friction coefficient, Eq. 37")
     ax_r.plot(x, sol["r"], color="k")
-    ax_r.set(
-        ylabel="R [m]",
-        title="curvature radius, Eq. 39 (→ ∞ at the transitions)",
-        ylim=(0.0, 12.0),
-        xlabel="distance down the fall line x [m]",
-    )
-    ends = [r["x_end"] for r in sol.turn_records()][:-1]
+    ax_r.set(ylabel="R [m]", title="curvature radius, Eq. 39 (→ ∞ at the transitions)",
+             ylim=(0.0, 12.0), xlabel="distance down the fall line x [m]")  # fmt: skip
     for ax in axes[:, 0]:
-        for xe in ends:
+        for xe in [r["x_end"] for r in sol.turn_records()][:-1]:
             ax.axvline(xe, color="0.6", lw=0.8, ls=":")
     save_figure(fig, path)
 
@@ -494,30 +402,16 @@ def figure_trajectory(rep: Reproduction, path: Path) -> None:
     from training.plotting import LEFT_TURN_COLOR, RIGHT_TURN_COLOR, new_figure, save_figure
 
     sol = rep.reference
-    fig, axes = new_figure(
-        1,
-        1,
-        width=10.0,
-        row_height=2.3,
-        title="Centre-of-mass trajectory (Fig. 6): A0 = 0.8, κ = 1.67 (equal axes)",
-    )
+    title = "Centre-of-mass trajectory (Fig. 6): A0 = 0.8, κ = 1.67 (equal axes)"
+    fig, axes = new_figure(1, 1, width=10.0, row_height=2.3, title=title)
     ax = axes[0, 0]
     for k in np.unique(sol["turn"]):
-        m = _turn_mask(sol, k)
-        left = k % 2 == 0  # the run starts with a left turn
-        ax.plot(
-            sol["x"][m],
-            sol["y"][m],
-            color=LEFT_TURN_COLOR if left else RIGHT_TURN_COLOR,
-            label=("left turns" if left else "right turns") if k < 2 else None,
-        )
+        m, left = sol["turn"] == k, k % 2 == 0  # the run starts with a left turn
+        ax.plot(sol["x"][m], sol["y"][m], color=LEFT_TURN_COLOR if left else RIGHT_TURN_COLOR,
+                label=("left turns" if left else "right turns") if k < 2 else None)  # fmt: skip
     ax.plot(0.0, 0.0, "ko", ms=4, label="start")
     ax.set_aspect("equal")
-    ax.set(
-        xlabel="x, down the fall line [m]",
-        ylabel="y, across [m]",
-        ylim=(-1.8, 2.8),
-    )
+    ax.set(xlabel="x, down the fall line [m]", ylabel="y, across [m]", ylim=(-1.8, 2.8))
     ax.legend(loc="upper right", ncols=3)
     save_figure(fig, path)
 
@@ -525,28 +419,16 @@ def figure_trajectory(rep: Reproduction, path: Path) -> None:
 def figure_critical_wedge(rep: Reproduction, path: Path) -> None:
     from training.plotting import new_figure, save_figure
 
-    fig, axes = new_figure(
-        1, 1, width=6.0, row_height=4.0, title="Critical wedge angle (Fig. 7, Eq. 41, Ψ_m = γ_w)"
-    )
-    ax = axes[0, 0]
-    alpha = np.linspace(0.2, 25.0, 300)
+    fig, axes = new_figure(1, 1, width=6.0, row_height=4.0,
+                           title="Critical wedge angle (Fig. 7, Eq. 41, Ψ_m = γ_w)")  # fmt: skip
+    ax, alpha, crit5 = axes[0, 0], np.linspace(0.2, 25.0, 300), rep.critical_wedge_deg["5"]
     ax.plot(alpha, np.degrees(critical_wedge_angle(np.radians(alpha), 1.0)), color="k")
-    slopes = [float(a) for a in rep.critical_wedge_deg]
-    ax.plot(slopes, list(rep.critical_wedge_deg.values()), "o", ms=3, color="tab:blue",
-            label="reproduction.json (1°…25°)")  # fmt: skip
-    crit5 = rep.critical_wedge_deg["5"]
-    ax.annotate(
-        f"α = 5°: γ_w = {crit5:.1f}° (paper: 33°)",
-        xy=(5.0, crit5),
-        xytext=(9.0, 25.0),
-        arrowprops={"arrowstyle": "->"},
-    )
-    ax.set(
-        xlabel="slope angle α [deg]",
-        ylabel="critical wedge angle γ_w [deg]",
-        xlim=(0.0, 25.5),
-        ylim=(0.0, None),
-    )
+    ax.plot([float(a) for a in rep.critical_wedge_deg], list(rep.critical_wedge_deg.values()),
+            "o", ms=3, color="tab:blue", label="reproduction.json (1°…25°)")  # fmt: skip
+    ax.annotate(f"α = 5°: γ_w = {crit5:.1f}° (paper: 33°)", xy=(5.0, crit5), xytext=(9.0, 25.0),
+                arrowprops={"arrowstyle": "->"})  # fmt: skip
+    ax.set(xlabel="slope angle α [deg]", ylabel="critical wedge angle γ_w [deg]",
+           xlim=(0.0, 25.5), ylim=(0.0, None))  # fmt: skip
     ax.text(7.0, 62.0, "wider wedge:\nslows down and stops", ha="center", fontsize=9)
     ax.text(18.0, 40.0, "narrower wedge:\nspeeds up", ha="center", fontsize=9)
     ax.legend(loc="lower right")
@@ -561,49 +443,39 @@ FIGURES = {
 }
 
 
-# --------------------------------------------------------------------------- command line
+def check(args: Args) -> None:
+    """Raise ValueError or OSError on a bad argument, before any work."""
+    if args.turns < 4:
+        raise ValueError(f"--turns must be at least 4 (Fig. 5 shows 4 turns), got {args.turns}")
+    args.out.mkdir(parents=True, exist_ok=True)
 
 
-def run(out_dir: Path = DEFAULT_OUT_DIR, n_turns: int = 6, figures: bool = True) -> dict[str, Any]:
-    """Compute the reproduction and write its files into ``out_dir``; returns the JSON dict."""
+def main(args: Args) -> dict[str, Any]:
+    """Compute the reproduction and write its files into ``args.out`` (tables first)."""
     from training.report import write_json, write_text
 
-    rep = compute(n_turns)
+    check(args)
+    rep = compute(args.turns)
     result = to_json(rep)
-    out_dir = Path(out_dir)
-    write_json(out_dir / "reproduction.json", result)
-    write_text(out_dir / "REPRODUCTION.md", claims_markdown(rep))
-    if figures:
-        for name, draw in FIGURES.items():
-            draw(rep, out_dir / name)
+    write_json(args.out / "reproduction.json", result)
+    write_text(args.out / "REPRODUCTION.md", claims_markdown(rep))
+    for name, draw in FIGURES.items() if args.figures else ():
+        draw(rep, args.out / name)
+    print(f"wrote {args.out}/")
     return result
 
 
-def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
-        prog="python -m training.reproduce_paper",
-        description="Reproduce the results of Komissarov (2022) into a folder.",
-    )
-    parser.add_argument("--out", "--out-dir", type=Path, default=DEFAULT_OUT_DIR, metavar="DIR",
-                        help="output folder, relative to the cwd (%(default)s)")  # fmt: skip
-    parser.add_argument(
-        "--turns", type=int, default=6, help="turns to integrate, at least 4 (%(default)s)"
-    )
-    parser.add_argument(
-        "--no-figures", action="store_true", help="write only the JSON and the Markdown"
-    )
-    args = parser.parse_args(argv)
-    if args.turns < 4:
-        parser.error("--turns must be at least 4 (Fig. 5 shows at least 4 turns)")
-    return args
+def cli() -> None:
+    import tyro
 
-
-def main(argv: Sequence[str] | None = None) -> int:
-    args = parse_args(argv)
-    run(args.out, args.turns, figures=not args.no_figures)
-    print(f"wrote {args.out}/")
-    return 0
+    args = tyro.cli(Args, prog=COMMAND)
+    try:
+        check(args)
+    except (ValueError, OSError) as err:  # a user error: one line, exit 2
+        print(f"{COMMAND}: error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    main(args)
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    cli()

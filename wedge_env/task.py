@@ -662,17 +662,26 @@ def controls_to_action(controls: SkiControls, params: TaskParams) -> np.ndarray:
     return np.array(parts, dtype=np.float64)
 
 
-def initial_controls(params: TaskParams) -> SkiControls:
-    """The stance at reset: the paper's symmetric transition wedge (Eqs. 22–28 with
-    A_γ = A_Ψ = 1/2) and equal loads; in physical mode γ_w = min(20°, γ_max) and
-    Ψ_m = min(κγ_w, Ψ_max) of the paper's set-up, in paper mode the env's own."""
+def initial_controls(params: TaskParams, slope: Scalar, beta0: Scalar) -> SkiControls:
+    """The stance at reset: a balanced traverse in the paper's transition wedge.
+
+    The wedge is symmetric (Eqs. 22–28 with A_γ = A_Ψ = 1/2): in physical mode γ_w =
+    min(20°, γ_max) and Ψ_m = min(κγ_w, Ψ_max) of the paper's set-up (κ = 1.67), in paper
+    mode the env's own.  The load puts F = 0 (Eq. 20) at β0, so the skier starts in a
+    steady traverse: T = (1 − 2A_N^(l)) cos(γ_w/2) tan(Ψ_m/2) = tan α sin β0, which at
+    β0 = ±β_m is the transition load A_m of Eqs. 30–31 (clipped to [0, 1]).  The paper's
+    textbook starts from exactly this stance, so the rate limits do not delay its start.
+    """
     if params.action_mode == "paper":
         gamma_w, psi_m = params.wedge, params.leg_angle
     else:
         gamma_w = min(20.0 * DEG, params.max_attack)
         psi_m = min(1.67 * gamma_w, params.max_edge)
+    m = xp(slope, beta0)
+    c = math.cos(0.5 * gamma_w) * math.tan(0.5 * psi_m)
+    load = m.clip(0.5 * (1.0 - m.tan(slope) * m.sin(beta0) / max(c, 1e-12)), 0.0, 1.0)
     half = max(0.5 * gamma_w, params.min_attack)
-    return SkiControls(0.5, -half, half, 0.5 * psi_m, 0.5 * psi_m)
+    return SkiControls(load, -half, half, 0.5 * psi_m, 0.5 * psi_m)
 
 
 def hold_controls(
@@ -976,12 +985,12 @@ def initial_state(params: TaskParams, episode: Episode, v0: Scalar, beta0: Scala
     direction = m.where(beta0 > 0.0, -1.0, 1.0) + zero
     amp = episode.target_amplitude
     full = m.where(-direction * beta0 >= MIN_TURN_FRACTION * amp, 1.0, 0.0) + zero
-    held = initial_controls(params)
+    held = SkiControls(*(c + zero for c in initial_controls(params, episode.slope, beta0)))
     # v1: the action that holds the initial stance; v0: zeros.
     if params.version == "v1":
         prev = np.clip(controls_to_action(held, params), -1.0, 1.0)
     else:
-        prev = np.zeros(params.action_dim)
+        prev = np.zeros((params.action_dim, *(n or ())))
     return TaskState(
         phys=Physical(zero, v0 + zero, beta0 + zero, zero, zero, zero),
         episode=Episode(*(e + zero for e in episode)),
@@ -1002,8 +1011,8 @@ def initial_state(params: TaskParams, episode: Episode, v0: Scalar, beta0: Scala
             prev_dx=zero,
             count=zero,
         ),
-        controls=SkiControls(*(c + zero for c in held)),
-        prev_action=tuple(prev.tolist()) if n is None else prev[:, None] + zero,
+        controls=held,
+        prev_action=tuple(prev.tolist()) if n is None else prev + zero,
     )
 
 

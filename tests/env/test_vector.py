@@ -221,16 +221,3 @@ def test_render_gives_the_per_env_frames_of_sync_mode():
     assert len(two.render()) == 2
     for env in (nat, sync, two):
         env.close()
-
-
-def test_benchmark_integration_error_orders():
-    """The benchmark's error study: per-stage RK4 converges fast, the zero-order hold at O(dt)."""
-    from training.benchmark import bench_integration
-
-    res = bench_integration([0.02, 0.01], [1, 4])
-    coarse, fine = res["by_dt"]
-    assert fine["stage_error"] < coarse["stage_error"] / 6.0  # ≥ third order
-    assert 1.6 < coarse["hold_error"] / fine["hold_error"] < 2.4  # first order
-    one, four = res["by_substeps"]
-    assert four["stage_error"] < one["stage_error"] / 20.0
-    assert four["hold_error"] == pytest.approx(one["hold_error"], rel=0.05)  # hold dominates

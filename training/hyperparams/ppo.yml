@@ -1,26 +1,19 @@
-# PPO hyper-parameters in rl-zoo3 format, keyed by env id. Used by `python -m training.train`
-# (wedge-train) and, unchanged, by `python -m rl_zoo3.train --algo ppo --env WedgeTurn-v0
-# --gym-packages wedge_env -conf training/hyperparams/ppo.yml`.
+# PPO hyper-parameters, keyed by env id: rl-zoo3's format in plain YAML, read unchanged by
+#   python -m training.train --algo ppo
+#   python -m rl_zoo3.train --algo ppo --env WedgeTurn-v1 --gym-packages wedge_env \
+#       -conf training/hyperparams/ppo.yml
+# Nothing here is evaluated or imported (training/config.py refuses wrapper, callback and
+# class keys). lin_X is a linear schedule from X to 0. The policy's activation is SB3's
+# default (tanh for PPO).
 #
-# TUNED on WedgeTurn-v0 by trying: every attempt, its command and its learning curve are in
-# results/tuning.md / tuning.json (attempts p01-p14 ran on an earlier reward with a
-# lost_balance termination; the final env releases the edges at 0.6 g instead, and a turn
-# that ends short of the target amplitude pays its progress back). What mattered:
-# - norm_reward: True. Without it the -10 termination dwarfs the 0.02/step speed reward and
-#   PPO settles on a straight run that ends "too_fast" (return -9).
-# - gamma 0.999 (horizon ~1000 steps = 20 s, a dozen turns) learned faster than 0.995.
-# - log_std_init -1: wider exploration (-0.5, 0) mostly ended early.
-# - 16 envs x 256 steps, batch 512: ~1.5x faster per env step than 8 x 256 / batch 256 (half
-#   the gradient steps per sample); ~7000 env steps/s on 2 cores.
-# - lr lin_5e-4; ent_coef 0.0.
-# SEED-SENSITIVE: on the final env, 2M steps (~4 min per run, two runs side by side) took
-# seed 0 to ~245 (textbook ~110); seed 1 stayed in the straight-wedge local optimum (~31).
-# The committed models results/models/ppo_s{0,1,2} and results/comparison.md have the rest.
-WedgeTurn-v0:
+# WedgeTurn-v1 is NOT TUNED yet: it starts from the WedgeTurn-v0 values below, until the
+# v1 search (issue 11) replaces them. WedgeTurn-v0's values were tuned on v0; the attempts
+# and the learning curves are in results/tuning.md.
+WedgeTurn-v1:
   n_timesteps: !!float 2e6
-  policy: 'MlpPolicy'
+  policy: MlpPolicy
   n_envs: 16
-  n_steps: 256            # rollout per env: 16 x 256 = 4096 steps per update
+  n_steps: 256            # 16 x 256 = 4096 env steps per update
   batch_size: 512
   n_epochs: 10
   gamma: 0.999
@@ -30,5 +23,22 @@ WedgeTurn-v0:
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  normalize: "{'norm_obs': True, 'norm_reward': True}"
-  policy_kwargs: "dict(log_std_init=-1, net_arch=[64, 64], activation_fn=nn.Tanh)"
+  normalize: {norm_obs: true, norm_reward: true}
+  policy_kwargs: {log_std_init: -1, net_arch: [64, 64]}
+
+WedgeTurn-v0:
+  n_timesteps: !!float 2e6
+  policy: MlpPolicy
+  n_envs: 16
+  n_steps: 256
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.999
+  gae_lambda: 0.95
+  learning_rate: lin_5e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  normalize: {norm_obs: true, norm_reward: true}
+  policy_kwargs: {log_std_init: -1, net_arch: [64, 64]}

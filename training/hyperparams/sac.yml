@@ -1,14 +1,36 @@
-# SAC hyper-parameters in rl-zoo3 format, keyed by env id. Used by `python -m training.train`
-# (wedge-train) and, unchanged, by `python -m rl_zoo3.train --algo sac --env WedgeTurn-v0
-# --gym-packages wedge_env -conf training/hyperparams/sac.yml`.
+# SAC hyper-parameters, keyed by env id: rl-zoo3's format in plain YAML, read unchanged by
+#   python -m training.train --algo sac
+#   python -m rl_zoo3.train --algo sac --env WedgeTurn-v1 --gym-packages wedge_env \
+#       -conf training/hyperparams/sac.yml
+# Nothing here is evaluated or imported (training/config.py refuses wrapper, callback and
+# class keys). The v1 entry passes env_kwargs (an rl-zoo3 key) to gym.make; --env-kwargs on
+# the command line replaces them in rl-zoo3 and is merged over them in training.train.
 #
-# STARTING POINTS, NOT TUNED: SAC costs one gradient step per 4 env steps here and runs at
-# ~300 env steps/s on 2 CPU cores (PPO: ~7000), so it was given only the budget below and
-# no search. Tried (results/tuning.md, s01, on the earlier lost_balance env): these values had
-# not learned by 92k steps. The committed SAC models (results/models/sac_s*) use this file.
+# WedgeTurn-v1 is NOT TUNED: a starting point from the v0 trial of issue 11. It decides
+# every 0.08 s (dt 0.08 with 4 RK4 sub-steps of 0.02 s) so that gamma 0.98 looks ~4 s
+# ahead, about a turn; max_episode_steps 375 keeps the 30 s episode. training.train runs
+# the 8 envs as the native batched env by default; rl-zoo3 uses a DummyVecEnv.
+# WedgeTurn-v0: untuned starting values.
+WedgeTurn-v1:
+  n_timesteps: !!float 2e5
+  policy: MlpPolicy
+  n_envs: 8
+  learning_rate: !!float 1e-3
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  train_freq: 8
+  gradient_steps: 8
+  gamma: 0.98
+  tau: 0.005
+  ent_coef: auto
+  normalize: {norm_obs: true, norm_reward: false}
+  policy_kwargs: {net_arch: [128, 128]}
+  env_kwargs: {dt: 0.08, n_substeps: 4, max_episode_steps: 375}
+
 WedgeTurn-v0:
   n_timesteps: !!float 1e5
-  policy: 'MlpPolicy'
+  policy: MlpPolicy
   n_envs: 4
   learning_rate: !!float 7.3e-4
   buffer_size: 300000
@@ -18,6 +40,6 @@ WedgeTurn-v0:
   gradient_steps: 1
   gamma: 0.99
   tau: 0.005
-  ent_coef: 'auto'
-  normalize: "{'norm_obs': True, 'norm_reward': False}"
-  policy_kwargs: "dict(net_arch=[256, 256])"
+  ent_coef: auto
+  normalize: {norm_obs: true, norm_reward: false}
+  policy_kwargs: {net_arch: [256, 256]}

@@ -1,11 +1,33 @@
-# TD3 hyper-parameters in rl-zoo3 format, keyed by env id. Used by `python -m training.train`
-# (wedge-train) and, unchanged, by `python -m rl_zoo3.train --algo td3 --env WedgeTurn-v0
-# --gym-packages wedge_env -conf training/hyperparams/td3.yml`.
+# TD3 hyper-parameters, keyed by env id: rl-zoo3's format in plain YAML, read unchanged by
+#   python -m training.train --algo td3
+#   python -m rl_zoo3.train --algo td3 --env WedgeTurn-v1 --gym-packages wedge_env \
+#       -conf training/hyperparams/td3.yml
+# Nothing here is evaluated or imported (training/config.py refuses wrapper, callback and
+# class keys).
 #
-# STARTING POINTS, NOT TUNED: common TD3 defaults for low-dimensional continuous control.
+# NOT TUNED, either version. WedgeTurn-v1 takes SAC's v1 setting (the 0.08 s decision
+# interval, 8 envs, 8 gradient steps per 8 env steps, 128 x 128 nets) with Gaussian action
+# noise; WedgeTurn-v0 has common TD3 defaults for low-dimensional continuous control.
+WedgeTurn-v1:
+  n_timesteps: !!float 2e5
+  policy: MlpPolicy
+  n_envs: 8
+  learning_rate: !!float 1e-3
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  train_freq: 8
+  gradient_steps: 8
+  gamma: 0.98
+  noise_type: normal
+  noise_std: 0.1
+  normalize: {norm_obs: true, norm_reward: false}
+  policy_kwargs: {net_arch: [128, 128]}
+  env_kwargs: {dt: 0.08, n_substeps: 4, max_episode_steps: 375}
+
 WedgeTurn-v0:
   n_timesteps: !!float 1e5
-  policy: 'MlpPolicy'
+  policy: MlpPolicy
   n_envs: 1
   learning_rate: !!float 1e-3
   buffer_size: 200000
@@ -14,7 +36,7 @@ WedgeTurn-v0:
   train_freq: 1
   gradient_steps: 1
   gamma: 0.99
-  noise_type: 'normal'
+  noise_type: normal
   noise_std: 0.1
-  normalize: "{'norm_obs': True, 'norm_reward': False}"
-  policy_kwargs: "dict(net_arch=[256, 256])"
+  normalize: {norm_obs: true, norm_reward: false}
+  policy_kwargs: {net_arch: [256, 256]}

@@ -6,20 +6,23 @@ import dataclasses
 import itertools
 import json
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
 from training import reproduce_paper
+from training.reproduce_paper import Args
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 RECORD_KEYS = {
     "turn", "t_end", "x_end", "y_end", "v_min", "v_max", "mu_eff_min", "mu_eff_max", "r_min",
 }  # fmt: skip
 
 
 def test_main_writes_sane_json_and_markdown(tmp_path: Path) -> None:
-    assert reproduce_paper.main(["--out", str(tmp_path), "--no-figures"]) == 0
+    reproduce_paper.main(Args(out=tmp_path, figures=False))
     data = json.loads((tmp_path / "reproduction.json").read_text())
     pair_keys = ["turns_a0_0.7_kappa_1.78", "turns_a0_0.9_kappa_1.57"]
     assert set(data) == {
@@ -58,8 +61,8 @@ def test_main_writes_sane_json_and_markdown(tmp_path: Path) -> None:
 
 
 def test_output_is_deterministic(tmp_path: Path) -> None:
-    reproduce_paper.run(tmp_path / "a", figures=False)
-    reproduce_paper.run(tmp_path / "b", figures=False)
+    for name in "ab":
+        reproduce_paper.main(Args(out=tmp_path / name, figures=False))
     for name in ("reproduction.json", "REPRODUCTION.md"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
 
@@ -72,13 +75,17 @@ def test_figures_are_written(tmp_path: Path) -> None:
     assert not list(tmp_path.glob(".*.tmp"))  # atomic writes leave no temporary files
 
 
-def test_help_and_bad_turns(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as info:
-        reproduce_paper.main(["--help"])
-    assert info.value.code == 0
-    assert "--out" in capsys.readouterr().out
-    with pytest.raises(SystemExit):
-        reproduce_paper.main(["--turns", "2"])
+def test_help_and_bad_turns(tmp_path: Path) -> None:
+    run = [sys.executable, "-m", "training.reproduce_paper"]
+    help_ = subprocess.run([*run, "--help"], capture_output=True, text=True)
+    assert help_.returncode == 0 and "--out" in help_.stdout
+    bad = subprocess.run(
+        [*run, "--turns", "2", "--out", str(tmp_path)], capture_output=True, text=True
+    )
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert "--turns" in bad.stderr and not list(tmp_path.iterdir())
+    with pytest.raises(ValueError, match="at least 4"):
+        reproduce_paper.main(Args(out=tmp_path, turns=3))
 
 
 @pytest.fixture(scope="module")
@@ -134,9 +141,5 @@ def test_committed_results_are_current(rep: reproduce_paper.Reproduction) -> Non
     assert json.loads((committed / "reproduction.json").read_text()) == current
 
 
-def test_out_defaults_to_the_working_directory(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    monkeypatch.chdir(tmp_path)
-    assert reproduce_paper.parse_args([]).out == Path("results/paper")
-    assert reproduce_paper.parse_args(["--out", "x"]).out == Path("x")
+def test_out_defaults_to_the_working_directory() -> None:
+    assert Args().out == Path("results/paper") and not Args().out.is_absolute()

@@ -1,0 +1,168 @@
+"""A saved training run as a policy: :func:`load_run`.
+
+**Trust.** Loading a run executes code from its files: an SB3 ``model.zip`` holds
+cloudpickled objects and ``vecnormalize.pkl`` is a pickle, and unpickling either can run
+anything.  Load only runs that you, or someone you trust, made.  Nothing here scans a
+folder: :func:`load_run` reads the run folder it is given and only the files named below.
+If that folder holds a ``SHA256SUMS`` file (``sha256sum`` format, paths relative to the
+folder, e.g. ``sha256sum config.yaml model.zip vecnormalize.pkl > SHA256SUMS``), every
+file it lists is checked before anything is unpickled.  The checksums protect against
+corruption and swapped files, not against whoever wrote the checksum file.
+
+Run layout (written by ``python -m training.train``)::
+
+    RUN/config.yaml           algo, env_id, env_kwargs, normalize, ... (plain YAML)
+    RUN/model.zip             the final model
+    RUN/vecnormalize.pkl      its VecNormalize statistics (runs that normalise)
+    RUN/best/model.zip        the best model of the periodic evaluations (+ vecnormalize.pkl)
+    RUN/checkpoints/STEPS/    a checkpoint; it holds its own config.yaml, so it is a run folder
+
+SB3 is imported only when a run is loaded.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import pickle
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import yaml
+
+import wedge_env  # noqa: F401  (registers the WedgeTurn ids that config.yaml names)
+
+CONFIG = "config.yaml"
+MODEL = "model.zip"
+STATS = "vecnormalize.pkl"
+REPLAY_BUFFER = "replay_buffer.pkl"
+CHECKSUMS = "SHA256SUMS"
+ALGOS = ("ppo", "sac", "td3")
+
+
+def algorithm(name: str) -> Any:
+    """The Stable-Baselines3 class of an algorithm name in :data:`ALGOS`."""
+    from stable_baselines3 import PPO, SAC, TD3
+
+    classes = {"ppo": PPO, "sac": SAC, "td3": TD3}
+    if name not in classes:
+        raise ValueError(f"unknown algorithm {name!r}: expected one of {', '.join(ALGOS)}")
+    return classes[name]
+
+
+def read_config(folder: str | Path) -> dict[str, Any]:
+    """The ``config.yaml`` of a run folder (safe YAML: it runs no code)."""
+    path = Path(folder) / CONFIG
+    try:
+        config = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the run's config ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(config, dict) or not {"algo", "env_id"} <= set(config):
+        raise ValueError(f"{path}: not a run config (needs at least 'algo' and 'env_id')")
+    return config
+
+
+def verify_checksums(folder: str | Path) -> None:
+    """Check every file that ``FOLDER/SHA256SUMS`` lists, if that file exists (ValueError)."""
+    folder = Path(folder)
+    sums = folder / CHECKSUMS
+    if not sums.is_file():
+        return
+    for n, line in enumerate(sums.read_text().splitlines(), start=1):
+        if not line.strip():
+            continue
+        digest, _, name = line.strip().partition(" ")
+        name = name.strip().removeprefix("*")  # sha256sum's binary-mode marker
+        if len(digest) != 64 or not name or Path(name).is_absolute() or ".." in Path(name).parts:
+            raise ValueError(f"{sums}:{n}: expected '<sha256>  <relative path>', got {line!r}")
+        path = folder / name
+        if not path.is_file():
+            raise ValueError(f"{path}: listed in {CHECKSUMS} but missing")
+        if hashlib.sha256(path.read_bytes()).hexdigest() != digest.lower():
+            raise ValueError(f"{path}: SHA-256 differs from {sums}; refusing to load it")
+
+
+class RunPolicy:
+    """A trained SB3 model and its frozen observation statistics, as a policy.
+
+    ``predict`` has SB3's signature and normalises the observation with the statistics saved
+    with the model (never updated).  ``env_id``, ``env_kwargs`` and ``make_env`` rebuild the
+    run's env from its config.yaml; ``params`` is that env's ``TaskParams`` (None for an env
+    that has none).
+    """
+
+    def __init__(self, model: Any, obs_stats: Any | None, config: dict[str, Any]) -> None:
+        self.model = model
+        self.obs_stats = obs_stats
+        self.config = config
+
+    @property
+    def algo(self) -> str:
+        return self.config["algo"]
+
+    @property
+    def env_id(self) -> str:
+        return self.config["env_id"]
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        return dict(self.config.get("env_kwargs") or {})
+
+    def make_env(self, **overrides: Any) -> gym.Env:
+        """``gym.make`` of the run's env id and kwargs (``overrides`` replace kwargs)."""
+        return gym.make(self.env_id, **{**self.env_kwargs, **overrides})
+
+    @functools.cached_property
+    def params(self) -> Any:
+        env = self.make_env()
+        try:
+            return getattr(env.unwrapped, "params", None)
+        finally:
+            env.close()
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        if self.obs_stats is not None:
+            observation = self.obs_stats.normalize_obs(np.asarray(observation))
+        return self.model.predict(observation, state, episode_start, deterministic)
+
+
+def load_run(path: str | Path, which: str = "final", device: str = "cpu") -> RunPolicy:
+    """Load the ``final`` (RUN/model.zip) or ``best`` (RUN/best/model.zip) model of a run.
+
+    The algorithm comes from RUN/config.yaml.  This unpickles model.zip and vecnormalize.pkl:
+    it runs code from those files (see the module docstring).  Raises ValueError (or
+    FileNotFoundError) naming the file for a missing, inconsistent or tampered run.
+    """
+    folder = Path(path)
+    if which not in ("final", "best"):
+        raise ValueError(f"which must be 'final' or 'best', got {which!r}")
+    config = read_config(folder)
+    verify_checksums(folder)
+    files = folder if which == "final" else folder / "best"
+    if not (files / MODEL).is_file():
+        raise FileNotFoundError(f"{files / MODEL}: no such model")
+    normalized = bool(config.get("normalize"))
+    if normalized and not (files / STATS).is_file():
+        raise ValueError(f"{files}: the run normalises observations but {STATS} is missing")
+    model = algorithm(config["algo"]).load(files / MODEL, device=device)
+    stats = None
+    if normalized:
+        stats = pickle.loads((files / STATS).read_bytes())
+        if not hasattr(stats, "normalize_obs"):
+            raise ValueError(f"{files / STATS}: not VecNormalize statistics")
+        stats.training = False
+        stats.norm_reward = False
+    return RunPolicy(model, stats, config)
+
+
+__all__ = ["ALGOS", "RunPolicy", "algorithm", "load_run", "read_config", "verify_checksums"]

@@ -1,0 +1,204 @@
+"""Stable-Baselines3 callbacks of ``training.train``, its signal handling and the atomic save of
+a model folder.
+
+Every file goes through :func:`training.report.atomic_write_bytes` (temporary sibling, fsync,
+``os.replace``, the umask's mode).  A model folder is written statistics first, then the
+replay buffer, then ``model.zip``: a kill at any moment leaves each file either complete
+(the previous or the new version) or absent, and a folder with a model.zip is complete.
+Importing this module imports SB3 and torch.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import pickle
+import signal
+import threading
+from collections import deque
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+
+from agents.run import CONFIG, MODEL, REPLAY_BUFFER, STATS
+from training.config import UserError
+from training.report import atomic_write_bytes, write_text
+from wedge_env.task import TERMINATION_REASONS
+
+
+def _saved(save: Callable[[io.BytesIO], None]) -> bytes:
+    buffer = io.BytesIO()
+    save(buffer)
+    return buffer.getvalue()
+
+
+def save_model(model: BaseAlgorithm, folder: Path, replay_buffer: bool = False) -> None:
+    """Save ``model`` into ``folder``: vecnormalize.pkl, replay_buffer.pkl, then model.zip."""
+    stats = model.get_vec_normalize_env()
+    if stats is not None:  # what VecNormalize.save writes: the pickle without its venv
+        atomic_write_bytes(folder / STATS, pickle.dumps(stats))
+    if replay_buffer and getattr(model, "replay_buffer", None) is not None:
+        atomic_write_bytes(folder / REPLAY_BUFFER, _saved(model.save_replay_buffer))
+    atomic_write_bytes(folder / MODEL, _saved(model.save))
+
+
+class Interrupted(UserError):
+    """SIGINT or SIGTERM before training started (exit status 128 + the signal)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"stopped by {signal.Signals(signum).name} before training")
+        self.exit_code = 128 + signum
+
+
+class StopOnSignal(BaseCallback):
+    """The SIGINT/SIGTERM handler, and the callback that ends ``learn`` on them.
+
+    Before ``training`` is set a signal aborts the setup (:class:`Interrupted`).  From then on
+    it is only recorded: ``on_step`` returns False, SB3 ends ``learn`` cleanly at the next env
+    step, and further signals cannot interrupt the save that follows.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.signum: int | None = None
+        self.training = False
+
+    def __call__(self, signum: int, frame: Any) -> None:
+        self.signum = self.signum or signum  # the first one is the reason
+        if not self.training:
+            raise Interrupted(signum)
+
+    def _on_step(self) -> bool:
+        return self.signum is None
+
+    @contextlib.contextmanager
+    def installed(self, handler: Any = None) -> Iterator[None]:
+        """Inside the block the signals go to ``handler`` (default: this object).  Only the main
+        thread can set handlers; elsewhere this does nothing."""
+        main_thread = threading.current_thread() is threading.main_thread()
+        handler = self if handler is None else handler
+        previous = {s: signal.signal(s, handler) for s in self.SIGNALS if main_thread}
+        try:
+            yield
+        finally:
+            for s, old in previous.items():
+                signal.signal(s, old)
+
+    @contextlib.contextmanager
+    def ignored_by_children(self) -> Iterator[None]:
+        """Processes started inside the block (SubprocVecEnv's workers and forkserver) inherit
+        ignored signals, so a Ctrl-C to the process group stops only the trainer, which then
+        closes them.  A signal that arrives meanwhile stays pending (blocked signals are never
+        discarded on Linux) until the handler is back."""
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, self.SIGNALS)
+        try:
+            with self.installed(signal.SIG_IGN):
+                yield
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+
+
+class SaveTo(BaseCallback):
+    """Saves the model into ``folder``; EvalCallback's ``callback_on_new_best``."""
+
+    def __init__(self, folder: Path) -> None:
+        super().__init__()
+        self.folder = folder
+
+    def _on_step(self) -> bool:
+        save_model(self.model, self.folder)
+        return True
+
+
+class Checkpoints(BaseCallback):
+    """Every ``every`` calls (env steps ÷ n_envs) a folder ``STEPS/`` with the run's config.yaml,
+    the statistics, the replay buffer (``replay_buffer``) and the model: a run folder."""
+
+    def __init__(self, folder: Path, every: int, config_text: str, replay_buffer: bool) -> None:
+        super().__init__()
+        self.folder, self.every = folder, every
+        self.config_text, self.replay_buffer = config_text, replay_buffer
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.every == 0:
+            target = self.folder / str(self.num_timesteps)
+            write_text(target / CONFIG, self.config_text)
+            save_model(self.model, target, self.replay_buffer)
+        return True
+
+
+class Evaluation(EvalCallback):
+    """SB3's EvalCallback with ``evaluations.npz`` written atomically to ``npz_path``."""
+
+    def __init__(self, eval_env: Any, npz_path: Path, **kwargs: Any) -> None:
+        super().__init__(eval_env, **kwargs)
+        self.npz_path = npz_path
+
+    def _on_step(self) -> bool:
+        # The parent appends to its history and np.savez's it only when log_path is set:
+        # give it a buffer in memory, then move the bytes into place atomically.
+        self.log_path = buffer = io.BytesIO()  # type: ignore[assignment]
+        keep_going = super()._on_step()
+        self.log_path = None
+        if buffer.tell():  # an evaluation ran and was written
+            atomic_write_bytes(self.npz_path, buffer.getvalue())
+        return keep_going
+
+
+class EnvMetrics(BaseCallback):
+    """TensorBoard scalars (``env/``) from the info of a WedgeTurn env.
+
+    Per rollout: the mean per step of each ``reward_*`` component and the share of ``valid``
+    steps.  Over the last ``window`` episodes: turns per episode and the share of each way an
+    episode ended (a termination reason, or ``truncated``); over the last ``window`` turns:
+    the median ``turn_dx``.  It reads the infos of every step, so the native vector env must
+    give full infos (``make_sb3_vec_env(full_info=True)``); otherwise only final steps count.
+    """
+
+    ENDS = (*TERMINATION_REASONS[1:], "truncated")
+
+    def __init__(self, window: int = 100) -> None:
+        super().__init__()
+        self.episodes: deque[tuple[int, str]] = deque(maxlen=window)
+        self.turn_dx: deque[float] = deque(maxlen=window)
+        self.keys: tuple[str, ...] = ()
+        self.sums: dict[str, float] = {}
+        self.steps = 0
+
+    def _on_step(self) -> bool:
+        sums = self.sums
+        for info, done in zip(self.locals["infos"], self.locals["dones"], strict=True):
+            if "turns_completed" not in info:
+                continue
+            if not self.keys:
+                self.keys = tuple(k for k in info if k.startswith("reward_") or k == "valid")
+            self.steps += 1
+            for key in self.keys:
+                sums[key] = sums.get(key, 0.0) + info[key]
+            if "turn_dx" in info:
+                self.turn_dx.append(info["turn_dx"])
+            if done:
+                ended = info.get("termination_reason", "truncated")
+                self.episodes.append((info["turns_completed"], ended))
+        return True
+
+    def _on_rollout_end(self) -> None:
+        log = self.logger
+        for key, total in self.sums.items():
+            log.record_mean(
+                "env/valid_share" if key == "valid" else f"env/{key}", total / self.steps
+            )
+        self.sums, self.steps = {}, 0
+        if self.episodes:
+            turns, ends = zip(*self.episodes, strict=True)
+            log.record("env/turns_per_episode", float(np.mean(turns)))
+            for end in self.ENDS:
+                log.record(f"env/end_{end}", ends.count(end) / len(ends))
+        if self.turn_dx:
+            log.record("env/turn_dx_median", float(np.median(self.turn_dx)))

@@ -1,0 +1,127 @@
+"""Watch or record any policy: a built-in one, a training run or a committed model.
+
+    python -m training.watch textbook                       # a pygame window
+    python -m training.watch fitted --record videos         # headless: mp4 + GIF per episode
+    python -m training.watch results/models/ppo_s1 --record videos --episodes 2
+
+POLICY is a built-in name (``textbook``, ``fitted``, ``straight``, ``neutral``, ``random``,
+``exploit:NAME``) or a run directory (``config.yaml`` + ``model.zip``).  Loading a run
+executes code from its files (SB3 zips and VecNormalize statistics are pickles): watch only
+runs you trust.  ``--record`` needs ``pip install "wedge-env[record]"`` (moviepy for the
+mp4, Pillow for the GIF).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import gymnasium as gym
+import numpy as np
+import tyro
+
+import wedge_env
+from training.config import UserError, one_line
+
+
+@dataclasses.dataclass
+class Args:
+    """Play POLICY in WedgeTurn, in a window or recorded to mp4 and GIF."""
+
+    policy: Annotated[str, tyro.conf.Positional]
+    """a built-in policy name or a run directory"""
+    episodes: int = 1
+    seed: int = 0
+    """episode i is reset with seed + i"""
+    record: Path | None = None
+    """folder for the mp4 and GIF of each episode (headless); None: show a window"""
+    which: str = "final"
+    """a run's final model or its best one ("best")"""
+    env_kwargs: str = "{}"
+    """JSON object of gymnasium.make keyword arguments, e.g. '{"slope_deg": 9}'"""
+    max_steps: int | None = None
+    """stop an episode after this many steps (None: the registered time limit)"""
+    gif_every: int = 3
+    """keep every n-th frame in the GIF (the mp4 keeps all)"""
+
+
+def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
+    """The env (the run's own, for a run) and the policy acting in it."""
+    try:
+        kwargs = json.loads(args.env_kwargs)
+    except json.JSONDecodeError as exc:
+        raise UserError(f"--env-kwargs is not JSON: {exc}") from None
+    env_id = wedge_env.ENV_ID
+    if Path(args.policy, "config.yaml").is_file():
+        from agents.run import load_run
+
+        policy = load_run(Path(args.policy), which=args.which)
+        env_id, kwargs = policy.env_id, {**policy.env_kwargs, **kwargs}
+    if args.max_steps is not None:
+        kwargs["max_episode_steps"] = args.max_steps
+    try:
+        env = gym.make(env_id, render_mode=render_mode, **kwargs)
+    except (gym.error.Error, TypeError, ValueError) as exc:
+        raise UserError(f"cannot make {env_id} with {kwargs}: {exc}") from None
+    if not Path(args.policy, "config.yaml").is_file():
+        from training.evaluate import builtin_policy
+
+        policy = builtin_policy(args.policy, env.unwrapped.params, args.seed)
+    return env, policy
+
+
+def save_gif(frames: list[np.ndarray], path: Path, fps: int) -> None:
+    from PIL import Image
+
+    images = [Image.fromarray(f) for f in frames]
+    tmp = path.with_name(f".{path.name}.tmp")
+    images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], loop=0,
+                   duration=round(1000 / fps))  # fmt: skip
+    tmp.replace(path)
+
+
+def main(args: Args) -> list[dict]:
+    """Run the episodes; returns their return, length and recorded files."""
+    env, policy = resolve(args, "rgb_array" if args.record else "human")
+    name = Path(args.policy).name.replace(":", "_")
+    if args.record is not None:
+        env = gym.wrappers.RecordVideo(env, str(args.record), name_prefix=name,
+                                       episode_trigger=lambda _: True)  # fmt: skip
+    fps = env.metadata["render_fps"]
+    out = []
+    for i in range(args.episodes):
+        obs, _ = env.reset(seed=args.seed + i)
+        frames, ret, steps, start = [], 0.0, 0, True
+        while True:
+            action, _ = policy.predict(obs, episode_start=np.array([start]))
+            start = False
+            obs, reward, terminated, truncated, _ = env.step(action)
+            ret, steps = ret + float(reward), steps + 1
+            if args.record is not None and steps % args.gif_every == 1:
+                frames.append(env.unwrapped.render())
+            if terminated or truncated:
+                break
+        record = {"episode": i, "return": ret, "steps": steps}
+        if args.record is not None:
+            gif = args.record / f"{name}-episode-{i}.gif"
+            save_gif(frames, gif, fps // args.gif_every)
+            record["gif"] = str(gif)
+        out.append(record)
+        print(f"episode {i}: return {ret:.1f} in {steps} steps")
+    env.close()
+    return out
+
+
+def cli() -> None:
+    try:
+        main(tyro.cli(Args, prog="python -m training.watch"))
+    except UserError as exc:
+        print(f"python -m training.watch: {one_line(exc)}", file=sys.stderr)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    cli()
