@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint format demo reproduce benchmark clean
+.PHONY: install test lint format demo audit reproduce benchmark clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -34,6 +34,9 @@ reproduce: $(STAMP)
 
 demo: $(STAMP)
 	$(PY) -m training.demo
+
+audit: $(STAMP)
+	$(PY) -m training.task_audit
 
 benchmark: $(STAMP)
 	$(PY) -m training.benchmark
