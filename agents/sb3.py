@@ -152,6 +152,8 @@ class SB3VecEnvAdapter(VecEnv):
         self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any
     ) -> list[Any]:
         ids = list(self._get_indices(indices))
+        if method_name == "get_wrapper_attr":  # SB3's VecEnv.get_attr asks every env for this
+            return self.get_attr(*method_args, indices=indices)
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
         return [result for _ in ids]
 

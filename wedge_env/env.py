@@ -56,16 +56,15 @@ def _option_array(name: str, raw: Any) -> np.ndarray:
     return out
 
 
-def draw_reset_values(
-    params: TaskParams, options: dict[str, Any] | None, rng: Any, n: int | None
-) -> dict[str, Any]:
-    """Validate reset ``options`` and draw the episode's values (floats, or arrays of n).
+def parse_reset_options(
+    params: TaskParams, options: dict[str, Any] | None, n: int | None
+) -> dict[str, tuple[str, Any]]:
+    """Validated reset ``options``: field -> ("value", v) or ("range", (low, high)), SI.
 
     Each option is a number, a ``(low, high)`` pair to draw uniformly from, or (for the
-    vector env, n given) an array of n values.  Quantities without an option use the
-    make-time range (``params.randomize``) or the default.  Every option is parsed and
-    checked with the constructor's ranges before anything is drawn, so a bad one raises
-    ValueError naming it and leaves ``rng`` where it was.
+    vector env, n given) an array of n values, checked with the constructor's ranges; a
+    bad one raises ValueError naming it.  Quantities without an option take the make-time
+    range (``params.randomize``) if any.
     """
     options = dict(options or {})
     unknown = set(options) - set(RESET_OPTIONS)
@@ -103,6 +102,21 @@ def draw_reset_values(
                 replace(params, **{name: c})
             except ValueError as err:
                 raise ValueError(f"reset option {kwarg!r}: {err}") from None
+    return parsed
+
+
+def draw_reset_values(
+    params: TaskParams,
+    options: dict[str, Any] | None,
+    rng: Any,
+    n: int | None,
+    parsed: dict[str, tuple[str, Any]] | None = None,
+) -> dict[str, Any]:
+    """The episode's values (floats, or arrays of n) for ``options`` (or their ``parsed``
+    form), drawn with ``rng``; every option is checked before anything is drawn, so a bad
+    one leaves ``rng`` where it was."""
+    if parsed is None:
+        parsed = parse_reset_options(params, options, n)
     values: dict[str, Any] = {}
     for kwarg in RESET_OPTIONS:
         name = KWARGS[kwarg]
@@ -119,10 +133,14 @@ def draw_reset_values(
 
 
 def reset_state(
-    params: TaskParams, options: dict[str, Any] | None, rng: Any, n: int | None = None
+    params: TaskParams,
+    options: dict[str, Any] | None,
+    rng: Any,
+    n: int | None = None,
+    parsed: dict[str, tuple[str, Any]] | None = None,
 ) -> TaskState:
     """The initial :class:`TaskState` for ``options``, drawn with ``rng``."""
-    values = draw_reset_values(params, options, rng, n)
+    values = draw_reset_values(params, options, rng, n, parsed)
     episode = Episode(*(values[name] for name in Episode._fields))
     return initial_state(params, episode, values["initial_speed"], values["initial_beta"])
 
@@ -305,7 +323,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | slope_deg | 7.0 | slope α, (0°, 45°] |
     | target_speed | 3.0 | V* [m/s], (0, max_speed) |
     | initial_speed | 3.0 | V0 [m/s], [stop_speed, max_speed] |
-    | target_amplitude_deg | 40.0 | β* (the paper's β_m), (0°, 85°] |
+    | target_amplitude_deg | 40.0 | β* (the paper's β_m), [1°, 85°] |
     | target_turn_length | 4.5 | L*, x-advance per turn [m], (1, 30] |
     | initial_beta_deg | None | β0, (−90°, 90°); None: uniform in ±0.9999 β* |
     | dt | 0.02 | control interval [s], [0.001, 0.1] |
@@ -379,11 +397,11 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        # Every option is checked before the seed is applied or anything is drawn: a
+        # refused reset leaves the state and np_random as they were.
+        parsed = parse_reset_options(self.params, options, None)
         super().reset(seed=seed)
-        # Every option is checked before anything is drawn: a refused reset leaves the
-        # state and np_random as they were.
-        state = reset_state(self.params, options, self.np_random)
-        self._state = state
+        self._state = reset_state(self.params, options, self.np_random, parsed=parsed)
         self._last = None
         self._trail = [(0.0, 0.0)]
         self._return = 0.0
@@ -433,6 +451,12 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle and deepcopy without the pygame renderer (made again on render())."""
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
 
     def get_keys_to_action(self) -> dict[tuple[str, ...], np.ndarray]:
         """Gentle keyboard controls for :func:`gymnasium.utils.play.play` (see
@@ -510,4 +534,11 @@ WedgeTurnEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-define
     inspect.Parameter("render_mode", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None),
 )
 
-__all__ = ["ACTION_NAMES", "WedgeTurnEnv", "draw_reset_values", "make_task_params", "reset_state"]
+__all__ = [
+    "ACTION_NAMES",
+    "WedgeTurnEnv",
+    "draw_reset_values",
+    "make_task_params",
+    "parse_reset_options",
+    "reset_state",
+]

@@ -15,6 +15,7 @@ and the 9-entry observation are the only v0-specific code.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from typing import Any, NamedTuple
@@ -193,7 +194,8 @@ class TaskParams:
     target_amplitude: float = param(
         40.0,
         "target_amplitude_deg",
-        lo=0.0,
+        lo=1.0,
+        lo_open=False,
         hi=85.0,
         deg=True,
         episode=True,
@@ -332,8 +334,11 @@ class TaskParams:
                 continue
             if meta["optional"] and value is None:
                 continue
-            if meta["integer"] and (isinstance(value, bool) or not isinstance(value, int)):
-                raise ValueError(f"{name} must be an integer, got {value!r}")
+            if meta["integer"]:
+                if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                    raise ValueError(f"{name} must be an integer, got {value!r}")
+                object.__setattr__(self, f.name, int(value))  # np.int64(2) -> 2
+                value = int(value)
             check_range(name, value, *self._bounds(f.name), **self._range_style(f.name))
         if not isinstance(self.reward, RewardWeights):
             raise ValueError(f"reward must be RewardWeights, got {type(self.reward).__name__}")
@@ -463,6 +468,18 @@ def _number(name: str, value: Any) -> float:
     return out
 
 
+def _scaled(kwarg: str, value: Any, meta: Any) -> float:
+    """A kwarg's value in SI units; a finite value that overflows is out of its range."""
+    raw = _number(kwarg, value)
+    out = raw * meta["scale"]
+    if math.isfinite(raw) and not math.isfinite(out):
+        lo, hi = meta["lo"], meta["hi"]
+        raise ValueError(
+            f"{kwarg} must be in ({lo}, {hi}]{meta['unit']}, got {raw:g}{meta['unit']}"
+        )
+    return out
+
+
 def make_task_params(**kwargs: Any) -> TaskParams:
     """Validated :class:`TaskParams` from the env's keyword arguments (degrees for ``*_deg``).
 
@@ -487,11 +504,11 @@ def make_task_params(**kwargs: Any) -> TaskParams:
             values[name] = value
             continue
         if meta["episode"] and isinstance(value, tuple | list) and len(value) == 2:
-            lo, hi = (_number(kwarg, v) * meta["scale"] for v in value)
+            lo, hi = (_scaled(kwarg, v, meta) for v in value)
             randomize.append((name, lo, hi))
             values[name] = lo
             continue
-        values[name] = _number(kwarg, value) * meta["scale"]
+        values[name] = _scaled(kwarg, value, meta)
     return TaskParams(**values, reward=reward_weights(weights), randomize=tuple(randomize))
 
 
@@ -1179,12 +1196,18 @@ def info(out: StepOutput, params: TaskParams) -> list[tuple[dict[str, Any], Any]
     merges the groups that apply; the vector env batches them with their masks."""
     s, c = out.state, out.controls
     p = s.phys
+    speed, beta = p.v, p.beta
+    if params.version == "v1":
+        # A terminating step may end past a stop or a turn uphill inside the RK4 step: the
+        # info stays physical (no-ops while the episode runs: V ≥ stop_speed, |β| < 90°).
+        m = xp(speed)
+        speed, beta = m.maximum(speed, 0.0), m.clip(beta, -0.5 * math.pi, 0.5 * math.pi)
     every: dict[str, Any] = {
         "t": p.t,
         "x": p.x,
         "y": p.y,
-        "speed": p.v,
-        "beta": p.beta,
+        "speed": speed,
+        "beta": beta,
         "beta_dot": p.beta_dot,
         "turn_direction": s.turn.direction,
         "load_left": c.load_left,

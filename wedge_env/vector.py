@@ -427,6 +427,12 @@ class WedgeTurnVectorEnv(VectorEnv):
             for j, r in enumerate(self._renderers)
         )
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle and deepcopy without the pygame renderers (made again on render())."""
+        state = self.__dict__.copy()
+        state["_renderers"] = None
+        return state
+
     def close_extras(self, **kwargs: Any) -> None:
         if self._renderers is not None:
             for r in self._renderers:
