@@ -27,6 +27,7 @@ from typing import Any, NamedTuple
 import gymnasium as gym
 import numpy as np
 
+from training.config import parse_args
 from wedge_env import ENV_ID
 
 COMMAND = "python -m training.benchmark"
@@ -288,9 +289,8 @@ def main(args: Args) -> dict[str, Any]:
 
 
 def cli() -> None:
-    import tyro
 
-    args = tyro.cli(Args, prog=COMMAND)
+    args = parse_args(Args, COMMAND)
     try:
         check(args)
     except OSError as err:  # a user error: one line, exit 2

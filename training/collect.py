@@ -19,7 +19,7 @@ from typing import Literal
 
 import tyro
 
-from training.config import UserError
+from training.config import UserError, parse_args
 
 PROG = "python -m training.collect"
 
@@ -90,7 +90,7 @@ def main(args: Args) -> Path:
 
 def cli() -> None:
     try:
-        main(tyro.cli(Args, prog=PROG))
+        main(parse_args(Args, PROG))
     except (UserError, ValueError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         sys.exit(2)

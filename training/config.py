@@ -16,8 +16,11 @@ with ``yaml.safe_load``.  ``policy_kwargs.activation_fn`` may name one of
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import io
 import re
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +41,27 @@ class UserError(Exception):
     """Bad input (a file, an argument); the CLIs print it as one line and exit 2."""
 
     exit_code = 2
+
+
+def parse_args(args_type: Any, prog: str, **kwargs: Any) -> Any:
+    """``tyro.cli(args_type, prog=prog)``, with tyro's boxed parse errors as one line on
+    stderr ("PROG: error: ..."; exit 2); ``--help`` prints as usual."""
+    import tyro
+
+    captured = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(captured):
+            return tyro.cli(args_type, prog=prog, **kwargs)
+    except SystemExit as exc:
+        text = captured.getvalue()
+        if exc.code != 2 or not text.strip():
+            sys.stderr.write(text)
+            raise
+        lines = [line.strip(" │╭╮╰╯─┃━") for line in text.splitlines()]
+        useful = [ln for ln in lines if ln and not ln.startswith("For full helptext")]
+        message = "; ".join(dict.fromkeys(useful[1:] or useful))  # skip the box title
+        print(f"{prog}: error: {' '.join(message.split())}", file=sys.stderr)
+        raise SystemExit(2) from None
 
 
 def one_line(exc: BaseException) -> str:

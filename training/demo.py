@@ -14,11 +14,9 @@ import sys
 import time
 from pathlib import Path
 
-import tyro
-
 import wedge_env
 from training import evaluate
-from training.config import HYPERPARAMS_DIR, UserError, read_hyperparams
+from training.config import HYPERPARAMS_DIR, UserError, parse_args, read_hyperparams
 
 PROG = "python -m training.demo"
 N_EVALUATIONS = 20
@@ -69,7 +67,7 @@ def main(args: Args, command: str = PROG) -> dict:
 
 def cli() -> None:
     try:
-        main(tyro.cli(Args, prog=PROG), command=f"{PROG} {shlex.join(sys.argv[1:])}".strip())
+        main(parse_args(Args, PROG), command=f"{PROG} {shlex.join(sys.argv[1:])}".strip())
     except UserError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         sys.exit(2)

@@ -30,7 +30,7 @@ import numpy as np
 import tyro
 
 import wedge_env
-from training.config import UserError
+from training.config import UserError, parse_args
 from training.report import fmt, markdown_table, rounded, write_json, write_text
 
 PROG = "python -m training.evaluate"
@@ -290,7 +290,7 @@ def main(args: Args, command: str | None = None) -> dict[str, Any]:
 
 def cli() -> None:
     try:
-        main(tyro.cli(Args, prog=PROG), command=f"{PROG} {shlex.join(sys.argv[1:])}".strip())
+        main(parse_args(Args, PROG), command=f"{PROG} {shlex.join(sys.argv[1:])}".strip())
     except UserError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         sys.exit(2)

@@ -30,6 +30,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from training.config import parse_args
 from wedge_env import ENV_ID
 from wedge_env.control_functions import control_functions
 from wedge_env.params import PaperSetup
@@ -217,9 +218,8 @@ def main(args: Args) -> dict[str, Any]:
 
 
 def cli() -> None:
-    import tyro
 
-    args = tyro.cli(Args, prog=COMMAND)
+    args = parse_args(Args, COMMAND)
     try:
         check(args)
     except (ValueError, OSError, gym.error.Error) as err:  # a user error: one line, exit 2

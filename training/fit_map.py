@@ -11,7 +11,7 @@ parallel processes (``--jobs``), and within one slope the zero-drift curve is sh
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import math
 import os
 import time
@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from agents.fitted import fit_textbook
+from training.config import parse_args
 from training.plotting import new_figure, save_figure, write_json, write_text
 
 COMMAND = "python -m training.fit_map"
@@ -155,13 +156,21 @@ def _finite_or_none(value: Any) -> Any:
     return None if isinstance(value, float) and math.isnan(value) else value
 
 
-def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
-    parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("results"), help="output directory")
-    parser.add_argument("--slopes", type=float, nargs="+", default=list(SLOPES))
-    parser.add_argument("--lengths", type=float, nargs="+", default=list(LENGTHS))
-    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
-    args = parser.parse_args(argv)
+@dataclasses.dataclass
+class Args:
+    """Fit the textbook over a grid of slopes and target turn lengths and map it."""
+
+    out: Path = Path("results")
+    """output folder (relative to the working directory)"""
+    slopes: tuple[float, ...] = tuple(SLOPES)
+    """slopes [°]"""
+    lengths: tuple[float, ...] = tuple(LENGTHS)
+    """target turn lengths L* [m]"""
+    jobs: int = os.cpu_count() or 1
+    """worker processes"""
+
+
+def main(args: Args) -> list[dict[str, Any]]:
     slopes, lengths = tuple(sorted(args.slopes)), tuple(sorted(args.lengths))
     start = time.perf_counter()
     fits = compute(slopes, lengths, args.jobs)
@@ -184,5 +193,9 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     return fits
 
 
+def cli() -> None:
+    main(parse_args(Args, COMMAND))
+
+
 if __name__ == "__main__":
-    main()
+    cli()

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from training.config import parse_args
 from wedge_env.control_functions import attack_share_left, critical_wedge_angle, load_left
 from wedge_env.params import PaperSetup
 
@@ -466,9 +467,8 @@ def main(args: Args) -> dict[str, Any]:
 
 
 def cli() -> None:
-    import tyro
 
-    args = tyro.cli(Args, prog=COMMAND)
+    args = parse_args(Args, COMMAND)
     try:
         check(args)
     except (ValueError, OSError) as err:  # a user error: one line, exit 2

@@ -31,6 +31,7 @@ from agents import (
     TextbookPolicy,
 )
 from agents.scripted import EXPLOITS, exploit
+from training.config import parse_args
 from training.report import markdown_table, rounded, write_json, write_text
 
 COMMAND = "python -m training.task_audit"
@@ -148,7 +149,7 @@ def report(results: dict[str, dict[str, Any]], env_id: str, seeds: int) -> str:
         "per turn.  Valid: the share of steps inside the snow-machining model's validity "
         f"(reversed slip ≤ {params.max_reversed_slip:g}, R ≥ ski length "
         f"{params.ski_length:g} m).  The exploit rules (`agents/scripted.py`) stand in for "
-        "what an optimiser finds; tests/agents/test_exploits.py asserts that each scores below "
+        "what an optimiser finds; tests/training/test_exploits.py asserts that each scores below "
         "the paper's textbook or earns its score with valid turns of the target size.\n\n"
         + markdown_table(header, rows)
     )
@@ -164,9 +165,8 @@ def main(args: Args) -> dict[str, dict[str, Any]]:
 
 
 def cli() -> None:
-    import tyro
 
-    main(tyro.cli(Args))
+    main(parse_args(Args, COMMAND))
 
 
 if __name__ == "__main__":

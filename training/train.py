@@ -62,6 +62,7 @@ from training.config import (
     model_kwargs,
     normalize_kwargs,
     one_line,
+    parse_args,
     read_hyperparams,
 )
 from training.report import write_text
@@ -362,7 +363,7 @@ def resume_model(args: TrainArgs, venv: Any, norm: dict[str, Any] | None) -> Any
 def cli(argv: Sequence[str] | None = None) -> None:
     """The ``wedge-train`` console script: exit 0, 1 (an error in training), 2 (bad input) or
     128 + the signal that stopped it."""
-    args = tyro.cli(TrainArgs, args=argv, prog="wedge-train", description=__doc__)
+    args = parse_args(TrainArgs, "wedge-train", args=argv, description=__doc__)
     try:
         sys.exit(main(args))
     except UserError as exc:

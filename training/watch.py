@@ -24,7 +24,7 @@ import numpy as np
 import tyro
 
 import wedge_env
-from training.config import UserError, one_line
+from training.config import UserError, one_line, parse_args
 
 
 @dataclasses.dataclass
@@ -117,7 +117,7 @@ def main(args: Args) -> list[dict]:
 
 def cli() -> None:
     try:
-        main(tyro.cli(Args, prog="python -m training.watch"))
+        main(parse_args(Args, "python -m training.watch"))
     except UserError as exc:
         print(f"python -m training.watch: {one_line(exc)}", file=sys.stderr)
         sys.exit(2)

@@ -3,7 +3,6 @@ independently measured zero-drift facts, the limits, the V² scaling, the policy
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import replace
 
@@ -182,21 +181,6 @@ def test_policy_reads_the_target_turn_length():
     gammas = sorted(math.degrees(c.gamma_w) for c in policy._fitted.values())
     assert len(gammas) == 2
     assert gammas[0] == pytest.approx(fit_textbook(7.0, 3.0, 4.0).gamma_w_deg)
-
-
-def test_fit_map_main_writes_the_results(tmp_path):
-    pytest.importorskip("matplotlib")
-    from training import fit_map
-
-    fits = fit_map.main(
-        ["--out", str(tmp_path), "--slopes", "7", "12", "--lengths", "4.5", "--jobs", "1"]
-    )
-    assert [f["ok"] for f in fits] == [True, False]
-    payload = json.loads((tmp_path / "fitted_textbook.json").read_text())
-    assert payload["slopes_deg"] == [7.0, 12.0] and len(payload["fits"]) == 2
-    text = (tmp_path / "fitted_textbook.md").read_text()
-    assert "| 7 | 21.0" in text and "wedge limit" in text
-    assert (tmp_path / "fitted_textbook.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 # -- the speed trim ---------------------------------------------------------------------------

@@ -1,5 +1,5 @@
-"""TextbookPolicy: fidelity against the reference, the predict API, observation-only
-behaviour, and the return ranking against the scripted baselines."""
+"""TextbookPolicy: the predict API, observation-only behaviour, and the return ranking
+against the scripted baselines (its fidelity to the reference: tests/training/test_fidelity.py)."""
 
 from __future__ import annotations
 
@@ -10,34 +10,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import wedge_env
 from agents import NeutralPolicy, RandomPolicy, StraightWedgePolicy, TextbookPolicy
-from training.fidelity import TARGETS, run_fidelity
-from wedge_env.params import PaperSetup
-from wedge_env.reference import solve_reference
 
 MODES = ("physical", "paper")
-
-
-@pytest.fixture(scope="module")
-def reference():
-    return solve_reference(PaperSetup.paper(), 6)
-
-
-@pytest.mark.parametrize("mode", MODES)
-def test_fidelity_at_default_dt(reference, mode):
-    default_dt = wedge_env.WedgeTurnEnv().params.dt
-    r = run_fidelity(default_dt, "lookahead", mode, reference=reference)
-    assert r["turns"] == 6
-    assert r["x_err_pct"] <= TARGETS["x_err_pct"], r
-    assert r["v_err_pct"] <= TARGETS["v_err_pct"], r
-    assert r["beta_err_deg"] <= TARGETS["beta_err_deg"], r
-
-
-def test_lookahead_beats_naive(reference):
-    look = run_fidelity(0.02, "lookahead", reference=reference)
-    naive = run_fidelity(0.02, "naive", reference=reference)
-    assert naive["v_err_pct"] > 5 * look["v_err_pct"]
 
 
 @pytest.mark.parametrize("mode", MODES)

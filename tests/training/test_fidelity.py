@@ -9,7 +9,11 @@ from pathlib import Path
 
 import pytest
 
+import wedge_env
 from training import fidelity
+from training.fidelity import TARGETS, run_fidelity
+from wedge_env.params import PaperSetup
+from wedge_env.reference import solve_reference
 
 
 def test_tiny_run_writes_tables(tmp_path: Path) -> None:
@@ -45,3 +49,27 @@ def test_user_errors_exit_2_with_one_line(tmp_path: Path, argv: list[str]) -> No
     bad = subprocess.run(cmd, capture_output=True, text=True)
     assert bad.returncode == 2
     assert len(bad.stderr.strip().splitlines()) == 1 and "error" in bad.stderr
+
+
+MODES = ("physical", "paper")
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return solve_reference(PaperSetup.paper(), 6)
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_fidelity_at_default_dt(reference, mode):
+    default_dt = wedge_env.WedgeTurnEnv().params.dt
+    r = run_fidelity(default_dt, "lookahead", mode, reference=reference)
+    assert r["turns"] == 6
+    assert r["x_err_pct"] <= TARGETS["x_err_pct"], r
+    assert r["v_err_pct"] <= TARGETS["v_err_pct"], r
+    assert r["beta_err_deg"] <= TARGETS["beta_err_deg"], r
+
+
+def test_lookahead_beats_naive(reference):
+    look = run_fidelity(0.02, "lookahead", reference=reference)
+    naive = run_fidelity(0.02, "naive", reference=reference)
+    assert naive["v_err_pct"] > 5 * look["v_err_pct"]

@@ -1,0 +1,19 @@
+"""python -m training.fit_map writes the fitted-textbook map, table and figure."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from training import fit_map
+
+
+def test_fit_map_main_writes_the_results(tmp_path: Path):
+    args = fit_map.Args(out=tmp_path, slopes=(7.0, 12.0), lengths=(4.5,), jobs=1)
+    fits = fit_map.main(args)
+    assert [f["ok"] for f in fits] == [True, False]
+    payload = json.loads((tmp_path / "fitted_textbook.json").read_text())
+    assert payload["slopes_deg"] == [7.0, 12.0] and len(payload["fits"]) == 2
+    text = (tmp_path / "fitted_textbook.md").read_text()
+    assert "| 7 | 21.0" in text and "wedge limit" in text
+    assert (tmp_path / "fitted_textbook.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
