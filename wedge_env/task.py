@@ -964,7 +964,8 @@ def reward_v0(
     progress = progress - short
     return {
         "speed": w.speed * params.dt * speed_match,
-        "progress": w.progress * progress,
+        # capped at one full swing: a step that ends past a stop spins β (1/V in Eq. 12)
+        "progress": w.progress * m.clip(progress, -2.0, 2.0),
         "amplitude": r_amp,
         "symmetry": r_sym,
         "smoothness": _smoothness(action, prev.prev_action, w.smoothness, m),
@@ -1196,12 +1197,10 @@ def info(out: StepOutput, params: TaskParams) -> list[tuple[dict[str, Any], Any]
     merges the groups that apply; the vector env batches them with their masks."""
     s, c = out.state, out.controls
     p = s.phys
-    speed, beta = p.v, p.beta
-    if params.version == "v1":
-        # A terminating step may end past a stop or a turn uphill inside the RK4 step: the
-        # info stays physical (no-ops while the episode runs: V ≥ stop_speed, |β| < 90°).
-        m = xp(speed)
-        speed, beta = m.maximum(speed, 0.0), m.clip(beta, -0.5 * math.pi, 0.5 * math.pi)
+    # A terminating step may end past a stop or a turn uphill inside the RK4 step: the info
+    # stays physical (no-ops while the episode runs: V ≥ stop_speed, |β| < 90°).
+    m = xp(p.v)
+    speed, beta = m.maximum(p.v, 0.0), m.clip(p.beta, -0.5 * math.pi, 0.5 * math.pi)
     every: dict[str, Any] = {
         "t": p.t,
         "x": p.x,

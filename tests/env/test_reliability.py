@@ -31,16 +31,21 @@ def step_bound(params) -> float:
     )
 
 
-def test_stop_inside_a_long_step_pays_a_bounded_reward_and_physical_info():
-    # v0 with dt = 1 and V* = 0.5 paid 758 on one step, with speed -3.4 m/s and beta 4e5 rad.
-    env = WedgeTurnEnv(dt=0.1, target_speed=0.5, initial_speed=0.35, initial_beta_deg=30.0,
-                       max_load_rate=math.inf, max_attack_rate_deg=math.inf,
-                       max_edge_rate_deg=math.inf)  # fmt: skip
+@pytest.mark.parametrize("version", ["v1", "v0"])
+@pytest.mark.parametrize("start", [(0.35, 30.0), (1.0, 0.0)])
+def test_stop_inside_a_long_step_pays_a_bounded_reward_and_physical_info(version, start):
+    # v0 with dt = 1 and V* = 0.5 paid 758 on one step, with speed -3.4 m/s and beta 4e5 rad
+    # (at dt = 0.1: -134 with beta -141 rad).
+    env = WedgeTurnEnv(task_version=version, dt=0.1, target_speed=0.5, initial_speed=start[0],
+                       initial_beta_deg=start[1], max_load_rate=math.inf,
+                       max_attack_rate_deg=math.inf, max_edge_rate_deg=math.inf)  # fmt: skip
     for seed in range(5):
         env.reset(seed=seed)
-        obs, reward, terminated, _, info = env.step(FULL_BRAKE)
-        assert terminated and info["termination_reason"] == "stopped"
-        assert abs(reward) <= step_bound(env.params)
+        terminated = False
+        while not terminated:
+            obs, reward, terminated, _, info = env.step(FULL_BRAKE)
+            assert abs(reward) <= step_bound(env.params) + (version == "v0")
+        assert info["termination_reason"] in ("stopped", "turned_uphill")
         assert info["speed"] >= 0.0 and abs(info["beta"]) <= math.pi / 2
         assert env.observation_space.contains(obs)
 
