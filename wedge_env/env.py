@@ -365,7 +365,10 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       γ ≥ 3° removes Eq. 5's sgn γ jump; a model-validity measure is reported and costed.
       dt is limited to [0.001, 0.1] s and n_substeps to 100.  Observation 9 → 16 entries.
     * v0: initial release.  ``gym.make("WedgeTurn-v0")`` still gives it
-      (``task_version="v0"``), bit for bit, so that v0 results can be re-run.
+      (``task_version="v0"``), bit for bit on its recorded trajectories, so that v0
+      results can be re-run; only a terminating step that ends past a stop inside the RK4
+      step now reports a physical V and β and pays at most one full swing of progress
+      (v0 paid −134 on such a step at dt = 0.1 s), and dt > 0.1 s is refused.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
