@@ -575,6 +575,7 @@ class FittedTextbookPolicy(TextbookPolicy):
         turn_length: float | None = None,
         speed_gain: float = SPEED_GAIN,
     ) -> None:
+        params = env_task_params(params)  # an env or its TaskParams
         if params.action_mode != "physical":
             raise ValueError(
                 "FittedTextbookPolicy needs action_mode='physical': in 'paper' mode the env "

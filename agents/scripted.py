@@ -33,8 +33,8 @@ _OBS = {name: i for i, name in enumerate(OBS_NAMES)}
 class _ScriptedPolicy(ObservationPolicy):
     """Built from an env's public configuration, like :class:`TextbookPolicy`."""
 
-    def __init__(self, params: TaskParams) -> None:
-        self.params = params
+    def __init__(self, params: TaskParams | Any) -> None:
+        self.params = env_task_params(params)  # an env or its TaskParams
 
     @classmethod
     def from_env(cls, env: Any, **kwargs: Any):

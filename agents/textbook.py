@@ -67,7 +67,10 @@ TRANSITIONS = ("lookahead", "naive")
 
 def env_task_params(env: Any) -> TaskParams:
     """The public :class:`TaskParams` of an env: its ``params`` attribute, the unwrapped
-    env's (gym.make wrappers), or an SB3 VecEnv's ``get_attr("params")``."""
+    env's (gym.make wrappers), or an SB3 VecEnv's ``get_attr("params")``; TaskParams
+    themselves pass through, so every policy takes an env or its parameters."""
+    if isinstance(env, TaskParams):
+        return env
     params = getattr(env, "params", None)
     if params is None and hasattr(env, "unwrapped"):
         params = getattr(env.unwrapped, "params", None)
@@ -141,7 +144,7 @@ class TextbookPolicy(ObservationPolicy):
 
     def __init__(
         self,
-        params: TaskParams,
+        params: TaskParams | Any,
         beta_m_deg: float | None = 40.0,
         wedge_deg: float = 20.0,
         a0: float = 0.8,
@@ -150,13 +153,13 @@ class TextbookPolicy(ObservationPolicy):
     ) -> None:
         if transition not in TRANSITIONS:
             raise ValueError(f"transition must be one of {TRANSITIONS}, got {transition!r}")
-        self.params = params
+        self.params = env_task_params(params)
         self.track_amplitude = beta_m_deg is None
         self.control = ControlParams.from_deg(
             40.0 if beta_m_deg is None else beta_m_deg, wedge_deg, kappa, a0
         )
         self.transition = transition
-        self.dt = params.dt
+        self.dt = self.params.dt
         self._check_expressible()
 
     @classmethod

@@ -119,3 +119,14 @@ def test_textbook_return_far_above_scripted():
     random = _returns(env, RandomPolicy.from_env(env, seed=0), seeds)
     assert textbook.min() > 2.0 * straight.max(), (textbook, straight)
     assert straight.min() > random.max() + 20.0, (straight, random)
+
+
+def test_every_policy_takes_an_env_or_its_parameters():
+    from agents import FittedTextbookPolicy
+
+    env = gym.make("WedgeTurn-v1")
+    obs, _ = env.reset(seed=0)
+    for cls in (TextbookPolicy, FittedTextbookPolicy, StraightWedgePolicy, NeutralPolicy):
+        np.testing.assert_array_equal(
+            cls(env).predict(obs)[0], cls(env.unwrapped.params).predict(obs)[0]
+        )
