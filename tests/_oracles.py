@@ -7,7 +7,8 @@ from typing import Any
 
 import numpy as np
 
-ATOL = 1e-12
+#: The native vector env and N scalar envs agree bit for bit.
+ATOL = 0.0
 
 
 def assert_infos_equal(expected: dict[str, Any], actual: dict[str, Any], path: str = "") -> None:

@@ -342,6 +342,16 @@ class TaskParams:
             check_range(name, value, *self._bounds(f.name), **self._range_style(f.name))
         if not isinstance(self.reward, RewardWeights):
             raise ValueError(f"reward must be RewardWeights, got {type(self.reward).__name__}")
+        ceiling, ceiling_name = (
+            (self.max_attack, "max_attack_deg")
+            if self.action_mode == "physical"
+            else (self.wedge, "wedge_deg")
+        )
+        if self.min_attack > ceiling:
+            raise ValueError(
+                f"min_attack_deg = {math.degrees(self.min_attack):g}° exceeds {ceiling_name} = "
+                f"{math.degrees(ceiling):g}°: lower min_attack_deg or raise {ceiling_name}"
+            )
         for name, lo, hi in self.randomize:
             meta = self.field_meta(name)
             if not meta["episode"]:
@@ -505,6 +515,8 @@ def make_task_params(**kwargs: Any) -> TaskParams:
             continue
         if meta["episode"] and isinstance(value, tuple | list) and len(value) == 2:
             lo, hi = (_scaled(kwarg, v, meta) for v in value)
+            if not (math.isfinite(lo) and math.isfinite(hi)):
+                raise ValueError(f"{kwarg} range must be finite, got {value!r}")
             randomize.append((name, lo, hi))
             values[name] = lo
             continue
@@ -911,8 +923,9 @@ def symmetry_error(turn: CompletedTurn, sigma: float) -> Scalar:
 
 
 def _smoothness(action: Any, prev_action: Any, weight: float, m: Any) -> Scalar:
-    if m is np:
-        return -weight * np.mean((action - prev_action) ** 2, axis=0)
+    if m is np:  # np.sum over axis 0 adds the rows in order, as the loop below does
+        diff = action - prev_action
+        return -weight * np.sum(diff * diff, axis=0) / len(action)
     total = 0.0
     for a, p in zip(action, prev_action, strict=True):
         total += (a - p) * (a - p)

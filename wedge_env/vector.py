@@ -535,11 +535,14 @@ class WedgeTurnVectorEnv(VectorEnv):
         """
         n, k = self.num_envs, self.params.action_dim
         try:
-            a = np.asarray(actions, dtype=np.float64)
-        except (TypeError, ValueError):
+            a = actions if isinstance(actions, np.ndarray) else np.asarray(actions)
+        except (TypeError, ValueError, OverflowError):
+            a = None
+        if a is None or a.dtype.kind not in "iuf":  # no strings, bools or complex values
             raise ValueError(
-                f"actions must be a numeric array of shape ({n}, {k}), got {actions!r}"
-            ) from None
+                f"actions must be a real numeric array of shape ({n}, {k}), got {actions!r}"
+            )
+        a = a.astype(np.float64, copy=False)
         if a.shape != (n, k):
             raise ValueError(f"actions must have shape ({n}, {k}), got shape {a.shape}")
         finite = np.isfinite(a)

@@ -58,8 +58,8 @@ options = st.fixed_dictionaries(
 )
 def test_random_and_extreme_actions_stay_finite_and_in_space(mode, seed, kw, opts, style):
     env = WedgeTurnEnv(action_mode=mode, **kw)
-    if opts.get("initial_speed", 1.0) < env.params.stop_speed:
-        opts = {**opts, "initial_speed": env.params.stop_speed}
+    if opts.get("initial_speed", 3.0) <= env.params.stop_speed:  # the range is open there
+        opts = {**opts, "initial_speed": 1.01 * env.params.stop_speed}
     w = env.params.reward
     # One step pays at most: speed w·dt, progress w (Φ ∈ [0, 1]), the turn terms, and costs
     # at most smoothness 4w, validity w·dt and termination.
