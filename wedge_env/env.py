@@ -346,6 +346,11 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | leg_angle_deg | 33.4 | Ψ_m, paper mode, (0°, 80°] |
     | reward_weights | None | dict overriding :class:`~wedge_env.task.RewardWeights` fields |
 
+    Version-specific arguments: v1 ignores ``max_lateral_accel_g``; v0 ignores
+    ``max_lean_deg``, ``target_turn_length``, ``ski_length`` and ``max_reversed_slip`` (its
+    reward, balance limit and observation are v0's) and starts with the rate limits off and
+    ``min_attack_deg = 0``, which you may still set.
+
     Domain randomisation: an episode quantity (``slope_deg, target_speed, initial_speed,
     target_amplitude_deg, target_turn_length, initial_beta_deg``) given as a ``(low,
     high)`` pair, e.g. ``gym.make("WedgeTurn-v1", slope_deg=(5, 9))``, is drawn uniformly
@@ -364,11 +369,13 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       includes gravity); every control is rate limited and held as state (observed);
       γ ≥ 3° removes Eq. 5's sgn γ jump; a model-validity measure is reported and costed.
       dt is limited to [0.001, 0.1] s and n_substeps to 100.  Observation 9 → 16 entries.
+      The scalar and native vector envs agree bit for bit.
     * v0: initial release.  ``gym.make("WedgeTurn-v0")`` still gives it
       (``task_version="v0"``), bit for bit on its recorded trajectories, so that v0
       results can be re-run; only a terminating step that ends past a stop inside the RK4
       step now reports a physical V and β and pays at most one full swing of progress
-      (v0 paid −134 on such a step at dt = 0.1 s), and dt > 0.1 s is refused.
+      (v0 paid −134 on such a step at dt = 0.1 s); dt > 0.1 s and n_substeps > 100 are
+      refused.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
