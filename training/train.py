@@ -69,7 +69,9 @@ from training.report import write_text
 
 Algo = Literal["ppo", "sac", "td3"]
 Vec = Literal["native", "dummy", "subproc"]
-EVAL_SEED_OFFSET = 1000
+#: The periodic-evaluation env's seeds (seed + this): far from training.evaluate's fixed
+#: comparison seeds (1000..), so that choosing the best model never sees them.
+EVAL_SEED_OFFSET = 500_000
 
 
 @dataclass
@@ -81,7 +83,7 @@ class TrainArgs:
     env_id: str = wedge_env.ENV_ID
     """Gymnasium env id; its entry of the hyper-parameter file is used."""
     seed: int = 0
-    """Seed of the model and the envs (env i: seed + i; the evaluation env: seed + 1000)."""
+    """Seed of the model and the envs (env i: seed + i; the evaluation env: seed + 500000)."""
     n_timesteps: int | None = None
     """Env steps to train, all envs together (with --resume: further steps); None: the file's."""
     hyperparams: Path | None = None
