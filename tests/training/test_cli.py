@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-CLIS = ["train", "evaluate", "demo", "collect", "watch", "task_audit", "fit_map", "fidelity",
+CLIS = ["train", "evaluate", "demo", "collect", "watch", "task_audit", "fit_map", "fidelity", "diagram",
         "reproduce_paper", "benchmark"]  # fmt: skip
 
 
