@@ -209,8 +209,9 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     - **Rate limits** ``max_load_rate`` = 2 /s, ``max_attack_rate_deg`` = 75 °/s,
       ``max_edge_rate_deg`` = 120 °/s: each control moves by at most rate·dt per step.
       The paper's textbook at its set-up changes them at most 0.79 /s, 28 °/s and
-      47 °/s; the limits are ≈ 2.5× that (a full weight transfer in 0.5 s), so the
-      textbook runs unchanged (a test checks it).
+      47 °/s; the limits are ≈ 2.5× that (a full weight transfer in 0.5 s), so from the
+      paper's start the textbook runs unchanged (a test checks it; from a random
+      mid-turn start its first 0.14 s are rate limited).
     - **Balance** ``max_lean_deg`` = 33.4°: the snow reaction per unit weight is
       cos α (k̂ + Σ A_N tanΨ n̂_s) (Eqs. 3, 7); across the direction of motion it tilts by
       atan|T| (T: the turning sum of Eq. 12), the lean the skier must hold.  The limit is

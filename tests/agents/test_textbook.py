@@ -130,3 +130,28 @@ def test_every_policy_takes_an_env_or_its_parameters():
         np.testing.assert_array_equal(
             cls(env).predict(obs)[0], cls(env.unwrapped.params).predict(obs)[0]
         )
+
+
+def test_the_v1_limits_leave_the_paper_textbook_unchanged():
+    # The docstring's claim: from the paper's start the rate limits never bind, the balance
+    # limit never releases the edges, and every step is valid.
+    from wedge_env.task import action_to_controls
+
+    env = gym.make("WedgeTurn-v1", initial_beta_deg=-0.9999 * 40.0)
+    params = env.unwrapped.params
+    policy = TextbookPolicy(env)
+    obs, _ = env.reset(seed=0)
+    for _ in range(1500):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        cmd = action_to_controls(np.clip(action.astype(np.float64), -1, 1), params)
+        cmd = cmd._replace(
+            gamma_left=min(cmd.gamma_left, -params.min_attack),
+            gamma_right=max(cmd.gamma_right, params.min_attack),
+        )
+        held = env.unwrapped.state.controls
+        assert max(abs(c - h) for c, h in zip(cmd, held, strict=True)) < 1e-9
+        assert info["balance_scale"] == 1.0 and info["valid"]
+        assert not terminated
+        if truncated:
+            break
