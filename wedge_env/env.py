@@ -205,7 +205,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       frictionless "carve" the flat-plank model cannot describe (Section 4: real skis are
       shaped; a 1.6 m ski with a 14 m sidecut radius turns its edge by L/(2R) ≈ 3° from tip
       to waist, so below ≈ 3° the flat-edge assumption fails).  The textbook's inside ski
-      goes to γ = 0 only with Ψ = 0 (no force), so it is unaffected.
+      goes to γ = 0 only with Ψ = 0 (no force), so the floor barely changes it.
     - **Rate limits** ``max_load_rate`` = 2 /s, ``max_attack_rate_deg`` = 75 °/s,
       ``max_edge_rate_deg`` = 120 °/s: each control moves by at most rate·dt per step.
       The paper's textbook at its set-up changes them at most 0.79 /s, 28 °/s and
@@ -225,7 +225,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       that part, weighted by each ski's cutting force A_N tanΨ; a step is valid
       (``info["valid"]``) where it is at most ``max_reversed_slip`` = 0.2 and the radius
       R = V/|ω| (Eq. 39, ``info["turn_radius"]``) is at least L_s.  The paper's textbook
-      peaks at 0.08 and R = 1.96 m; v0-trained PPO turned at a median R of 1.47 m.
+      peaks at about 0.09 and R ≈ 1.9 m; v0-trained PPO turned at a median R of 1.47 m.
 
     ## Observation Space
 
