@@ -16,8 +16,9 @@ increases in a *left* turn.
 
 from __future__ import annotations
 
+import functools
 import math
-from typing import NamedTuple, TypeVar
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 
@@ -63,6 +64,14 @@ class FloatMath:
     @staticmethod
     def logical_not(a: bool) -> bool:
         return not a
+
+
+def _fold(ufunc: Any) -> Any:
+    """The n-ary form of a binary ufunc (builtin min/max take n values for floats)."""
+    return lambda *values: functools.reduce(ufunc, values)
+
+
+np_min_of, np_max_of = _fold(np.minimum), _fold(np.maximum)
 
 
 def xp(*values: object) -> object:
@@ -197,12 +206,14 @@ def _rhs(
     mu_eff: Scalar,
     turn: Scalar,
     g: float,
-    m: object,
+    cos: Any,
+    sin: Any,
+    maximum: Any,
 ) -> tuple[Scalar, Scalar, Scalar, Scalar]:
-    cos_b, sin_b = m.cos(beta), m.sin(beta)
+    cos_b, sin_b = cos(beta), sin(beta)
     return (
         g * _G(sin_a, cos_a, cos_b, mu_eff),  # Eq. (10)
-        g * _F(sin_a, cos_a, sin_b, turn) / m.maximum(v, V_FLOOR),  # Eq. (12)
+        g * _F(sin_a, cos_a, sin_b, turn) / maximum(v, V_FLOOR),  # Eq. (12)
         v * cos_b,  # Eq. (13)
         v * sin_b,  # Eq. (14)
     )
@@ -211,7 +222,8 @@ def _rhs(
 def rhs(state: State, alpha: Scalar, mu_eff: Scalar, turn: Scalar, g: float = GRAVITY) -> State:
     """Time derivatives (dV/dt, dβ/dt, dx/dt, dy/dt) of Eqs. 10, 12, 13, 14."""
     sin_a, cos_a = slope_trig(alpha)
-    return State(*_rhs(state[0], state[1], sin_a, cos_a, mu_eff, turn, g, xp(*state[:2])))
+    m = xp(*state[:2])
+    return State(*_rhs(state[0], state[1], sin_a, cos_a, mu_eff, turn, g, m.cos, m.sin, m.maximum))
 
 
 def curvature_radius(v: Scalar, beta_dot: Scalar) -> Scalar:
@@ -252,23 +264,24 @@ def rk4(
     sin_a, cos_a = slope_trig(alpha) if alpha_trig is None else alpha_trig
     v, b, x, y = state
     m = m or xp(v, b)
-    v_min, b_max = v, m.abs(b)
+    cos, sin, maximum, absolute = m.cos, m.sin, m.maximum, m.abs
+    min_of, max_of = (np_min_of, np_max_of) if m is np else (min, max)
+    v_min, b_max = v, absolute(b)
     h = dt / n_sub
     h2 = 0.5 * h
     h6 = h / 6.0
     for _ in range(n_sub):
-        k1v, k1b, k1x, k1y = _rhs(v, b, sin_a, cos_a, mu_eff, turn, g, m)
+        k1v, k1b, k1x, k1y = _rhs(v, b, sin_a, cos_a, mu_eff, turn, g, cos, sin, maximum)
         v2, b2 = v + h2 * k1v, b + h2 * k1b
-        k2v, k2b, k2x, k2y = _rhs(v2, b2, sin_a, cos_a, mu_eff, turn, g, m)
+        k2v, k2b, k2x, k2y = _rhs(v2, b2, sin_a, cos_a, mu_eff, turn, g, cos, sin, maximum)
         v3, b3 = v + h2 * k2v, b + h2 * k2b
-        k3v, k3b, k3x, k3y = _rhs(v3, b3, sin_a, cos_a, mu_eff, turn, g, m)
+        k3v, k3b, k3x, k3y = _rhs(v3, b3, sin_a, cos_a, mu_eff, turn, g, cos, sin, maximum)
         v4, b4 = v + h * k3v, b + h * k3b
-        k4v, k4b, k4x, k4y = _rhs(v4, b4, sin_a, cos_a, mu_eff, turn, g, m)
+        k4v, k4b, k4x, k4y = _rhs(v4, b4, sin_a, cos_a, mu_eff, turn, g, cos, sin, maximum)
         v = v + h6 * (k1v + 2.0 * (k2v + k3v) + k4v)
         b = b + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
         x = x + h6 * (k1x + 2.0 * (k2x + k3x) + k4x)
         y = y + h6 * (k1y + 2.0 * (k2y + k3y) + k4y)
-        low = m.minimum(m.minimum(v2, v3), m.minimum(v4, v))
-        high = m.maximum(m.maximum(m.abs(b2), m.abs(b3)), m.maximum(m.abs(b4), m.abs(b)))
-        v_min, b_max = m.minimum(v_min, low), m.maximum(b_max, high)
+        v_min = min_of(v_min, v2, v3, v4, v)
+        b_max = max_of(b_max, absolute(b2), absolute(b3), absolute(b4), absolute(b))
     return StepResult(State(v, b, x, y), v_min, b_max)

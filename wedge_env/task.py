@@ -1310,7 +1310,8 @@ def observe(state: TaskState, low: np.ndarray, high: np.ndarray, version: str) -
         np.minimum(obs, high[:, None], out=obs)
         return obs.T.astype(np.float32, order="C")
     obs = np.array(_obs_components(state, m, version), dtype=np.float32)
-    return np.minimum(np.maximum(obs, low), high)
+    np.maximum(obs, low, out=obs)
+    return np.minimum(obs, high, out=obs)
 
 
 __all__ = [
