@@ -27,7 +27,7 @@ from typing import Any, NamedTuple
 import gymnasium as gym
 import numpy as np
 
-from training.config import parse_args
+from training.config import run_checked
 from wedge_env import ENV_ID
 
 COMMAND = "python -m training.benchmark"
@@ -289,14 +289,7 @@ def main(args: Args) -> dict[str, Any]:
 
 
 def cli() -> None:
-
-    args = parse_args(Args, COMMAND)
-    try:
-        check(args)
-    except OSError as err:  # a user error: one line, exit 2
-        print(f"{COMMAND}: error: {err}", file=sys.stderr)
-        raise SystemExit(2) from None
-    main(args)
+    run_checked(main, Args, COMMAND, check, (OSError,))
 
 
 if __name__ == "__main__":

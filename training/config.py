@@ -64,6 +64,18 @@ def parse_args(args_type: Any, prog: str, **kwargs: Any) -> Any:
         raise SystemExit(2) from None
 
 
+def run_checked(main: Any, args_type: Any, prog: str, check: Any, errors: tuple[type, ...]) -> Any:
+    """Parse the CLI, run ``check(args)`` (a user error among ``errors``: one line, exit 2),
+    then ``main(args)``."""
+    args = parse_args(args_type, prog)
+    try:
+        check(args)
+    except errors as err:
+        print(f"{prog}: error: {one_line(err)}", file=sys.stderr)
+        raise SystemExit(2) from None
+    return main(args)
+
+
 def one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 

@@ -23,14 +23,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from training.config import parse_args
+from training.config import run_checked
 from wedge_env import ENV_ID
 from wedge_env.control_functions import control_functions
 from wedge_env.params import PaperSetup
@@ -218,14 +217,7 @@ def main(args: Args) -> dict[str, Any]:
 
 
 def cli() -> None:
-
-    args = parse_args(Args, COMMAND)
-    try:
-        check(args)
-    except (ValueError, OSError, gym.error.Error) as err:  # a user error: one line, exit 2
-        print(f"{COMMAND}: error: {err}", file=sys.stderr)
-        raise SystemExit(2) from None
-    main(args)
+    run_checked(main, Args, COMMAND, check, (ValueError, OSError, gym.error.Error))
 
 
 if __name__ == "__main__":

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -19,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from training.config import parse_args
+from training.config import run_checked
 from wedge_env.control_functions import attack_share_left, critical_wedge_angle, load_left
 from wedge_env.params import PaperSetup
 
@@ -467,14 +466,7 @@ def main(args: Args) -> dict[str, Any]:
 
 
 def cli() -> None:
-
-    args = parse_args(Args, COMMAND)
-    try:
-        check(args)
-    except (ValueError, OSError) as err:  # a user error: one line, exit 2
-        print(f"{COMMAND}: error: {err}", file=sys.stderr)
-        raise SystemExit(2) from None
-    main(args)
+    run_checked(main, Args, COMMAND, check, (ValueError, OSError))
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass, field
+from typing import Any
 
 #: Gravitational acceleration [m/s²].
 GRAVITY = 9.81
@@ -155,14 +156,16 @@ class InitialState:
         check_range("y0", self.y0, None, None)
 
 
+def balanced_load(tan_alpha: Any, sin_beta: Any, gamma_w: float, psi_m: float) -> Any:
+    """Load A_N^(l) of the left ski that makes F = 0 (Eq. 20) at traverse angle β in the
+    symmetric transition wedge (A_γ = A_Ψ = 1/2, Eqs. 22–28): (1 − 2A) cos(γ_w/2)
+    tan(Ψ_m/2) = tan α sin β.  At β = +β_m this is A_m of Eq. 31.  Floats or arrays."""
+    return 0.5 * (1.0 - tan_alpha * sin_beta / (math.cos(gamma_w / 2.0) * math.tan(psi_m / 2.0)))
+
+
 def a_m(alpha: float, control: ControlParams) -> float:
     """Load of the left ski at β = +β_m that makes F(±β_m) = 0 (Eq. 31)."""
-    return 0.5 * (
-        1.0
-        - math.tan(alpha)
-        * math.sin(control.beta_m)
-        / (math.cos(control.gamma_w / 2.0) * math.tan(control.psi_m / 2.0))
-    )
+    return balanced_load(math.tan(alpha), math.sin(control.beta_m), control.gamma_w, control.psi_m)
 
 
 @dataclass(frozen=True)

@@ -42,7 +42,7 @@ class FloatMath:
     is spelled once for floats and arrays (NumPy on 0-d values costs ~1 µs per operation).
     """
 
-    sin, cos, tan, arctan, sqrt, exp = math.sin, math.cos, math.tan, math.atan, math.sqrt, math.exp
+    sin, cos, tan, arctan, exp = math.sin, math.cos, math.tan, math.atan, math.exp
     abs, maximum, minimum = staticmethod(abs), staticmethod(max), staticmethod(min)
 
     @staticmethod
@@ -60,10 +60,6 @@ class FloatMath:
     @staticmethod
     def copysign(a: float, b: float) -> float:
         return math.copysign(a, b)
-
-    @staticmethod
-    def logical_not(a: bool) -> bool:
-        return not a
 
 
 def _fold(ufunc: Any) -> Any:

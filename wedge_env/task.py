@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from wedge_env.params import DEG, GRAVITY, TURN_END_FRACTION, check_range
+from wedge_env.params import DEG, GRAVITY, TURN_END_FRACTION, balanced_load, check_range
 from wedge_env.physics import (
     V_FLOOR,
     F,
@@ -707,8 +707,7 @@ def initial_controls(params: TaskParams, slope: Scalar, beta0: Scalar) -> SkiCon
         gamma_w = min(20.0 * DEG, params.max_attack)
         psi_m = min(1.67 * gamma_w, params.max_edge)
     m = xp(slope, beta0)
-    c = math.cos(0.5 * gamma_w) * math.tan(0.5 * psi_m)
-    load = m.clip(0.5 * (1.0 - m.tan(slope) * m.sin(beta0) / max(c, 1e-12)), 0.0, 1.0)
+    load = m.clip(balanced_load(m.tan(slope), m.sin(beta0), gamma_w, psi_m), 0.0, 1.0)
     half = max(0.5 * gamma_w, params.min_attack)
     return SkiControls(load, -half, half, 0.5 * psi_m, 0.5 * psi_m)
 
@@ -844,7 +843,8 @@ def reward(
     speed_match = _kernel(m, (new.phys.v - ep.target_speed) / w.speed_sigma)
     # Progress: the potential Φ of the turn so far, telescoping within a turn; on a
     # completed turn the old turn's final Φ is paid and the new turn starts at Φ = 0.
-    r_progress = w.progress * (_credit(prev, new.phys, m) - prev.turn.credit)
+    credit = _credit(prev, new.phys, m) if m is np or done else new.turn.credit
+    r_progress = w.progress * (credit - prev.turn.credit)
     r_turn, r_symmetry = on_completed(_turn_terms, completed, ep, done, params, m, 2)
     return {
         "speed": w.speed * dt * speed_match,
