@@ -30,16 +30,16 @@ format: $(STAMP)
 	$(PY) -m ruff check --fix .
 
 reproduce: $(STAMP)
-	$(PY) -m training.reproduce_paper
+	$(PY) -m wedge_env.training.reproduce_paper
 
 demo: $(STAMP)
-	$(PY) -m training.demo
+	$(PY) -m wedge_env.training.demo
 
 audit: $(STAMP)
-	$(PY) -m training.task_audit
+	$(PY) -m wedge_env.training.task_audit
 
 benchmark: $(STAMP)
-	$(PY) -m training.benchmark
+	$(PY) -m wedge_env.training.benchmark
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .ruff_cache

@@ -9,7 +9,7 @@ folder, e.g. ``sha256sum config.yaml model.zip vecnormalize.pkl > SHA256SUMS``),
 file it lists is checked before anything is unpickled.  The checksums protect against
 corruption and swapped files, not against whoever wrote the checksum file.
 
-Run layout (written by ``python -m training.train``)::
+Run layout (written by ``python -m wedge_env.training.train``)::
 
     RUN/config.yaml           algo, env_id, env_kwargs, normalize, ... (plain YAML)
     RUN/model.zip             the final model

@@ -33,7 +33,7 @@ with d → −d.  Each step the policy
 
 At the env's default dt = 0.02 s this reproduces the reference over 6 turns to about
 0.1 % in turn-end x and 0.2 % in speed (see results/fidelity.md, ``python -m
-training.fidelity``).  ``transition="naive"`` gives the naive time-stepped policy for
+wedge_env.training.fidelity``).  ``transition="naive"`` gives the naive time-stepped policy for
 comparison (β clamped to ±0.9999 β_m so that an overshoot does not stall it for good).
 
 ## Paper action mode

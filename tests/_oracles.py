@@ -40,7 +40,7 @@ class StressPolicy:
     corridor (some at the balance limit), and a third act at random, out of range too."""
 
     def __init__(self, params, n: int, seed: int):
-        from agents.textbook import TextbookPolicy
+        from wedge_env.agents.textbook import TextbookPolicy
 
         self.textbook = TextbookPolicy(params, beta_m_deg=None)
         self.rng = np.random.default_rng(seed)

@@ -1,4 +1,5 @@
-"""Speed and memory of WedgeTurn against Gymnasium's own envs: ``python -m training.benchmark``.
+"""Speed and memory of WedgeTurn against Gymnasium's own envs:
+``python -m wedge_env.training.benchmark``.
 
 Measured, with ``gymnasium.utils.performance`` where it fits: steps/s, inits/s and rgb_array
 renders/s of one ``gym.make`` env (WedgeTurn-v1, WedgeTurn-v0, Pendulum-v1); env-steps/s of the
@@ -26,11 +27,11 @@ from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
+from wedge_env.training.config import run_checked
 
-from training.config import run_checked
 from wedge_env import ENV_ID
 
-COMMAND = "python -m training.benchmark"
+COMMAND = "python -m wedge_env.training.benchmark"
 SINGLE_IDS = (ENV_ID, "WedgeTurn-v0", "Pendulum-v1")
 RATIOS = ((ENV_ID, "WedgeTurn-v0"), (ENV_ID, "Pendulum-v1"), ("WedgeTurn-v0", "Pendulum-v1"))
 
@@ -162,7 +163,7 @@ def memory_child(n: int) -> None:
 
 
 def bench_memory(n: int) -> dict[str, Any]:
-    code = f"from training.benchmark import memory_child; memory_child({n})"
+    code = f"from wedge_env.training.benchmark import memory_child; memory_child({n})"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     base, after_reset, peak = (1024 * int(v) for v in out.stdout.split())
     per_env = {"after_reset": (after_reset - base) / n, "peak": (peak - base) / n}
@@ -175,8 +176,7 @@ def bench_ppo(size: Sizes) -> dict[str, Any]:
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
-
-    from agents.sb3 import make_sb3_vec_env
+    from wedge_env.agents.sb3 import make_sb3_vec_env
 
     n, hp = size.ppo_envs, {"n_steps": 256, "batch_size": 1024, "n_epochs": 1, "seed": 0}
     venvs = {
@@ -213,7 +213,7 @@ def machine() -> dict[str, Any]:
 
 
 def markdown(res: dict[str, Any]) -> str:
-    from training.report import markdown_table as table
+    from wedge_env.training.report import markdown_table as table
 
     m, s, mem, size = res["machine"], res["single"], res["memory"], Sizes(**res["sizes"])
     kinds = ("steps_per_s", "benchmark_step", "inits_per_s", "renders_per_s")
@@ -249,7 +249,7 @@ def markdown(res: dict[str, Any]) -> str:
 
 
 def plot_scaling(rows: list[dict[str, Any]], path: Path) -> None:
-    from training.plotting import new_figure, save_figure
+    from wedge_env.training.plotting import new_figure, save_figure
 
     fig, axes = new_figure(width=6.0, row_height=4.0, title=f"{ENV_ID}: vector env throughput")
     for key, label in (("native", "native WedgeTurnVectorEnv"), ("sync", 'make_vec(..., "sync")')):
@@ -266,7 +266,7 @@ def check(args: Args) -> None:
 
 
 def main(args: Args) -> dict[str, Any]:
-    from training.report import rounded, write_json, write_text
+    from wedge_env.training.report import rounded, write_json, write_text
 
     check(args)
     size, start = QUICK if args.quick else FULL, time.perf_counter()

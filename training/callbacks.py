@@ -1,7 +1,9 @@
-"""Stable-Baselines3 callbacks of ``training.train``, its signal handling and the atomic save of
+"""Stable-Baselines3 callbacks of ``wedge_env.training.train``, its signal handling and the
+atomic save of
 a model folder.
 
-Every file goes through :func:`training.report.atomic_write_bytes` (temporary sibling, fsync,
+Every file goes through :func:`wedge_env.training.report.atomic_write_bytes` (temporary
+sibling, fsync,
 ``os.replace``, the umask's mode).  A model folder is written statistics first, then the
 replay buffer, then ``model.zip``: a kill at any moment leaves each file either complete
 (the previous or the new version) or absent, and a folder with a model.zip is complete.
@@ -23,10 +25,10 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+from wedge_env.agents.run import CONFIG, MODEL, REPLAY_BUFFER, STATS
+from wedge_env.training.config import UserError
+from wedge_env.training.report import atomic_write_bytes, write_text
 
-from agents.run import CONFIG, MODEL, REPLAY_BUFFER, STATS
-from training.config import UserError
-from training.report import atomic_write_bytes, write_text
 from wedge_env.task import TERMINATION_REASONS
 
 

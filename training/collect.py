@@ -1,7 +1,9 @@
-"""``python -m training.collect RUN --name ppo_s0``: copy a run's model into results/models/NAME/.
+"""``python -m wedge_env.training.collect RUN --name ppo_s0``: copy a run's model into
+results/models/NAME/.
 
 DEST/NAME/ gets the best (RUN/best/) or final model.zip and vecnormalize.pkl, config.yaml and
-evaluations.npz in the layout that ``agents.run.load_run`` reads, and a SHA256SUMS that it checks.
+evaluations.npz in the layout that ``wedge_env.agents.run.load_run`` reads, and a SHA256SUMS
+that it checks.
 It is built in DEST/.NAME.* (a killed collect's are removed) and renamed into place.
 """
 
@@ -18,10 +20,9 @@ from pathlib import Path
 from typing import Literal
 
 import tyro
+from wedge_env.training.config import UserError, parse_args
 
-from training.config import UserError, parse_args
-
-PROG = "python -m training.collect"
+PROG = "python -m wedge_env.training.collect"
 
 
 @dataclasses.dataclass
@@ -29,7 +30,7 @@ class Args:
     """Copy a run's model into DEST/NAME/ with checksums; checking the copy runs the run's code."""
 
     run: tyro.conf.Positional[Path]
-    """the run folder (python -m training.train's OUT/NAME)"""
+    """the run folder (python -m wedge_env.training.train's OUT/NAME)"""
     name: str | None = None
     """folder name under DEST; default: {algo}_s{seed} of the run's config.yaml"""
     which: Literal["final", "best"] = "best"
@@ -54,7 +55,14 @@ def copy_model(source: Path, dest: Path) -> None:
 
 def main(args: Args) -> Path:
     """Collect ``args.run``; returns DEST/NAME.  Bad input raises UserError or ValueError."""
-    from agents.run import CHECKSUMS, CONFIG, MODEL, STATS, load_run, read_config  # not for --help
+    from wedge_env.agents.run import (  # not for --help
+        CHECKSUMS,
+        CONFIG,
+        MODEL,
+        STATS,
+        load_run,
+        read_config,
+    )
 
     config = read_config(args.run)  # ValueError naming the file
     name = args.name or f"{config['algo']}_s{config.get('seed', 0)}"

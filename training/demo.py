@@ -3,7 +3,8 @@
 1. Train PPO with training/hyperparams/ppo.yml into RUNS/demo_ppo_sSEED_TIME/, evaluating every
    ``--eval-freq`` env steps (default: 20 evaluations, at least one rollout apart);
 2. evaluate its best model as ``ppo_demo`` beside textbook, fitted, straight and random with
-   :mod:`training.evaluate`, writing OUT/comparison.md, OUT/comparison.json and OUT/figures/.
+   :mod:`wedge_env.training.evaluate`, writing OUT/comparison.md, OUT/comparison.json and
+   OUT/figures/.
 """
 
 from __future__ import annotations
@@ -14,11 +15,12 @@ import sys
 import time
 from pathlib import Path
 
-import wedge_env
-from training import evaluate
-from training.config import HYPERPARAMS_DIR, UserError, parse_args, read_hyperparams
+from wedge_env.training import evaluate
+from wedge_env.training.config import HYPERPARAMS_DIR, UserError, parse_args, read_hyperparams
 
-PROG = "python -m training.demo"
+import wedge_env
+
+PROG = "python -m wedge_env.training.demo"
 N_EVALUATIONS = 20
 
 
@@ -48,7 +50,7 @@ def eval_freq(args: Args, hp: dict) -> int:
 
 
 def main(args: Args, command: str = PROG) -> dict:
-    from training import train  # SB3 and torch: not for --help
+    from wedge_env.training import train  # SB3 and torch: not for --help
 
     evaluate.check_out(args.out)  # before minutes of training
     run = args.runs / f"demo_ppo_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"

@@ -1,4 +1,5 @@
-"""The coordinate diagram of the README: ``python -m training.diagram`` → results/coordinates.png.
+"""The coordinate diagram of the README: ``python -m wedge_env.training.diagram`` →
+results/coordinates.png.
 
 Seen from above the slope (k̂ towards the viewer, Eq. 5): x down the fall line, y to the
 skier's left, β the direction of motion from the fall line and γ each ski's angle from the
@@ -11,9 +12,9 @@ import dataclasses
 import math
 from pathlib import Path
 
-from training.config import parse_args
+from wedge_env.training.config import parse_args
 
-COMMAND = "python -m training.diagram"
+COMMAND = "python -m wedge_env.training.diagram"
 
 
 @dataclasses.dataclass
@@ -25,7 +26,7 @@ class Args:
 
 
 def draw(path: Path) -> None:
-    from training.plotting import new_figure, save_figure
+    from wedge_env.training.plotting import new_figure, save_figure
 
     fig, axes = new_figure(1, 1, width=6.4, row_height=5.6)
     ax = axes[0, 0]

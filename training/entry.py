@@ -1,5 +1,5 @@
-"""Console scripts (``wedge-train``, ``wedge-evaluate``): name the missing extra instead of
-failing with a traceback when wedge-env was installed without ``[train]``."""
+"""Console scripts (``wedge-train``, ``wedge-evaluate``, ``wedge-watch``): name the missing
+extra instead of failing with a traceback when wedge-env was installed without it."""
 
 from __future__ import annotations
 
@@ -7,21 +7,22 @@ import importlib
 import importlib.util
 import sys
 
+#: script: (module, the extra that installs its needs, the modules it needs)
 NEEDS = {
-    "wedge-train": ("training.train", ("tyro", "yaml", "stable_baselines3", "torch")),
-    "wedge-evaluate": ("training.evaluate", ("tyro", "yaml", "rliable", "matplotlib")),
+    "wedge-train": ("train", "train", ("tyro", "yaml", "stable_baselines3", "torch")),
+    "wedge-evaluate": ("evaluate", "train", ("tyro", "yaml", "rliable", "matplotlib")),
+    "wedge-watch": ("watch", "record", ("tyro", "yaml", "pygame")),
 }
 
 
 def run(script: str) -> None:
-    module, needs = NEEDS[script]
+    module, extra, needs = NEEDS[script]
     missing = [name for name in needs if importlib.util.find_spec(name) is None]
     if missing:
-        print(
-            f'{script}: needs {", ".join(missing)}: pip install "wedge-env[train]"', file=sys.stderr
-        )
+        hint = f'pip install "wedge-env[{extra}]"'
+        print(f"{script}: needs {', '.join(missing)}: {hint}", file=sys.stderr)
         sys.exit(2)
-    importlib.import_module(module).cli()
+    importlib.import_module(f"wedge_env.training.{module}").cli()
 
 
 def train() -> None:
@@ -30,3 +31,7 @@ def train() -> None:
 
 def evaluate() -> None:
     run("wedge-evaluate")
+
+
+def watch() -> None:
+    run("wedge-watch")

@@ -1,6 +1,6 @@
 """Compare policies on the same fixed episodes: built-in policies and the training runs you name.
 
-    python -m training.evaluate --run ppo_s0=runs/a --run ppo_s1=runs/b --which best
+    python -m wedge_env.training.evaluate --run ppo_s0=runs/a --run ppo_s1=runs/b --which best
 
 Episodes are reset with seeds ``--seed0`` + i; built-in policies run on ``--env-id``, runs on their
 config.yaml's env, all with ``--env-kwargs`` (JSON) on top.  Only runs named with ``--run`` are
@@ -28,12 +28,13 @@ from typing import Annotated, Any, Literal
 import gymnasium as gym
 import numpy as np
 import tyro
+from wedge_env.agents import BUILTIN, builtin_policy
+from wedge_env.training.config import UserError, parse_args
+from wedge_env.training.report import fmt, markdown_table, rounded, write_json, write_text
 
 import wedge_env
-from training.config import UserError, parse_args
-from training.report import fmt, markdown_table, rounded, write_json, write_text
 
-PROG = "python -m training.evaluate"
+PROG = "python -m wedge_env.training.evaluate"
 #: Step info kept per episode (SI, radians, NaN where absent); *_seen: what the policy acted on.
 STEP_KEYS = ("x", "y", "speed_error", "load_left", "gamma_left", "gamma_right", "psi_left",
              "psi_right", "valid", "turn_radius", "turn_dx", "beta_seen",
@@ -78,23 +79,6 @@ def make_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
     return env
 
 
-def builtin_policy(name: str, params: Any, seed: int) -> Any:
-    """The built-in policy ``name`` (see ``Args.policies``) for an env's task parameters."""
-    import agents  # imports scipy, for the fitted textbook: not for --help
-    from agents.scripted import EXPLOITS, exploit
-
-    if name.startswith("exploit:") and name.removeprefix("exploit:") in EXPLOITS:
-        return exploit(name.removeprefix("exploit:"), params)
-    classes = {"textbook": agents.TextbookPolicy, "fitted": agents.FittedTextbookPolicy,
-               "straight": agents.StraightWedgePolicy, "neutral": agents.NeutralPolicy,
-               "random": agents.RandomPolicy}  # fmt: skip
-    if name not in classes:
-        names = [*classes, *(f"exploit:{n}" for n in EXPLOITS)]
-        raise UserError(f"unknown policy {name!r}; built-in: {', '.join(names)}")
-    kwargs = {"textbook": {"beta_m_deg": None}, "random": {"seed": seed}}.get(name, {})
-    return classes[name](params, **kwargs)
-
-
 def load_policies(args: Args, kwargs: dict[str, Any]) -> list[dict[str, Any]]:
     """Every policy with the env it runs on; every error comes before the first rollout."""
     policies = []
@@ -102,15 +86,15 @@ def load_policies(args: Args, kwargs: dict[str, Any]) -> list[dict[str, Any]]:
         env_id = args.env_id or wedge_env.ENV_ID
         try:
             agent = builtin_policy(name, make_env(env_id, kwargs).unwrapped.params, args.seed0)
-        except ValueError as exc:  # e.g. controls that the env's action space cannot express
-            raise UserError(f"{name}: {exc}") from None
+        except ValueError as exc:  # an unknown name, or controls the action space cannot express
+            raise UserError(f"{name}: {exc}" if name in BUILTIN else str(exc)) from None
         policies.append({"name": name, "kind": "builtin", "agent": agent, "env_id": env_id})
     for text in args.run:
         name, sep, path = text.partition("=")
         name, path = (name, path) if sep else (Path(text).name, text)
         if not re.fullmatch(r"[A-Za-z0-9][\w.-]*", name) or not Path(path, "config.yaml").is_file():
             raise UserError(f"--run {text}: give NAME=RUN_DIR, a run directory with config.yaml")
-        from agents.run import load_run  # imports SB3 and torch: only when a run is named
+        from wedge_env.agents.run import load_run  # imports SB3 and torch: only when a run is named
 
         try:
             run = load_run(Path(path), which=args.which)
@@ -277,11 +261,11 @@ def main(args: Args, command: str | None = None) -> dict[str, Any]:
         raise UserError("--env-kwargs must be a JSON object, --episodes/--reps >= 1, --seed0 >= 0")
     check_out(args.out, args.figures)
     doc, episodes = compare(load_policies(args, kwargs), args)
-    doc = {"command": command or f"training.evaluate.main({args!r})", **doc}
+    doc = {"command": command or f"wedge_env.training.evaluate.main({args!r})", **doc}
     written = [write_json(args.out / "comparison.json", rounded(doc)),
                write_text(args.out / "comparison.md", markdown(doc))]  # fmt: skip
     if args.figures:
-        from training import figures  # matplotlib: only when figures are written
+        from wedge_env.training import figures  # matplotlib: only when figures are written
 
         written += figures.write_figures(doc, episodes, args.out / "figures")
     print("\n".join(f"wrote {path}" for path in written))

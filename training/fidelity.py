@@ -1,6 +1,7 @@
-"""The time-stepped env against the β-reference solver: `python -m training.fidelity`.
+"""The time-stepped env against the β-reference solver: `python -m wedge_env.training.fidelity`.
 
-**Textbook policy.** `agents.textbook.TextbookPolicy` with the paper's controls (β_m = 40°,
+**Textbook policy.** `wedge_env.agents.textbook.TextbookPolicy` with the paper's controls
+(β_m = 40°,
 γ_w = 20°, A0 = 0.8, κ = 1.67) runs from the paper's set-up (the reset options
 `PAPER_OPTIONS`) at several control intervals dt, with the phase look-ahead and the naive
 transition (see `agents/textbook.py` for how each handles the switch at ±0.9999 β_m under the
@@ -28,15 +29,15 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from wedge_env.training.config import run_checked
 
-from training.config import run_checked
 from wedge_env import ENV_ID
 from wedge_env.control_functions import control_functions
 from wedge_env.params import PaperSetup
 from wedge_env.physics import State, force_coefficients, rk4
 from wedge_env.task import TaskParams
 
-COMMAND = "python -m training.fidelity"
+COMMAND = "python -m wedge_env.training.fidelity"
 #: The paper's set-up (Section 3) as reset options, β0 at the reference's turn start.
 PAPER_OPTIONS = dict(slope_deg=7.0, initial_speed=3.0, initial_beta_deg=-0.9999 * 40)
 PAPER_OPTIONS["target_speed"] = 3.0
@@ -97,7 +98,10 @@ def run_fidelity(
     """The textbook policy in ``env_id`` (made with ``env_kwargs``) from the paper's set-up
     against the reference: the errors of the module docstring (NaN, with ``failure``, when
     fewer than ``n_turns`` turns complete), ``turns`` and ``ok`` (all :data:`TARGETS` met)."""
-    from agents.textbook import TextbookPolicy  # agents imports scipy.optimize: not for --help
+    from wedge_env.agents.textbook import (
+        TextbookPolicy,  # agents imports scipy.optimize: not for --help
+    )
+
     from wedge_env.reference import solve_reference
 
     ref = solve_reference(PaperSetup.paper(), n_turns) if reference is None else reference
@@ -157,7 +161,7 @@ def integration_error(dts=INTEGRATION_DTS, substeps=SUBSTEPS) -> dict[str, Any]:
 
 
 def markdown(payload: dict[str, Any]) -> str:
-    from training.report import markdown_table
+    from wedge_env.training.report import markdown_table
 
     p, integ = TaskParams(), payload["integration"]
     rows = []
@@ -195,7 +199,8 @@ def check(args: Args) -> None:
 
 
 def main(args: Args) -> dict[str, Any]:
-    from training.report import rounded, write_json, write_text
+    from wedge_env.training.report import rounded, write_json, write_text
+
     from wedge_env.reference import solve_reference
 
     check(args)

@@ -1,4 +1,5 @@
-"""The comparison figures of :mod:`training.evaluate`, drawn from its data (nothing re-simulated):
+"""The comparison figures of :mod:`wedge_env.training.evaluate`, drawn from its data (nothing
+re-simulated):
 returns.png (IQM and 95 % CI per policy, every episode's return), trajectories.png (the first
 episode's path), control_functions.png (the controls applied, binned over β, with the paper's
 Eqs. 22–34), aggregate.png (rliable: performance profiles, probability of improvement) and, for
@@ -13,14 +14,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from training.plotting import (
+from wedge_env.training.plotting import (
     LEFT_TURN_COLOR,
     RIGHT_TURN_COLOR,
     SERIES_COLORS,
     new_figure,
     save_figure,
 )
+
 from wedge_env.control_functions import control_functions
 from wedge_env.params import ControlParams
 

@@ -1,11 +1,12 @@
 """Map of the fitted textbook parameters over slope × target turn length.
 
-``python -m training.fit_map [--out DIR]`` fits (γ_w, κ) with :func:`agents.fitted.fit_textbook`
+``python -m wedge_env.training.fit_map [--out DIR]`` fits (γ_w, κ) with
+:func:`wedge_env.agents.fitted.fit_textbook`
 (zero speed drift per turn, Eq. 15, and Δx = L* per turn, Eq. 17, by the β-reference solver)
 at V* = 3 m/s, β* = 40°, A_0 = 0.8 (Eq. 32) over slopes 4–12° × L* = 3–6 m, and writes
 fitted_textbook.md, .json and .png (atomically) into DIR (default: ./results).
 
-The fit depends on α, β* and L*/V*² only (see :mod:`agents.fitted`); slopes run in
+The fit depends on α, β* and L*/V*² only (see :mod:`wedge_env.agents.fitted`); slopes run in
 parallel processes (``--jobs``), and within one slope the zero-drift curve is shared.
 """
 
@@ -20,12 +21,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from wedge_env.agents.fitted import fit_textbook
+from wedge_env.training.config import parse_args
+from wedge_env.training.plotting import new_figure, save_figure, write_json, write_text
 
-from agents.fitted import fit_textbook
-from training.config import parse_args
-from training.plotting import new_figure, save_figure, write_json, write_text
-
-COMMAND = "python -m training.fit_map"
+COMMAND = "python -m wedge_env.training.fit_map"
 SLOPES = tuple(float(s) for s in range(4, 13))
 LENGTHS = tuple(3.0 + 0.5 * i for i in range(7))
 TABLE_LENGTH = 4.5

@@ -1,6 +1,7 @@
 """Reproduce the results of Komissarov (2022), "Mechanics of wedge turns", into ./results/paper/.
 
-``python -m training.reproduce_paper [--out DIR] [--no-figures]`` writes reproduction.json (per-turn
+``python -m wedge_env.training.reproduce_paper [--out DIR] [--no-figures]`` writes
+reproduction.json (per-turn
 records of the paper's set-up and of the two degenerate (A0, κ) pairs, A_m, Ψ_m, Fig. 7's curve,
 and each claim with its measurement, tolerance and computed verdict), REPRODUCTION.md (the claims
 table) and Figs. 3, 5, 6 and 7, all from the β-reference solver and the control functions, and
@@ -17,15 +18,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from wedge_env.training.config import run_checked
 
-from training.config import run_checked
 from wedge_env.control_functions import attack_share_left, critical_wedge_angle, load_left
 from wedge_env.params import PaperSetup
 
 if TYPE_CHECKING:
     from wedge_env.reference import ReferenceSolution
 
-COMMAND = "python -m training.reproduce_paper"
+COMMAND = "python -m wedge_env.training.reproduce_paper"
 #: The paper's set-up (Section 3): α = 7°, β_m = 40°, γ_w = 20°, V0 = 3 m/s, A0 = 0.8, κ = 1.67.
 PAPER = {"slope_deg": 7.0, "beta_m_deg": 40.0, "gamma_w_deg": 20.0, "v0": 3.0}
 A0, KAPPA = 0.8, 1.67
@@ -258,7 +259,8 @@ class Reproduction:
 
 
 def compute(n_turns: int = 6) -> Reproduction:
-    from training.report import rounded
+    from wedge_env.training.report import rounded
+
     from wedge_env.reference import solve_reference
 
     setup, slopes = setup_for(), np.radians(np.array(CRITICAL_SLOPES_DEG, dtype=float))
@@ -275,7 +277,7 @@ def compute(n_turns: int = 6) -> Reproduction:
 def to_json(rep: Reproduction) -> dict[str, Any]:
     """The contents of reproduction.json (a deviation that is not checkable, or infinitely
     far, as a phase on the wrong side of the fall line, is null)."""
-    from training.report import rounded
+    from wedge_env.training.report import rounded
 
     out = {"command": COMMAND, "turns": rep.reference.turn_records(), "a_m": rep.setup.a_m,
            "psi_m_deg": rep.setup.control.psi_m_deg}  # fmt: skip
@@ -288,7 +290,8 @@ def to_json(rep: Reproduction) -> dict[str, Any]:
 
 
 def claims_markdown(rep: Reproduction) -> str:
-    from training.report import markdown_table
+    from wedge_env.training.report import markdown_table
+
     from wedge_env.reference import ATOL, RTOL
 
     recs, setup, c = rep.reference.turn_records(), rep.setup, rep.setup.control
@@ -337,9 +340,9 @@ curves (Sahashi and Ichino) are not reproduced: there are no tabulated data.
 
 
 def figure_control_functions(rep: Reproduction, path: Path) -> None:
-    from training.plotting import LEFT_TURN_COLOR as LEFT
-    from training.plotting import RIGHT_TURN_COLOR as RIGHT
-    from training.plotting import add_direction_arrows, new_figure, save_figure
+    from wedge_env.training.plotting import LEFT_TURN_COLOR as LEFT
+    from wedge_env.training.plotting import RIGHT_TURN_COLOR as RIGHT
+    from wedge_env.training.plotting import add_direction_arrows, new_figure, save_figure
 
     c, am = rep.setup.control, rep.setup.a_m
     fig, axes = new_figure(1, 2, width=10.0, row_height=4.0, title="Control functions of the "
@@ -370,7 +373,12 @@ def figure_control_functions(rep: Reproduction, path: Path) -> None:
 
 
 def figure_kinematics(rep: Reproduction, path: Path) -> None:
-    from training.plotting import LEFT_TURN_COLOR, RIGHT_TURN_COLOR, new_figure, save_figure
+    from wedge_env.training.plotting import (
+        LEFT_TURN_COLOR,
+        RIGHT_TURN_COLOR,
+        new_figure,
+        save_figure,
+    )
 
     sol, x = rep.reference, rep.reference["x"]
     fig, axes = new_figure(5, 1, width=8.0, row_height=1.9, sharex=True,
@@ -399,7 +407,12 @@ def figure_kinematics(rep: Reproduction, path: Path) -> None:
 
 
 def figure_trajectory(rep: Reproduction, path: Path) -> None:
-    from training.plotting import LEFT_TURN_COLOR, RIGHT_TURN_COLOR, new_figure, save_figure
+    from wedge_env.training.plotting import (
+        LEFT_TURN_COLOR,
+        RIGHT_TURN_COLOR,
+        new_figure,
+        save_figure,
+    )
 
     sol = rep.reference
     title = "Centre-of-mass trajectory (Fig. 6): A0 = 0.8, κ = 1.67 (equal axes)"
@@ -417,7 +430,7 @@ def figure_trajectory(rep: Reproduction, path: Path) -> None:
 
 
 def figure_critical_wedge(rep: Reproduction, path: Path) -> None:
-    from training.plotting import new_figure, save_figure
+    from wedge_env.training.plotting import new_figure, save_figure
 
     fig, axes = new_figure(1, 1, width=6.0, row_height=4.0,
                            title="Critical wedge angle (Fig. 7, Eq. 41, Ψ_m = γ_w)")  # fmt: skip
@@ -452,7 +465,7 @@ def check(args: Args) -> None:
 
 def main(args: Args) -> dict[str, Any]:
     """Compute the reproduction and write its files into ``args.out`` (tables first)."""
-    from training.report import write_json, write_text
+    from wedge_env.training.report import write_json, write_text
 
     check(args)
     rep = compute(args.turns)

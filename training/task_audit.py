@@ -1,10 +1,10 @@
 """Audit of the WedgeTurn-v1 task: does a high score mean good skiing?
 
-    python -m training.task_audit                 # writes results/task_audit.md and .json
-    python -m training.task_audit --out /tmp/a --seeds 2
+    python -m wedge_env.training.task_audit                 # writes results/task_audit.md and .json
+    python -m wedge_env.training.task_audit --out /tmp/a --seeds 2
 
 Runs every built-in policy (the paper's textbook, the fitted textbook, the scripted
-baselines) and every exploit rule of :data:`agents.scripted.EXPLOITS` on the default task
+baselines) and every exploit rule of :data:`wedge_env.agents.scripted.EXPLOITS` on the default task
 for fixed seeds, and tabulates per policy: return, turns, turn size (median x-advance per
 turn), turn radius (median and 5th percentile of R = V/|dβ/dt|, Eq. 39), the share of
 valid steps (the env's validity measure), the speed RMSE and how episodes ended.
@@ -21,20 +21,20 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-
-import wedge_env
-from agents import (
+from wedge_env.agents import (
     FittedTextbookPolicy,
     NeutralPolicy,
     RandomPolicy,
     StraightWedgePolicy,
     TextbookPolicy,
 )
-from agents.scripted import EXPLOITS, exploit
-from training.config import parse_args
-from training.report import markdown_table, rounded, write_json, write_text
+from wedge_env.agents.scripted import EXPLOITS, exploit
+from wedge_env.training.config import parse_args
+from wedge_env.training.report import markdown_table, rounded, write_json, write_text
 
-COMMAND = "python -m training.task_audit"
+import wedge_env
+
+COMMAND = "python -m wedge_env.training.task_audit"
 
 
 @dataclasses.dataclass

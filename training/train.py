@@ -1,8 +1,8 @@
 """Train PPO, SAC or TD3 (Stable-Baselines3) on WedgeTurn-v1 or any Gymnasium env.
 
-    python -m training.train --algo ppo --seed 0            # also installed as `wedge-train`
-    python -m training.train --algo sac --env-kwargs '{"slope_deg": [5, 9]}'   # random slopes
-    python -m training.train --algo ppo --resume runs/WedgeTurn-v1_ppo_s0_20270101-120000
+    wedge-train --algo ppo --seed 0          # = python -m wedge_env.training.train
+    wedge-train --algo sac --env-kwargs '{"slope_deg": [5, 9]}'   # random slopes
+    python -m wedge_env.training.train --algo ppo --resume runs/WedgeTurn-v1_ppo_s0_20270101-120000
 
 Hyper-parameters are plain YAML keyed by env id, in rl-zoo3's format (training/config.py;
 default: the packaged training/hyperparams/{algo}.yml).  A hyper-parameter file cannot run
@@ -54,9 +54,7 @@ import gymnasium as gym
 import numpy as np
 import tyro
 import yaml
-
-import wedge_env
-from training.config import (
+from wedge_env.training.config import (
     HYPERPARAMS_DIR,
     UserError,
     model_kwargs,
@@ -65,11 +63,13 @@ from training.config import (
     parse_args,
     read_hyperparams,
 )
-from training.report import write_text
+from wedge_env.training.report import write_text
+
+import wedge_env
 
 Algo = Literal["ppo", "sac", "td3"]
 Vec = Literal["native", "dummy", "subproc"]
-#: The periodic-evaluation env's seeds (seed + this): far from training.evaluate's fixed
+#: The periodic-evaluation env's seeds (seed + this): far from wedge_env.training.evaluate's fixed
 #: comparison seeds (1000..), so that choosing the best model never sees them.
 EVAL_SEED_OFFSET = 500_000
 
@@ -177,8 +177,11 @@ def main(args: TrainArgs) -> int:
     env_kwargs = check_args(args)
     run = make_run_folder(args)
     print(f"run folder: {run}")
-    from agents.run import CONFIG, MODEL  # agents imports scipy, SB3 torch: not for --help
-    from training.callbacks import StopOnSignal, save_model
+    from wedge_env.agents.run import (  # agents imports scipy, SB3 torch: not for --help
+        CONFIG,
+        MODEL,
+    )
+    from wedge_env.training.callbacks import StopOnSignal, save_model
 
     stop = StopOnSignal()
     with stop.installed(), contextlib.ExitStack() as envs:
@@ -215,10 +218,9 @@ def setup(
     import torch
     from stable_baselines3.common.callbacks import ProgressBarCallback
     from stable_baselines3.common.vec_env import VecNormalize
-
-    from agents.run import CONFIG, algorithm
-    from agents.sb3 import make_monitored_vec_env
-    from training.callbacks import Checkpoints, EnvMetrics, Evaluation, SaveTo
+    from wedge_env.agents.run import CONFIG, algorithm
+    from wedge_env.agents.sb3 import make_monitored_vec_env
+    from wedge_env.training.callbacks import Checkpoints, EnvMetrics, Evaluation, SaveTo
 
     try:
         spec = gym.spec(args.env_id)
@@ -312,7 +314,7 @@ def setup(
 
 def resume_config(args: TrainArgs, norm: dict[str, Any] | None) -> dict[str, Any]:
     """The config of the run to resume, once its files are checked (before any env is built)."""
-    from agents.run import MODEL, REPLAY_BUFFER, STATS, read_config, verify_checksums
+    from wedge_env.agents.run import MODEL, REPLAY_BUFFER, STATS, read_config, verify_checksums
 
     folder = args.resume
     try:
@@ -337,8 +339,7 @@ def resume_model(args: TrainArgs, venv: Any, norm: dict[str, Any] | None) -> Any
     """The model of ``args.resume`` on ``venv``: spaces checked before anything wraps ``venv``,
     then its VecNormalize statistics and replay buffer loaded."""
     from stable_baselines3.common.vec_env import VecNormalize
-
-    from agents.run import MODEL, REPLAY_BUFFER, STATS, algorithm
+    from wedge_env.agents.run import MODEL, REPLAY_BUFFER, STATS, algorithm
 
     folder = args.resume
     try:

@@ -1,8 +1,8 @@
 """Watch or record any policy: a built-in one, a training run or a committed model.
 
-    python -m training.watch textbook                       # a pygame window
-    python -m training.watch fitted --record videos         # headless: mp4 + GIF per episode
-    python -m training.watch results/models/ppo_s1 --record videos --episodes 2
+    python -m wedge_env.training.watch textbook                       # a pygame window
+    python -m wedge_env.training.watch fitted --record videos   # headless: mp4 + GIF per episode
+    python -m wedge_env.training.watch results/models/ppo_s1 --record videos --episodes 2
 
 POLICY is a built-in name (``textbook``, ``fitted``, ``straight``, ``neutral``, ``random``,
 ``exploit:NAME``) or a run directory (``config.yaml`` + ``model.zip``).  Loading a run
@@ -22,9 +22,9 @@ from typing import Annotated
 import gymnasium as gym
 import numpy as np
 import tyro
+from wedge_env.training.config import UserError, one_line, parse_args
 
 import wedge_env
-from training.config import UserError, one_line, parse_args
 
 
 @dataclasses.dataclass
@@ -56,7 +56,7 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
         raise UserError(f"--env-kwargs is not JSON: {exc}") from None
     env_id = wedge_env.ENV_ID
     if Path(args.policy, "config.yaml").is_file():
-        from agents.run import load_run
+        from wedge_env.agents.run import load_run
 
         policy = load_run(Path(args.policy), which=args.which)
         env_id, kwargs = policy.env_id, {**policy.env_kwargs, **kwargs}
@@ -67,9 +67,12 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
     except (gym.error.Error, TypeError, ValueError) as exc:
         raise UserError(f"cannot make {env_id} with {kwargs}: {exc}") from None
     if not Path(args.policy, "config.yaml").is_file():
-        from training.evaluate import builtin_policy
+        from wedge_env.agents import builtin_policy
 
-        policy = builtin_policy(args.policy, env.unwrapped.params, args.seed)
+        try:
+            policy = builtin_policy(args.policy, env.unwrapped.params, args.seed)
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
     return env, policy
 
 
@@ -117,9 +120,9 @@ def main(args: Args) -> list[dict]:
 
 def cli() -> None:
     try:
-        main(parse_args(Args, "python -m training.watch"))
+        main(parse_args(Args, "python -m wedge_env.training.watch"))
     except UserError as exc:
-        print(f"python -m training.watch: {one_line(exc)}", file=sys.stderr)
+        print(f"python -m wedge_env.training.watch: {one_line(exc)}", file=sys.stderr)
         sys.exit(2)
 
 

@@ -287,7 +287,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     frequency; only turns of the target size, amplitude and speed that stay valid collect
     it.  A turn of half the size earns ≈ 0.5 progress and < 2 % of the turn terms; a
     straight wedge earns the speed term and one half swing.  results/task_audit.md
-    (``python -m training.task_audit``) gives the returns, turn sizes and validity of the
+    (``python -m wedge_env.training.task_audit``) gives the returns, turn sizes and validity of the
     textbooks, the scripted baselines and the exploit rules.
 
     ## Starting State

@@ -7,7 +7,7 @@ code as the scalar env, with no second copy of any formula.  The state is compon
 ``(k, N)``).  ``gym.make_vec("WedgeTurn-v1", num_envs=N)`` returns it (it is the
 ``vector_entry_point`` of the registration).
 
-Its Stable-Baselines3 ``VecEnv`` adapter lives with its consumer, in :mod:`agents.sb3`
+Its Stable-Baselines3 ``VecEnv`` adapter lives with its consumer, in :mod:`wedge_env.agents.sb3`
 (``make_sb3_vec_env``), so that wedge_env imports neither SB3 nor torch.
 """
 

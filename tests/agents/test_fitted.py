@@ -9,10 +9,10 @@ from dataclasses import replace
 import gymnasium as gym
 import numpy as np
 import pytest
+from wedge_env.agents import FittedTextbookPolicy, fit_textbook
+from wedge_env.agents.fitted import zero_drift_kappa
 
 import wedge_env  # noqa: F401  (registers the envs)
-from agents import FittedTextbookPolicy, fit_textbook
-from agents.fitted import zero_drift_kappa
 from wedge_env.params import TURN_END_FRACTION, PaperSetup
 from wedge_env.reference import solve_reference
 from wedge_env.task import OBS_NAMES
@@ -213,7 +213,7 @@ def v1_policies():
 
 
 def test_speed_gain_zero_reproduces_the_untrimmed_actions(v1_policies):
-    from agents import TextbookPolicy
+    from wedge_env.agents import TextbookPolicy
 
     params, trimmed, untrimmed = v1_policies
     rows, *_ = _v1_rows(trimmed, seed=3, n_steps=300)

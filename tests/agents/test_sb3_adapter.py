@@ -1,4 +1,4 @@
-"""The SB3 VecEnv adapter of the native vector env (agents.sb3): it behaves like a
+"""The SB3 VecEnv adapter of the native vector env (wedge_env.agents.sb3): it behaves like a
 DummyVecEnv of scalar envs, and SB3 trains through it."""
 
 from __future__ import annotations
@@ -15,8 +15,7 @@ import wedge_env  # noqa: F401
 pytest.importorskip("stable_baselines3")
 from _oracles import ATOL, StressPolicy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
-
-from agents.sb3 import make_sb3_vec_env
+from wedge_env.agents.sb3 import make_sb3_vec_env
 
 
 def _dummy(n: int, limit: int, **kwargs: Any) -> DummyVecEnv:

@@ -9,8 +9,7 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
-
-from agents import NeutralPolicy, RandomPolicy, StraightWedgePolicy, TextbookPolicy
+from wedge_env.agents import NeutralPolicy, RandomPolicy, StraightWedgePolicy, TextbookPolicy
 
 MODES = ("physical", "paper")
 
@@ -122,7 +121,7 @@ def test_textbook_return_far_above_scripted():
 
 
 def test_every_policy_takes_an_env_or_its_parameters():
-    from agents import FittedTextbookPolicy
+    from wedge_env.agents import FittedTextbookPolicy
 
     env = gym.make("WedgeTurn-v1")
     obs, _ = env.reset(seed=0)

@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from training import benchmark
+from wedge_env.training import benchmark
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -38,12 +38,20 @@ def test_quick_run_writes_positive_ratios(tmp_path: Path) -> None:
 
 def test_help_is_light_and_a_bad_out_is_one_line(tmp_path: Path) -> None:
     code = (
-        "import sys, training.benchmark; print(sorted({'torch', 'matplotlib'} & set(sys.modules)))"
+        "import sys, wedge_env.training.benchmark; "
+        "print(sorted({'torch', 'matplotlib'} & set(sys.modules)))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
     (tmp_path / "file").write_text("")
-    cmd = [sys.executable, "-m", "training.benchmark", "--quick", "--out", str(tmp_path / "file")]
+    cmd = [
+        sys.executable,
+        "-m",
+        "wedge_env.training.benchmark",
+        "--quick",
+        "--out",
+        str(tmp_path / "file"),
+    ]
     bad = subprocess.run(cmd, capture_output=True, text=True)
     assert bad.returncode == 2
     assert len(bad.stderr.strip().splitlines()) == 1 and "error" in bad.stderr

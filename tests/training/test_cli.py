@@ -1,5 +1,5 @@
 """Every CLI answers a bad flag with exit 2 and one line on stderr (tyro's boxed errors are
-folded by training.config.parse_args), and --help still prints the full help."""
+folded by wedge_env.training.config.parse_args), and --help still prints the full help."""
 
 from __future__ import annotations
 
@@ -22,6 +22,6 @@ def test_a_bad_flag_is_one_line_and_exit_2(name):
 
 
 def test_help_is_unchanged():
-    res = subprocess.run([sys.executable, "-m", "training.evaluate", "--help"],
+    res = subprocess.run([sys.executable, "-m", "wedge_env.training.evaluate", "--help"],
                          capture_output=True, text=True, timeout=120)  # fmt: skip
     assert res.returncode == 0 and "--episodes" in res.stdout and "usage" in res.stdout

@@ -1,8 +1,8 @@
-"""python -m training.diagram draws the README's coordinate diagram."""
+"""python -m wedge_env.training.diagram draws the README's coordinate diagram."""
 
 from __future__ import annotations
 
-from training.diagram import Args, main
+from wedge_env.training.diagram import Args, main
 
 
 def test_diagram_is_a_png(tmp_path):

@@ -7,8 +7,7 @@ import subprocess
 import sys
 
 import pytest
-
-from training import entry
+from wedge_env.training import entry
 
 
 def test_a_missing_extra_is_named(monkeypatch, capsys):
@@ -30,6 +29,9 @@ def test_a_missing_extra_is_named(monkeypatch, capsys):
 
 
 def test_the_scripts_run_when_the_extra_is_there():
-    code = "import sys; sys.argv = ['wedge-train', '--help']; import training.entry as e; e.train()"
+    code = (
+        "import sys; sys.argv = ['wedge-train', '--help']; "
+        "import wedge_env.training.entry as e; e.train()"
+    )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0 and "--algo" in res.stdout

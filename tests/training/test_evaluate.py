@@ -1,7 +1,9 @@
-"""The comparison CLIs: training.evaluate (and its figures), training.collect, training.demo.
+"""The comparison CLIs: wedge_env.training.evaluate (and its figures), wedge_env.training.collect,
+wedge_env.training.demo.
 
 Everything is tiny: 2 evaluation episodes of 100 steps, few bootstrap resamples, and a PPO run of
-256 steps with an 8-unit net that the tests write in the run layout of agents.run themselves.
+256 steps with an 8-unit net that the tests write in the run layout of wedge_env.agents.run
+themselves.
 """
 
 from __future__ import annotations
@@ -16,10 +18,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from wedge_env.training import collect, demo, evaluate
+from wedge_env.training.config import UserError
 
 import wedge_env
-from training import collect, demo, evaluate
-from training.config import UserError
 
 SHORT = '{"max_episode_steps": 100}'
 ROW_KEYS = {"kind", "env_id", "env_kwargs", "episodes", "return_mean", "return_std", "iqm",
@@ -34,7 +36,8 @@ def tiny(out: Path, **kwargs: object) -> evaluate.Args:
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A run folder as training.train writes it: config.yaml, model.zip, vecnormalize.pkl, best/,
+    """A run folder as wedge_env.training.train writes it: config.yaml, model.zip,
+    vecnormalize.pkl, best/,
     evaluations.npz."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -85,14 +88,16 @@ def test_iqm_of_three_fake_runs_lies_inside_its_stratified_ci() -> None:
 
 
 def test_no_folder_is_scanned(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import agents.run
+    import wedge_env.agents.run
 
     dropped = tmp_path / "results" / "models" / "evil"
     dropped.mkdir(parents=True)
     (dropped / "model.zip").write_bytes(b"a zip that runs code")
     (dropped / "config.yaml").write_text("algo: ppo\nenv_id: WedgeTurn-v1\n")
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(agents.run, "load_run", lambda *a, **k: pytest.fail("a run was loaded"))
+    monkeypatch.setattr(
+        wedge_env.agents.run, "load_run", lambda *a, **k: pytest.fail("a run was loaded")
+    )
     doc = evaluate.main(tiny(Path("results"), policies=("random",)))
     assert list(doc["policies"]) == ["random"]
 
@@ -114,7 +119,7 @@ def test_named_runs_are_evaluated_and_pooled_over_seeds(run_dir: Path, tmp_path:
 
 
 def test_collect_round_trip_with_checksums(run_dir: Path, tmp_path: Path) -> None:
-    from agents.run import load_run
+    from wedge_env.agents.run import load_run
 
     dest = tmp_path / "models"
     (dest / ".ppo_s0.4242").mkdir(parents=True)  # the staging folder of a killed collect
@@ -165,7 +170,10 @@ def test_demo_evaluates_at_most_once_per_rollout() -> None:
     assert demo.eval_freq(demo.Args(), hp) == 1_000_000 // demo.N_EVALUATIONS
 
 
-@pytest.mark.parametrize("module", ["training.evaluate", "training.collect", "training.demo"])
+@pytest.mark.parametrize(
+    "module",
+    ["wedge_env.training.evaluate", "wedge_env.training.collect", "wedge_env.training.demo"],
+)
 def test_help_imports_no_torch(module: str) -> None:
     code = (f"import sys, {module} as m; sys.argv = ['x', '--help']\ntry: m.cli()\n"
             "except SystemExit: pass\nassert 'torch' not in sys.modules, 'torch'\n"
@@ -183,7 +191,7 @@ def test_a_run_missing_its_files_is_refused(run_dir: Path, tmp_path: Path) -> No
 
 
 def test_a_corrupt_evaluations_npz_leaves_the_other_figures_alone(tmp_path: Path, capsys) -> None:
-    from training import figures
+    from wedge_env.training import figures
 
     (tmp_path / "evaluations.npz").write_bytes(b"not a zip")
     doc = {"policies": {"mine": {"kind": "run", "path": str(tmp_path)}}}

@@ -8,10 +8,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from wedge_env.training import fidelity
+from wedge_env.training.fidelity import TARGETS, run_fidelity
 
 import wedge_env
-from training import fidelity
-from training.fidelity import TARGETS, run_fidelity
 from wedge_env.params import PaperSetup
 from wedge_env.reference import solve_reference
 
@@ -45,7 +45,7 @@ def test_integration_error_orders() -> None:
 
 @pytest.mark.parametrize("argv", [["--dt", "0.5"], ["--env-ids", "NoSuchEnv-v0"], ["--turns", "0"]])
 def test_user_errors_exit_2_with_one_line(tmp_path: Path, argv: list[str]) -> None:
-    cmd = [sys.executable, "-m", "training.fidelity", "--out", str(tmp_path), *argv]
+    cmd = [sys.executable, "-m", "wedge_env.training.fidelity", "--out", str(tmp_path), *argv]
     bad = subprocess.run(cmd, capture_output=True, text=True)
     assert bad.returncode == 2
     assert len(bad.stderr.strip().splitlines()) == 1 and "error" in bad.stderr

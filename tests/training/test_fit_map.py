@@ -1,11 +1,11 @@
-"""python -m training.fit_map writes the fitted-textbook map, table and figure."""
+"""python -m wedge_env.training.fit_map writes the fitted-textbook map, table and figure."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from training import fit_map
+from wedge_env.training import fit_map
 
 
 def test_fit_map_main_writes_the_results(tmp_path: Path):

@@ -11,9 +11,8 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from training import reproduce_paper
-from training.reproduce_paper import Args
+from wedge_env.training import reproduce_paper
+from wedge_env.training.reproduce_paper import Args
 
 REPO = Path(__file__).resolve().parents[2]
 RECORD_KEYS = {
@@ -76,7 +75,7 @@ def test_figures_are_written(tmp_path: Path) -> None:
 
 
 def test_help_and_bad_turns(tmp_path: Path) -> None:
-    run = [sys.executable, "-m", "training.reproduce_paper"]
+    run = [sys.executable, "-m", "wedge_env.training.reproduce_paper"]
     help_ = subprocess.run([*run, "--help"], capture_output=True, text=True)
     assert help_.returncode == 0 and "--out" in help_.stdout
     bad = subprocess.run(
@@ -133,7 +132,7 @@ def test_verdicts_follow_the_measurement(rep: reproduce_paper.Reproduction) -> N
 def test_committed_results_are_current(rep: reproduce_paper.Reproduction) -> None:
     """The committed results/paper/ is what the code generates now.
 
-    Regenerate it with ``python -m training.reproduce_paper`` from the repository root.
+    Regenerate it with ``python -m wedge_env.training.reproduce_paper`` from the repository root.
     """
     committed = REPO / "results" / "paper"
     assert (committed / "REPRODUCTION.md").read_text() == reproduce_paper.claims_markdown(rep)

@@ -1,5 +1,6 @@
-"""Tests of ``training.train`` (the CLI), ``training.config`` (hyper-parameter files),
-``training.callbacks`` and ``agents.run`` (a saved run as a policy).
+"""Tests of ``wedge_env.training.train`` (the CLI), ``wedge_env.training.config``
+(hyper-parameter files),
+``wedge_env.training.callbacks`` and ``wedge_env.agents.run`` (a saved run as a policy).
 
 Every training here is tiny (2 envs, a few hundred steps, 16-unit nets, 40-step episodes).
 The subprocess tests (signals, kill -9, rl-zoo3, --help) start fresh interpreters.
@@ -29,11 +30,11 @@ import wedge_env
 pytest.importorskip("stable_baselines3")
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+from wedge_env.agents.run import ALGOS, algorithm, load_run
+from wedge_env.training import callbacks
+from wedge_env.training.config import HYPERPARAMS_DIR, UserError, model_kwargs, read_hyperparams
+from wedge_env.training.train import TrainArgs, cli, main
 
-from agents.run import ALGOS, algorithm, load_run
-from training import callbacks
-from training.config import HYPERPARAMS_DIR, UserError, model_kwargs, read_hyperparams
-from training.train import TrainArgs, cli, main
 from wedge_env.task import TaskParams
 
 ENV_ID = wedge_env.ENV_ID
@@ -434,7 +435,7 @@ def start_training(folder: Path, *extra: str, **popen: object) -> subprocess.Pop
     """A tiny PPO run of 10⁶ steps (it runs until stopped) in a subprocess, in ``folder``."""
     file = tiny_file(folder, n_timesteps=1_000_000)
     argv = ["--hyperparams", str(file), "--out", str(folder), "--name", "run", *extra]
-    command = [sys.executable, "-m", "training.train", *argv, "--no-progress-bar"]
+    command = [sys.executable, "-m", "wedge_env.training.train", *argv, "--no-progress-bar"]
     return subprocess.Popen(command, cwd=folder, stdout=subprocess.DEVNULL, **popen)
 
 
@@ -562,13 +563,14 @@ def test_activation_names_map_to_torch_modules() -> None:
 
 def test_help_is_fast_names_resume_and_trust_and_imports_no_torch() -> None:
     started = time.perf_counter()
-    command = [sys.executable, "-m", "training.train", "--help"]
+    command = [sys.executable, "-m", "wedge_env.training.train", "--help"]
     result = subprocess.run(command, capture_output=True, text=True, timeout=60, check=True)
     elapsed = time.perf_counter() - started
     assert "--resume" in result.stdout and "Trust" in result.stdout and "can run" in result.stdout
     assert elapsed < 3.0, f"--help took {elapsed:.2f} s"
     check = (
-        "import training.train, sys; assert not {'torch', 'stable_baselines3'} & set(sys.modules)"
+        "import wedge_env.training.train, sys; "
+        "assert not {'torch', 'stable_baselines3'} & set(sys.modules)"
     )
     subprocess.run([sys.executable, "-c", check], check=True, timeout=60)
 

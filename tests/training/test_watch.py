@@ -6,8 +6,7 @@ import subprocess
 import sys
 
 import pytest
-
-from training.watch import Args, main
+from wedge_env.training.watch import Args, main
 
 pytest.importorskip("moviepy")
 pytest.importorskip("PIL")
@@ -25,7 +24,7 @@ def test_records_mp4_and_gif_headless(tmp_path, monkeypatch):
 
 
 def test_unknown_policy_is_one_line_and_exit_2(tmp_path):
-    cmd = [sys.executable, "-m", "training.watch", "nosuch", "--record", str(tmp_path)]
+    cmd = [sys.executable, "-m", "wedge_env.training.watch", "nosuch", "--record", str(tmp_path)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert res.returncode == 2
     assert "unknown policy 'nosuch'" in res.stderr and res.stderr.count("\n") == 1

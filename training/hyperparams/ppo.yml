@@ -1,5 +1,5 @@
 # PPO hyper-parameters, keyed by env id: rl-zoo3's format in plain YAML, read unchanged by
-#   python -m training.train --algo ppo
+#   python -m wedge_env.training.train --algo ppo
 #   python -m rl_zoo3.train --algo ppo --env WedgeTurn-v1 --gym-packages wedge_env \
 #       -conf training/hyperparams/ppo.yml
 # Nothing here is evaluated or imported (training/config.py refuses wrapper, callback and

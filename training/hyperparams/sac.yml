@@ -1,14 +1,14 @@
 # SAC hyper-parameters, keyed by env id: rl-zoo3's format in plain YAML, read unchanged by
-#   python -m training.train --algo sac
+#   python -m wedge_env.training.train --algo sac
 #   python -m rl_zoo3.train --algo sac --env WedgeTurn-v1 --gym-packages wedge_env \
 #       -conf training/hyperparams/sac.yml
 # Nothing here is evaluated or imported (training/config.py refuses wrapper, callback and
 # class keys). The v1 entry passes env_kwargs (an rl-zoo3 key) to gym.make; --env-kwargs on
-# the command line replaces them in rl-zoo3 and is merged over them in training.train.
+# the command line replaces them in rl-zoo3 and is merged over them in wedge_env.training.train.
 #
 # WedgeTurn-v1 is NOT TUNED: a starting point from the v0 trial of issue 11. It decides
 # every 0.08 s (dt 0.08 with 4 RK4 sub-steps of 0.02 s) so that gamma 0.98 looks ~4 s
-# ahead, about a turn; max_episode_steps 375 keeps the 30 s episode. training.train runs
+# ahead, about a turn; max_episode_steps 375 keeps the 30 s episode. wedge_env.training.train runs
 # the 8 envs as the native batched env by default; rl-zoo3 uses a DummyVecEnv.
 # WedgeTurn-v0: untuned starting values.
 WedgeTurn-v1:

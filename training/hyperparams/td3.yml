@@ -1,5 +1,5 @@
 # TD3 hyper-parameters, keyed by env id: rl-zoo3's format in plain YAML, read unchanged by
-#   python -m training.train --algo td3
+#   python -m wedge_env.training.train --algo td3
 #   python -m rl_zoo3.train --algo td3 --env WedgeTurn-v1 --gym-packages wedge_env \
 #       -conf training/hyperparams/td3.yml
 # Nothing here is evaluated or imported (training/config.py refuses wrapper, callback and
