@@ -104,8 +104,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from scipy.optimize import brentq
-from wedge_env.agents.textbook import TextbookPolicy, as_batch, env_task_params
 
+from wedge_env.agents.textbook import TextbookPolicy, as_batch, env_task_params
 from wedge_env.params import TURN_END_FRACTION, ControlParams, PaperSetup, Slope, a_m
 from wedge_env.physics import F, SkiControls, force_coefficients
 from wedge_env.reference import TurnFailedError, solve_reference

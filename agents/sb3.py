@@ -48,7 +48,9 @@ class SB3VecEnvAdapter(VecEnv):
     last step's info, which is what ``VecMonitor`` and SB3's algorithms read); the other
     envs get ``{"TimeLimit.truncated": False}``, which saves building N dicts of ~30
     keys per step.  ``full_info=True`` gives every env its full info, exactly like a
-    ``DummyVecEnv`` of scalar envs.
+    ``DummyVecEnv`` of scalar envs.  ``batch_info`` is the vector env's batched info of the
+    last step (arrays and ``_key`` masks, ``final_info`` for finished envs): callbacks read
+    it instead of per-env dicts.
 
     There is one vector env, not N env objects: ``get_attr`` returns the vector env's
     attribute for each index (``np_random`` gives each env's generator, ``state`` its
@@ -63,6 +65,7 @@ class SB3VecEnvAdapter(VecEnv):
         self.venv = venv
         self.full_info = full_info
         self._actions: np.ndarray | None = None
+        self.batch_info: dict[str, Any] = {}
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
 
     def reset(self) -> np.ndarray:
@@ -99,6 +102,7 @@ class SB3VecEnvAdapter(VecEnv):
 
     def step_wait(self):
         obs, reward, terminated, truncated, info = self.venv.step(self._actions)
+        self.batch_info = info
         n = self.num_envs
         dones = terminated | truncated
         timeouts = (truncated & ~terminated).tolist()

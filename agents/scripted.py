@@ -20,8 +20,8 @@ import math
 from typing import Any
 
 import numpy as np
-from wedge_env.agents.textbook import ObservationPolicy, env_task_params
 
+from wedge_env.agents.textbook import ObservationPolicy, env_task_params
 from wedge_env.control_functions import critical_wedge_angle
 from wedge_env.physics import SkiControls
 from wedge_env.task import OBS_NAMES, TaskParams, controls_to_action

@@ -27,9 +27,9 @@ from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
-from wedge_env.training.config import run_checked
 
 from wedge_env import ENV_ID
+from wedge_env.training.config import run_checked
 
 COMMAND = "python -m wedge_env.training.benchmark"
 SINGLE_IDS = (ENV_ID, "WedgeTurn-v0", "Pendulum-v1")
@@ -176,6 +176,7 @@ def bench_ppo(size: Sizes) -> dict[str, Any]:
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
+
     from wedge_env.agents.sb3 import make_sb3_vec_env
 
     n, hp = size.ppo_envs, {"n_steps": 256, "batch_size": 1024, "n_epochs": 1, "seed": 0}

@@ -17,6 +17,7 @@ import io
 import pickle
 import signal
 import threading
+import time
 from collections import deque
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -25,11 +26,11 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+
 from wedge_env.agents.run import CONFIG, MODEL, REPLAY_BUFFER, STATS
+from wedge_env.task import TERMINATION_REASONS
 from wedge_env.training.config import UserError
 from wedge_env.training.report import atomic_write_bytes, write_text
-
-from wedge_env.task import TERMINATION_REASONS
 
 
 def _saved(save: Callable[[io.BytesIO], None]) -> bytes:
@@ -136,11 +137,17 @@ class Checkpoints(BaseCallback):
 
 
 class Evaluation(EvalCallback):
-    """SB3's EvalCallback with ``evaluations.npz`` written atomically to ``npz_path``."""
+    """SB3's EvalCallback with ``evaluations.npz`` written atomically to ``npz_path``, plus
+    ``wall_s``: the seconds from the start of ``learn`` to the end of each evaluation."""
 
     def __init__(self, eval_env: Any, npz_path: Path, **kwargs: Any) -> None:
         super().__init__(eval_env, **kwargs)
         self.npz_path = npz_path
+        self.wall_s: list[float] = []
+
+    def _on_training_start(self) -> None:
+        super()._on_training_start()
+        self.started = time.perf_counter()
 
     def _on_step(self) -> bool:
         # The parent appends to its history and np.savez's it only when log_path is set:
@@ -149,8 +156,30 @@ class Evaluation(EvalCallback):
         keep_going = super()._on_step()
         self.log_path = None
         if buffer.tell():  # an evaluation ran and was written
-            atomic_write_bytes(self.npz_path, buffer.getvalue())
+            self.wall_s.append(time.perf_counter() - self.started)
+            buffer.seek(0)
+            history = dict(np.load(buffer))
+            out = io.BytesIO()
+            np.savez(out, **history, wall_s=np.array(self.wall_s))
+            atomic_write_bytes(self.npz_path, out.getvalue())
         return keep_going
+
+
+class Pruning(BaseCallback):
+    """EvalCallback's ``callback_after_eval`` for an Optuna trial: reports each evaluation's
+    mean return and ends training (``pruned``) when the trial's pruner says so."""
+
+    def __init__(self, trial: Any) -> None:
+        super().__init__()
+        self.trial = trial
+        self.evaluations: list[float] = []
+        self.pruned = False
+
+    def _on_step(self) -> bool:
+        self.evaluations.append(float(self.parent.last_mean_reward))
+        self.trial.report(self.evaluations[-1], len(self.evaluations) - 1)
+        self.pruned = self.trial.should_prune()
+        return not self.pruned
 
 
 class EnvMetrics(BaseCallback):
@@ -159,8 +188,9 @@ class EnvMetrics(BaseCallback):
     Per rollout: the mean per step of each ``reward_*`` component and the share of ``valid``
     steps.  Over the last ``window`` episodes: turns per episode and the share of each way an
     episode ended (a termination reason, or ``truncated``); over the last ``window`` turns:
-    the median ``turn_dx``.  It reads the infos of every step, so the native vector env must
-    give full infos (``make_sb3_vec_env(full_info=True)``); otherwise only final steps count.
+    the median ``turn_dx``.  On the native vector env it reads the batched info arrays
+    (``SB3VecEnvAdapter.batch_info``: no per-env dicts); on SB3's vector envs the per-env
+    infos.
     """
 
     ENDS = (*TERMINATION_REASONS[1:], "truncated")
@@ -169,30 +199,48 @@ class EnvMetrics(BaseCallback):
         super().__init__()
         self.episodes: deque[tuple[int, str]] = deque(maxlen=window)
         self.turn_dx: deque[float] = deque(maxlen=window)
-        self.keys: tuple[str, ...] = ()
         self.sums: dict[str, float] = {}
         self.steps = 0
 
+    @staticmethod
+    def logged(key: str) -> bool:
+        return key.startswith("reward_") or key == "valid"
+
+    def _add(self, key: str, values: Any) -> None:
+        if self.logged(key):
+            self.sums[key] = self.sums.get(key, 0.0) + float(np.sum(values))
+
     def _on_step(self) -> bool:
-        sums = self.sums
-        for info, done in zip(self.locals["infos"], self.locals["dones"], strict=True):
-            if "turns_completed" not in info:
-                continue
-            if not self.keys:
-                self.keys = tuple(k for k in info if k.startswith("reward_") or k == "valid")
-            self.steps += 1
-            for key in self.keys:
-                sums[key] = sums.get(key, 0.0) + info[key]
+        dones = np.asarray(self.locals["dones"])
+        infos = self.locals["infos"]
+        batch = getattr(getattr(self, "training_env", None), "batch_info", None)
+        if batch is not None:  # the native env: this step's columns, finals where done
+            final = batch.get("final_info", {})
+            for key in filter(self.logged, {*batch, *final}):  # finished envs: final_info
+                live = np.where(batch.get("_" + key, False) & ~dones, batch.get(key, 0), 0)
+                self._add(key, live + np.where(final.get("_" + key, False), final.get(key, 0), 0))
+            if "turn_dx" in batch:
+                self.turn_dx.extend(batch["turn_dx"][batch["_turn_dx"] & ~dones].tolist())
+            rows = [infos[i] for i in np.flatnonzero(dones)]
+            self.steps += len(dones)
+        else:
+            rows = [info for info in infos if "turns_completed" in info]
+            for info in rows:
+                for key, value in info.items():
+                    self._add(key, value)
+            self.steps += len(rows)
+        for info in rows:
             if "turn_dx" in info:
                 self.turn_dx.append(info["turn_dx"])
-            if done:
+        for info, done in zip(infos, dones, strict=True):
+            if done and "turns_completed" in info:
                 ended = info.get("termination_reason", "truncated")
                 self.episodes.append((info["turns_completed"], ended))
         return True
 
     def _on_rollout_end(self) -> None:
         log = self.logger
-        for key, total in self.sums.items():
+        for key, total in self.sums.items() if self.steps else ():
             log.record_mean(
                 "env/valid_share" if key == "valid" else f"env/{key}", total / self.steps
             )

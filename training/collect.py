@@ -5,6 +5,12 @@ DEST/NAME/ gets the best (RUN/best/) or final model.zip and vecnormalize.pkl, co
 evaluations.npz in the layout that ``wedge_env.agents.run.load_run`` reads, and a SHA256SUMS
 that it checks.
 It is built in DEST/.NAME.* (a killed collect's are removed) and renamed into place.
+
+``--zoo FOLDER`` instead exports RUN (a run folder or a collected model, e.g.
+results/models/ppo_s0 with ``--which final``) into rl-zoo3's layout, for
+``python -m rl_zoo3.enjoy --algo ALGO --env ENV_ID --gym-packages wedge_env -f FOLDER
+--exp-id 1``: FOLDER/ALGO/ENV_ID_1/ENV_ID.zip, and ENV_ID/config.yml (normalize, env_kwargs)
+with ENV_ID/vecnormalize.pkl beside it.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from pathlib import Path
 from typing import Literal
 
 import tyro
+
 from wedge_env.training.config import UserError, parse_args
 
 PROG = "python -m wedge_env.training.collect"
@@ -37,6 +44,8 @@ class Args:
     """the final model or the best one of the periodic evaluations"""
     dest: Path = Path("results/models")
     """the models folder (relative to the working directory)"""
+    zoo: Path | None = None
+    """export RUN into rl-zoo3's folder layout under this folder instead (for rl_zoo3.enjoy)"""
 
 
 def copy_model(source: Path, dest: Path) -> None:
@@ -53,6 +62,29 @@ def copy_model(source: Path, dest: Path) -> None:
             zout.writestr(item.filename, payload)
 
 
+def export_zoo(args: Args) -> Path:
+    """Export ``args.run`` into rl-zoo3's layout under ``args.zoo``; returns the model zip."""
+    import yaml
+
+    from wedge_env.agents.run import MODEL, STATS, read_config
+
+    config = read_config(args.run)
+    source = args.run / "best" if args.which == "best" else args.run
+    if not (source / MODEL).is_file():
+        raise UserError(f"{source / MODEL} is missing (--which {args.which})")
+    env_id, log = config["env_id"], args.zoo / config["algo"] / f"{config['env_id']}_1"
+    (log / env_id).mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(source / MODEL, log / f"{env_id}.zip")
+    saved = {"env_kwargs": config.get("env_kwargs") or {}, "normalize": False}
+    if (source / STATS).is_file():
+        shutil.copyfile(source / STATS, log / env_id / "vecnormalize.pkl")
+        saved["normalize"] = {**(config.get("normalize") or {}), "norm_reward": False}
+        saved["normalize"].pop("gamma", None)
+    (log / env_id / "config.yml").write_text(yaml.safe_dump(saved))
+    print(f"{args.run} ({args.which} model) -> {log / f'{env_id}.zip'} (rl-zoo3 layout)")
+    return log / f"{env_id}.zip"
+
+
 def main(args: Args) -> Path:
     """Collect ``args.run``; returns DEST/NAME.  Bad input raises UserError or ValueError."""
     from wedge_env.agents.run import (  # not for --help
@@ -64,6 +96,8 @@ def main(args: Args) -> Path:
         read_config,
     )
 
+    if args.zoo is not None:
+        return export_zoo(args)
     config = read_config(args.run)  # ValueError naming the file
     name = args.name or f"{config['algo']}_s{config.get('seed', 0)}"
     source = args.run / "best" if args.which == "best" else args.run

@@ -1,4 +1,5 @@
-"""``make demo``: train the tuned PPO, then compare it with the textbook and baselines in results/.
+"""``make demo``: train the tuned PPO, then compare it with the textbooks and baselines in
+results/demo/ (the committed multi-seed comparison in results/ stays as it is).
 
 1. Train PPO with training/hyperparams/ppo.yml into RUNS/demo_ppo_sSEED_TIME/, evaluating every
    ``--eval-freq`` env steps (default: 20 evaluations, at least one rollout apart);
@@ -15,10 +16,9 @@ import sys
 import time
 from pathlib import Path
 
+import wedge_env
 from wedge_env.training import evaluate
 from wedge_env.training.config import HYPERPARAMS_DIR, UserError, parse_args, read_hyperparams
-
-import wedge_env
 
 PROG = "python -m wedge_env.training.demo"
 N_EVALUATIONS = 20
@@ -37,7 +37,7 @@ class Args:
     """evaluation episodes per policy"""
     runs: Path = Path("runs/demo")
     """where the training run goes (relative to the working directory)"""
-    out: Path = Path("results")
+    out: Path = Path("results/demo")
     """output folder of the comparison (relative to the working directory)"""
     progress_bar: bool = True
 

@@ -28,11 +28,11 @@ from typing import Annotated, Any, Literal
 import gymnasium as gym
 import numpy as np
 import tyro
+
+import wedge_env
 from wedge_env.agents import BUILTIN, builtin_policy
 from wedge_env.training.config import UserError, parse_args
 from wedge_env.training.report import fmt, markdown_table, rounded, write_json, write_text
-
-import wedge_env
 
 PROG = "python -m wedge_env.training.evaluate"
 #: Step info kept per episode (SI, radians, NaN where absent); *_seen: what the policy acted on.
@@ -67,6 +67,11 @@ class Args:
     out: Path = Path("results")
     """output folder (relative to the working directory); comparison.* and figures/ are replaced"""
     figures: bool = True
+    sweep_slopes: tuple[float, ...] = ()
+    """slopes [°] at which every policy also runs --sweep-episodes episodes (generalisation)"""
+    sweep_episodes: int = 5
+    notes: Path | None = None
+    """a Markdown file whose text comparison.md quotes under 'What the agents learned'"""
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
@@ -213,6 +218,118 @@ def compare(policies: list[dict[str, Any]], args: Args) -> tuple[dict, dict[str,
     return doc, episodes
 
 
+def sweep(policies: list[dict[str, Any]], args: Args, rows: dict[str, Any]) -> dict[str, Any]:
+    """Return and speed RMSE of every policy (and group) at each of ``args.sweep_slopes``."""
+    seeds = [args.seed0 + i for i in range(args.sweep_episodes)]
+    out: dict[str, Any] = {"slopes_deg": list(args.sweep_slopes), "seeds": seeds, "policies": {}}
+    for p in policies:
+        cells = []
+        for slope in args.sweep_slopes:
+            kwargs = {**p["env_kwargs"], "slope_deg": float(slope)}
+            s = summarize(rollout(p["agent"], p["env_id"], kwargs, seeds))
+            cells.append({k: s[k] for k in ("return_mean", "speed_rmse", "valid_share")})
+        out["policies"][p["name"]] = cells
+    for name, row in rows.items():  # a group: the mean over its seeds, and their range
+        if row["kind"] == "group":
+            members = [out["policies"][m] for m in row["members"]]
+            out["policies"][name] = [
+                {**{k: float(np.mean([m[i][k] for m in members])) for k in members[0][i]},
+                 "return_range": [min(m[i]["return_mean"] for m in members),
+                                  max(m[i]["return_mean"] for m in members)]}
+                for i in range(len(args.sweep_slopes))
+            ]  # fmt: skip
+    return out
+
+
+def learning_curve(path: str) -> dict[str, np.ndarray] | None:
+    """A run's periodic evaluations (RUN/evaluations.npz: EvalCallback's format plus wall_s)."""
+    npz = Path(path, "evaluations.npz")
+    try:  # no pickles: allow_pickle=False
+        with np.load(npz, allow_pickle=False) as data:
+            steps, results = data["timesteps"], data["results"]
+            curve = {"steps": steps, "returns": results.reshape(len(steps), -1).mean(axis=1)}
+            if "wall_s" in data:
+                curve["wall_s"] = data["wall_s"]
+            return curve
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"{npz}: no learning curve ({exc})")
+        return None
+
+
+def time_to_beat(doc: dict[str, Any], targets: Sequence[str] = ("textbook", "fitted")) -> None:
+    """Per run and target: the env steps and wall seconds of the first periodic evaluation whose
+    mean return exceeds the target's mean return here; per group: median, min, max over its
+    seeds (None where a seed never did)."""
+    rows = doc["policies"]
+    lines = {t: rows[t]["return_mean"] for t in targets if t in rows}
+    for row in rows.values():
+        if row["kind"] == "run" and (curve := learning_curve(row["path"])) is not None:
+            row["curve"] = {k: v.tolist() for k, v in curve.items()}
+            beat = {}
+            for target, level in lines.items():
+                above = np.flatnonzero(curve["returns"] > level)
+                first = int(above[0]) if above.size else None
+                beat[target] = {k: None if first is None else float(curve[k][first])
+                                for k in ("steps", "wall_s") if k in curve}  # fmt: skip
+            row["time_to_beat"] = beat
+    for row in rows.values():
+        if row["kind"] == "group":
+            members = [rows[m].get("time_to_beat") for m in row["members"]]
+            if all(members):
+                row["time_to_beat"] = {
+                    t: {k: spread([m[t].get(k) for m in members]) for k in members[0][t]}
+                    for t in lines
+                }
+
+
+def spread(values: list[float | None]) -> dict[str, Any]:
+    done = [v for v in values if v is not None]
+    stats = {"median": float(np.median(values)) if len(done) == len(values) else None}
+    return {**stats, "min": min(done, default=None), "max": max(done, default=None),
+            "beaten": f"{len(done)}/{len(values)}"}  # fmt: skip
+
+
+def beat_table(doc: dict[str, Any]) -> str:
+    rows = [(n, r["time_to_beat"]) for n, r in doc["policies"].items() if "time_to_beat" in r]
+    if not rows:
+        return ""
+
+    def cell(v: Any) -> str:
+        if isinstance(v, dict):
+            if v["median"] is None and v["min"] is None:
+                return f"never ({v['beaten']})"
+            mid = "–" if v["median"] is None else fmt(round(v["median"]))
+            return f"{mid} [{fmt(round(v['min']))}, {fmt(round(v['max']))}] ({v['beaten']})"
+        return "never" if v is None else fmt(round(v))
+
+    targets = list(rows[0][1])
+    header = ["policy"] + [f"{w} to beat {t}" for t in targets for w in ("env steps", "wall s")]
+    table = [[n] + [cell(b[t].get(k)) for t in targets for k in ("steps", "wall_s")]
+             for n, b in rows]  # fmt: skip
+    return (
+        "\n## Time to beat the textbooks\n\nThe first periodic evaluation during training (5 "
+        "deterministic episodes on the training run's evaluation seeds) whose mean return "
+        "exceeds the target's mean return in the table above; wall seconds from the start of "
+        "training, evaluations included. Groups: median [min, max] over the seeds (beaten/all; "
+        "no median unless every seed beat it).\n\n" + markdown_table(header, table)
+    )
+
+
+def sweep_table(doc: dict[str, Any]) -> str:
+    if "sweep" not in doc:
+        return ""
+    sw = doc["sweep"]
+    header = ["policy"] + [f"{fmt(s)}°" for s in sw["slopes_deg"]]
+    ret = [[n] + [fmt(c["return_mean"]) for c in cells] for n, cells in sw["policies"].items()]
+    rmse = [[n] + [fmt(c["speed_rmse"]) for c in cells] for n, cells in sw["policies"].items()]
+    return (
+        f"\n## Generalisation over the slope\n\nEvery policy at each slope (`slope_deg`), seeds "
+        f"{sw['seeds'][0]}..{sw['seeds'][-1]}, other settings as above; groups: the mean over "
+        f"the seeds. Mean return:\n\n{markdown_table(header, ret)}\nSpeed RMSE [m/s]:\n\n"
+        f"{markdown_table(header, rmse)}"
+    )
+
+
 def markdown(doc: dict[str, Any]) -> str:
     ref, seeds = doc["reference"], doc["seeds"]
     header = ["policy", "return mean ± std", "IQM [95 % CI]", f"P(> {ref})", "turns",
@@ -238,7 +355,8 @@ def markdown(doc: dict[str, Any]) -> str:
         "bootstrap CI over the episodes, for a bold row (runs GROUP_sN) over the seeds within each "
         f"episode (rliable). P(> {ref}): the chance to beat {ref} on the same episode. Δx/turn, "
         "R (turn radius, Eq. 39): medians; valid: the share of valid steps.\n\n"
-        f"{markdown_table(header, rows)}\n## Policies\n\n{where}"
+        f"{markdown_table(header, rows)}{beat_table(doc)}{sweep_table(doc)}"
+        f"{doc.get('notes', '')}\n## Policies\n\n{where}"
     )
 
 
@@ -260,8 +378,20 @@ def main(args: Args, command: str | None = None) -> dict[str, Any]:
     if not isinstance(kwargs, dict) or min(args.episodes, args.reps) < 1 or args.seed0 < 0:
         raise UserError("--env-kwargs must be a JSON object, --episodes/--reps >= 1, --seed0 >= 0")
     check_out(args.out, args.figures)
-    doc, episodes = compare(load_policies(args, kwargs), args)
+    notes = ""
+    if args.notes is not None:
+        try:
+            notes = f"\n## What the agents learned\n\n{args.notes.read_text().strip()}\n"
+        except OSError as exc:
+            raise UserError(f"--notes {args.notes}: {exc.strerror}") from None
+    policies = load_policies(args, kwargs)
+    doc, episodes = compare(policies, args)
+    time_to_beat(doc)
+    if args.sweep_slopes:
+        doc["sweep"] = sweep(policies, args, doc["policies"])
     doc = {"command": command or f"wedge_env.training.evaluate.main({args!r})", **doc}
+    if notes:
+        doc["notes"] = notes
     written = [write_json(args.out / "comparison.json", rounded(doc)),
                write_text(args.out / "comparison.md", markdown(doc))]  # fmt: skip
     if args.figures:

@@ -29,13 +29,13 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from wedge_env.training.config import run_checked
 
 from wedge_env import ENV_ID
 from wedge_env.control_functions import control_functions
 from wedge_env.params import PaperSetup
 from wedge_env.physics import State, force_coefficients, rk4
 from wedge_env.task import TaskParams
+from wedge_env.training.config import run_checked
 
 COMMAND = "python -m wedge_env.training.fidelity"
 #: The paper's set-up (Section 3) as reset options, β0 at the reference's turn start.
@@ -101,7 +101,6 @@ def run_fidelity(
     from wedge_env.agents.textbook import (
         TextbookPolicy,  # agents imports scipy.optimize: not for --help
     )
-
     from wedge_env.reference import solve_reference
 
     ref = solve_reference(PaperSetup.paper(), n_turns) if reference is None else reference
@@ -199,9 +198,8 @@ def check(args: Args) -> None:
 
 
 def main(args: Args) -> dict[str, Any]:
-    from wedge_env.training.report import rounded, write_json, write_text
-
     from wedge_env.reference import solve_reference
+    from wedge_env.training.report import rounded, write_json, write_text
 
     check(args)
     ref, default = solve_reference(PaperSetup.paper(), args.turns), TaskParams().dt

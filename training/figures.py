@@ -3,7 +3,8 @@ re-simulated):
 returns.png (IQM and 95 % CI per policy, every episode's return), trajectories.png (the first
 episode's path), control_functions.png (the controls applied, binned over β, with the paper's
 Eqs. 22–34), aggregate.png (rliable: performance profiles, probability of improvement) and, for
-runs with RUN/evaluations.npz, training_curves.png.  ``doc`` is the comparison document,
+runs with RUN/evaluations.npz, training_curves.png (against env steps and wall time), and with
+a slope sweep, generalisation.png.  ``doc`` is the comparison document,
 ``episodes`` each row's episodes (per-step arrays: ``x``, ``y``, the controls, ``beta_seen``...).
 """
 
@@ -14,6 +15,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from wedge_env.control_functions import control_functions
+from wedge_env.params import ControlParams
 from wedge_env.training.plotting import (
     LEFT_TURN_COLOR,
     RIGHT_TURN_COLOR,
@@ -21,9 +25,6 @@ from wedge_env.training.plotting import (
     new_figure,
     save_figure,
 )
-
-from wedge_env.control_functions import control_functions
-from wedge_env.params import ControlParams
 
 #: At most this many policies in the trajectory and control figures (the first ones).
 MAX_SHOWN = 6
@@ -142,28 +143,55 @@ def figure_aggregate(doc: dict[str, Any], path: Path) -> None:
 
 
 def figure_training_curves(doc: dict[str, Any], path: Path) -> bool:
-    """Each run's periodic evaluations (RUN/evaluations.npz, EvalCallback's format), if any."""
-    curves = {}
-    for name, row in doc["policies"].items():
-        npz = Path(row.get("path", ""), "evaluations.npz")
-        if row["kind"] != "run" or not npz.is_file():
-            continue
-        try:  # no pickles: allow_pickle=False
-            with np.load(npz, allow_pickle=False) as data:
-                steps, results = data["timesteps"], data["results"]
-                curves[name] = steps, results.reshape(len(steps), -1).mean(axis=1)
-        except (OSError, ValueError, KeyError) as exc:
-            print(f"{npz}: left out of the training curves ({exc})")
+    """Each run's periodic evaluations against env steps and wall time, with the textbooks'
+    mean returns; the runs of a group (GROUP_sN) share a colour."""
+    rows = doc["policies"]
+    curves = {n: r["curve"] for n, r in rows.items() if "curve" in r}
     if not curves:
         return False
-    fig, axes = new_figure(1, 1, width=9.0, row_height=4.5, title="Evaluations during training")
-    for (name, curve), color in zip(curves.items(), colors(list(curves)).values(), strict=True):
-        axes[0, 0].plot(*curve, color=color, label=name)
-    if "textbook" in doc["policies"]:
-        iqm = doc["policies"]["textbook"]["iqm"][0]
-        axes[0, 0].axhline(iqm, color="k", ls="--", label="textbook (IQM here)")
-    axes[0, 0].set(xlabel="env steps", ylabel="mean evaluation return")
-    axes[0, 0].legend(fontsize=8)
+    group_of = {m: g for g, r in rows.items() if r["kind"] == "group" for m in r["members"]}
+    palette = colors(list(dict.fromkeys(group_of.get(n, n) for n in curves)))
+    walls = all("wall_s" in c for c in curves.values())
+    title = "Evaluations during training (mean of 5 deterministic episodes)"
+    fig, axes = new_figure(1, 1 + walls, width=12.0 if walls else 8.0, row_height=4.5, title=title)
+    for col, key in enumerate(("steps", "wall_s")[: 1 + walls]):
+        ax, labelled = axes[0, col], set()
+        for name, curve in curves.items():
+            label = group_of.get(name, name)
+            ax.plot(curve[key], curve["returns"], color=palette[label], lw=1.2,
+                    label=None if label in labelled else label)  # fmt: skip
+            labelled.add(label)
+        for ref, style in (("textbook", "--"), ("fitted", ":")):
+            if ref in rows:
+                ax.axhline(rows[ref]["return_mean"], color="k", ls=style, label=f"{ref} (mean)")
+        ax.set(xlabel="env steps" if key == "steps" else "wall time [s] (2-core machine)",
+               ylabel="mean evaluation return")  # fmt: skip
+        ax.legend(fontsize=7)
+    save_figure(fig, path)
+    return True
+
+
+def figure_generalisation(doc: dict[str, Any], path: Path) -> bool:
+    """Return and speed RMSE against the slope for every policy (groups: mean, range band)."""
+    if "sweep" not in doc:
+        return False
+    sw, rows = doc["sweep"], doc["policies"]
+    grouped = {m for r in rows.values() if r["kind"] == "group" for m in r["members"]}
+    shown = [n for n in sw["policies"] if n not in grouped]
+    title = "Generalisation: every policy at each slope (groups: mean over seeds, band: range)"
+    fig, axes = new_figure(1, 2, width=12.0, row_height=4.2, title=title)
+    palette = colors(shown)
+    for name in shown:
+        cells = sw["policies"][name]
+        for col, key in enumerate(("return_mean", "speed_rmse")):
+            axes[0, col].plot(sw["slopes_deg"], [c[key] for c in cells], "o-", ms=3,
+                              color=palette[name], label=name)  # fmt: skip
+        if "return_range" in cells[0]:
+            lo, hi = zip(*(c["return_range"] for c in cells), strict=True)
+            axes[0, 0].fill_between(sw["slopes_deg"], lo, hi, color=palette[name], alpha=0.2)
+    axes[0, 0].set(xlabel="slope [°]", ylabel="mean return")
+    axes[0, 1].set(xlabel="slope [°]", ylabel="speed RMSE [m/s]", yscale="log")
+    axes[0, 0].legend(fontsize=7)
     save_figure(fig, path)
     return True
 
@@ -178,4 +206,6 @@ def write_figures(doc: dict[str, Any], episodes: dict[str, list], out_dir: Path)
     names = ["returns", "trajectories", "control_functions", "aggregate"]
     if figure_training_curves(doc, out / "training_curves.png"):
         names.append("training_curves")
+    if figure_generalisation(doc, out / "generalisation.png"):
+        names.append("generalisation")
     return [out / f"{name}.png" for name in names]

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from wedge_env.agents.fitted import fit_textbook
 from wedge_env.training.config import parse_args
 from wedge_env.training.plotting import new_figure, save_figure, write_json, write_text

@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+
 from wedge_env.training.report import atomic_write_bytes, write_json, write_text  # noqa: F401  (re-exported)
 
 #: Colours of the two turn directions, used by every figure that tells them apart.

@@ -18,10 +18,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from wedge_env.training.config import run_checked
 
 from wedge_env.control_functions import attack_share_left, critical_wedge_angle, load_left
 from wedge_env.params import PaperSetup
+from wedge_env.training.config import run_checked
 
 if TYPE_CHECKING:
     from wedge_env.reference import ReferenceSolution
@@ -259,9 +259,8 @@ class Reproduction:
 
 
 def compute(n_turns: int = 6) -> Reproduction:
-    from wedge_env.training.report import rounded
-
     from wedge_env.reference import solve_reference
+    from wedge_env.training.report import rounded
 
     setup, slopes = setup_for(), np.radians(np.array(CRITICAL_SLOPES_DEG, dtype=float))
     crit = np.degrees(critical_wedge_angle(slopes, 1.0))
@@ -290,9 +289,8 @@ def to_json(rep: Reproduction) -> dict[str, Any]:
 
 
 def claims_markdown(rep: Reproduction) -> str:
-    from wedge_env.training.report import markdown_table
-
     from wedge_env.reference import ATOL, RTOL
+    from wedge_env.training.report import markdown_table
 
     recs, setup, c = rep.reference.turn_records(), rep.setup, rep.setup.control
     advance = np.diff(np.concatenate([[0.0], [r["x_end"] for r in recs]]))

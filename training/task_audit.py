@@ -21,6 +21,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
+import wedge_env
 from wedge_env.agents import (
     FittedTextbookPolicy,
     NeutralPolicy,
@@ -31,8 +33,6 @@ from wedge_env.agents import (
 from wedge_env.agents.scripted import EXPLOITS, exploit
 from wedge_env.training.config import parse_args
 from wedge_env.training.report import markdown_table, rounded, write_json, write_text
-
-import wedge_env
 
 COMMAND = "python -m wedge_env.training.task_audit"
 

@@ -54,6 +54,8 @@ import gymnasium as gym
 import numpy as np
 import tyro
 import yaml
+
+import wedge_env
 from wedge_env.training.config import (
     HYPERPARAMS_DIR,
     UserError,
@@ -64,8 +66,6 @@ from wedge_env.training.config import (
     read_hyperparams,
 )
 from wedge_env.training.report import write_text
-
-import wedge_env
 
 Algo = Literal["ppo", "sac", "td3"]
 Vec = Literal["native", "dummy", "subproc"]
@@ -169,8 +169,10 @@ def git_commit() -> str | None:
     return out.stdout.decode().strip() if out.returncode == 0 else None
 
 
-def main(args: TrainArgs) -> int:
+def main(args: TrainArgs, after_eval: Any = None) -> int:
     """Train as ``args`` says; returns the exit status (0, or 128 + the signal that stopped it).
+    ``after_eval`` (an SB3 callback) runs after each evaluation, with the evaluation callback
+    as its ``parent``; returning False ends training (how ``training.tune`` prunes).
 
     Raises ``UserError`` for bad input (``Interrupted`` for a signal before training), and
     re-raises an error inside learn after saving the model and its statistics."""
@@ -186,7 +188,7 @@ def main(args: TrainArgs) -> int:
     stop = StopOnSignal()
     with stop.installed(), contextlib.ExitStack() as envs:
         try:
-            model, callbacks, config = setup(args, env_kwargs, run, stop, envs)
+            model, callbacks, config = setup(args, env_kwargs, run, stop, envs, after_eval)
         except BaseException as exc:
             if any(run.iterdir()):
                 write_text(run / "FAILED", f"{type(exc).__name__}: {one_line(exc)}\n")
@@ -211,13 +213,19 @@ def main(args: TrainArgs) -> int:
 
 
 def setup(
-    args: TrainArgs, env_kwargs: dict[str, Any], run: Path, stop: Any, envs: contextlib.ExitStack
+    args: TrainArgs,
+    env_kwargs: dict[str, Any],
+    run: Path,
+    stop: Any,
+    envs: contextlib.ExitStack,
+    after_eval: Any = None,
 ) -> tuple[Any, list[Any], dict[str, Any]]:
     """The model, its callbacks and the run's config; the envs close with ``envs``."""
     import stable_baselines3
     import torch
     from stable_baselines3.common.callbacks import ProgressBarCallback
     from stable_baselines3.common.vec_env import VecNormalize
+
     from wedge_env.agents.run import CONFIG, algorithm
     from wedge_env.agents.sb3 import make_monitored_vec_env
     from wedge_env.training.callbacks import Checkpoints, EnvMetrics, Evaluation, SaveTo
@@ -252,9 +260,7 @@ def setup(
     try:
         with stop.ignored_by_children():
             monitor = str(run / "monitor.csv")
-            venv = make_monitored_vec_env(
-                args.env_id, n_envs, args.seed, env_kwargs, vec, monitor, True
-            )
+            venv = make_monitored_vec_env(args.env_id, n_envs, args.seed, env_kwargs, vec, monitor)
     except ValueError as exc:  # native for an env without a WedgeTurn vector env
         raise UserError(f"--vec {vec}: {one_line(exc)}") from None
     envs.callback(venv.close)
@@ -306,6 +312,7 @@ def setup(
         every = max(args.eval_freq // n_envs, 1)
         best = SaveTo(run / "best")
         kwargs = {"n_eval_episodes": args.eval_episodes, "callback_on_new_best": best, "verbose": 0}
+        kwargs["callback_after_eval"] = after_eval
         callbacks.append(Evaluation(eval_env, run / "evaluations.npz", eval_freq=every, **kwargs))
     if args.progress_bar:
         callbacks.append(ProgressBarCallback())
@@ -339,6 +346,7 @@ def resume_model(args: TrainArgs, venv: Any, norm: dict[str, Any] | None) -> Any
     """The model of ``args.resume`` on ``venv``: spaces checked before anything wraps ``venv``,
     then its VecNormalize statistics and replay buffer loaded."""
     from stable_baselines3.common.vec_env import VecNormalize
+
     from wedge_env.agents.run import MODEL, REPLAY_BUFFER, STATS, algorithm
 
     folder = args.resume

@@ -22,9 +22,9 @@ from typing import Annotated
 import gymnasium as gym
 import numpy as np
 import tyro
-from wedge_env.training.config import UserError, one_line, parse_args
 
 import wedge_env
+from wedge_env.training.config import UserError, one_line, parse_args
 
 
 @dataclasses.dataclass

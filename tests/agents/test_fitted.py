@@ -9,10 +9,10 @@ from dataclasses import replace
 import gymnasium as gym
 import numpy as np
 import pytest
-from wedge_env.agents import FittedTextbookPolicy, fit_textbook
-from wedge_env.agents.fitted import zero_drift_kappa
 
 import wedge_env  # noqa: F401  (registers the envs)
+from wedge_env.agents import FittedTextbookPolicy, fit_textbook
+from wedge_env.agents.fitted import zero_drift_kappa
 from wedge_env.params import TURN_END_FRACTION, PaperSetup
 from wedge_env.reference import solve_reference
 from wedge_env.task import OBS_NAMES

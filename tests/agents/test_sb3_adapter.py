@@ -15,6 +15,7 @@ import wedge_env  # noqa: F401
 pytest.importorskip("stable_baselines3")
 from _oracles import ATOL, StressPolicy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
+
 from wedge_env.agents.sb3 import make_sb3_vec_env
 
 

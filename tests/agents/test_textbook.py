@@ -9,6 +9,7 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
+
 from wedge_env.agents import NeutralPolicy, RandomPolicy, StraightWedgePolicy, TextbookPolicy
 
 MODES = ("physical", "paper")

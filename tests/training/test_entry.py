@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+
 from wedge_env.training import entry
 
 

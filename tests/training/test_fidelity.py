@@ -8,12 +8,12 @@ import sys
 from pathlib import Path
 
 import pytest
-from wedge_env.training import fidelity
-from wedge_env.training.fidelity import TARGETS, run_fidelity
 
 import wedge_env
 from wedge_env.params import PaperSetup
 from wedge_env.reference import solve_reference
+from wedge_env.training import fidelity
+from wedge_env.training.fidelity import TARGETS, run_fidelity
 
 
 def test_tiny_run_writes_tables(tmp_path: Path) -> None:

@@ -75,7 +75,8 @@ def test_a_clean_venv_with_the_wheel_runs_the_env_the_textbook_and_watch(dist, t
         "env = gym.make('WedgeTurn-v1'); obs, _ = env.reset(seed=0); policy = TextbookPolicy(env)\n"
         "for _ in range(200):\n"
         "    obs, r, term, trunc, info = env.step(policy.predict(obs)[0])\n"
-        "heavy = {'torch', 'stable_baselines3', 'matplotlib', 'pygame', 'yaml'} & set(sys.modules)\n"
+        "heavy = {'torch', 'stable_baselines3', 'matplotlib', 'pygame', 'yaml'}\n"
+        "heavy &= set(sys.modules)\n"
         "print(info['turns_completed'], sorted(heavy))\n"
     )
     res = run(str(py), "-c", core)  # run outside the repo: the wheel, not the checkout

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from wedge_env.training import reproduce_paper
 from wedge_env.training.reproduce_paper import Args
 

@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import pytest
+
 from wedge_env.training.watch import Args, main
 
 pytest.importorskip("moviepy")
