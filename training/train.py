@@ -83,7 +83,7 @@ class TrainArgs:
     env_id: str = wedge_env.ENV_ID
     """Gymnasium env id; its entry of the hyper-parameter file is used."""
     seed: int = 0
-    """Seed of the model and the envs (env i: seed + i; the evaluation env: seed + 500000)."""
+    """Seed of the model and the envs (env i: seed + i; evaluation env i: seed + 500000 + i)."""
     n_timesteps: int | None = None
     """Env steps to train, all envs together (with --resume: further steps); None: the file's."""
     hyperparams: Path | None = None
@@ -305,7 +305,9 @@ def setup(
         callbacks.append(Checkpoints(run / "checkpoints", every, text, args.algo != "ppo"))
     if args.eval_freq:
         seed, eval_vec = args.seed + EVAL_SEED_OFFSET, "dummy" if vec == "subproc" else vec
-        eval_env = make_monitored_vec_env(args.env_id, 1, seed, env_kwargs, eval_vec)
+        # The native env runs the evaluation episodes side by side (one batched predict per step)
+        n_eval = args.eval_episodes if eval_vec == "native" else 1
+        eval_env = make_monitored_vec_env(args.env_id, n_eval, seed, env_kwargs, eval_vec)
         envs.callback(eval_env.close)
         if norm is not None:  # EvalCallback copies the training statistics before each evaluation
             eval_env = VecNormalize(eval_env, **{**norm, "training": False, "norm_reward": False})

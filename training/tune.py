@@ -47,7 +47,9 @@ class TuneArgs:
     space: Path | None = None
     """Search-space YAML keyed by env id; None: the packaged hyperparams/search/{algo}.yml."""
     n_trials: int = 20
-    """Trials this process runs (more processes may share the study)."""
+    """Trials this process runs (more processes may share the study); 0: only --best/--report."""
+    timeout: float | None = None
+    """Start no new trial after this many seconds (the running one finishes)."""
     out: Path = Path("runs/tune")
     """Parent of the trials' run folders and of the default SQLite file."""
     study_name: str | None = None
@@ -155,7 +157,8 @@ def main(args: TuneArgs) -> Any:
         direction="maximize", load_if_exists=True,
     )  # fmt: skip
     study.set_user_attr("space", {"file": str(space_path), **space})
-    study.optimize(objective, n_trials=args.n_trials, catch=())
+    if args.n_trials:
+        study.optimize(objective, n_trials=args.n_trials, timeout=args.timeout, catch=())
     if args.best is not None:
         write_best(study, args.env_id, args.best)
     if args.report is not None:
