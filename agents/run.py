@@ -136,6 +136,85 @@ class RunPolicy:
         return self.model.predict(observation, state, episode_start, deterministic)
 
 
+#: The env arguments that set a run's control interval (dropped on the default task).
+INTERVAL_KWARGS = ("dt", "n_substeps", "max_episode_steps")
+
+
+class DecisionInterval:
+    """``policy`` deciding every ``k``-th step and repeating its last action in between, per
+    row of a batch (``episode_start`` restarts a row's count): a policy trained with
+    ``dt = k × 0.02 s, n_substeps = k`` acting on the default task, where the physics,
+    the rate limits and the reward run every 0.02 s.  :meth:`for_default_task` builds it."""
+
+    def __init__(self, policy: Any, k: int) -> None:
+        if k < 1:
+            raise ValueError(f"the decision interval must be >= 1 step, got {k}")
+        self.policy, self.k = policy, k
+        self._count: np.ndarray | None = None
+        self._last: np.ndarray | None = None
+
+    @classmethod
+    def for_default_task(cls, run: RunPolicy) -> tuple[Any, dict[str, Any]]:
+        """The run as a policy for its env id's default control rate, and its env arguments
+        without the interval ones (:func:`interval_of`)."""
+        k, kwargs = interval_of(run.env_id, run.env_kwargs)
+        return (run if k == 1 else cls(run, k)), kwargs
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        obs = np.asarray(observation)
+        single = obs.ndim == 1
+        n = 1 if single else len(obs)
+        if self._count is None or len(self._count) != n:
+            self._count, self._last = np.zeros(n, dtype=np.int64), None
+        if episode_start is not None:
+            self._count[np.asarray(episode_start, dtype=bool).reshape(n)] = 0
+        due = self._count % self.k == 0
+        if self._last is None or due.any():
+            action = np.asarray(self.policy.predict(obs, None, episode_start, deterministic)[0])
+            fresh = action.reshape(n, -1)
+            self._last = fresh if self._last is None else np.where(due[:, None], fresh, self._last)
+        self._count += 1
+        return (self._last[0] if single else self._last.copy()), None
+
+
+def interval_of(env_id: str, env_kwargs: dict[str, Any]) -> tuple[int, dict[str, Any]]:
+    """(k, the env arguments without the interval ones) for a run made with ``dt = k × the
+    default dt`` and ``n_substeps = k``; ValueError for any other dt."""
+    env = gym.make(env_id)
+    default_dt = env.unwrapped.params.dt
+    env.close()
+    dt, n_sub = env_kwargs.get("dt", default_dt), env_kwargs.get("n_substeps", 1)
+    k = round(dt / default_dt)
+    if k < 1 or abs(k * default_dt - dt) > 1e-9 or (k > 1 and n_sub != k):
+        raise ValueError(f"dt {dt} with n_substeps {n_sub} is no whole multiple of {default_dt}")
+    return k, {key: v for key, v in env_kwargs.items() if k == 1 or key not in INTERVAL_KWARGS}
+
+
+class ActionRepeat(gym.Wrapper):
+    """The env side of :class:`DecisionInterval`, for code that needs an env (SB3's
+    EvalCallback): each step applies the action for ``k`` steps of the wrapped env, sums
+    their rewards and stops at the end of the episode; obs and info are the last step's."""
+
+    def __init__(self, env: gym.Env, k: int) -> None:
+        super().__init__(env)
+        self.k = k
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        total = 0.0
+        for _ in range(self.k):
+            obs, reward, terminated, truncated, info = self.env.step(action)
+            total += float(reward)
+            if terminated or truncated:
+                break
+        return obs, total, terminated, truncated, info
+
+
 def load_run(path: str | Path, which: str = "final", device: str = "cpu") -> RunPolicy:
     """Load the ``final`` (RUN/model.zip) or ``best`` (RUN/best/model.zip) model of a run.
 
@@ -165,4 +244,12 @@ def load_run(path: str | Path, which: str = "final", device: str = "cpu") -> Run
     return RunPolicy(model, stats, config)
 
 
-__all__ = ["ALGOS", "RunPolicy", "algorithm", "load_run", "read_config", "verify_checksums"]
+__all__ = [
+    "ALGOS",
+    "DecisionInterval",
+    "RunPolicy",
+    "algorithm",
+    "load_run",
+    "read_config",
+    "verify_checksums",
+]

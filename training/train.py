@@ -83,7 +83,7 @@ class TrainArgs:
     env_id: str = wedge_env.ENV_ID
     """Gymnasium env id; its entry of the hyper-parameter file is used."""
     seed: int = 0
-    """Seed of the model and the envs (env i: seed + i; evaluation env i: seed + 500000 + i)."""
+    """Seed of the model and the envs (env i: seed + i; the evaluation env: seed + 500000)."""
     n_timesteps: int | None = None
     """Env steps to train, all envs together (with --resume: further steps); None: the file's."""
     hyperparams: Path | None = None
@@ -304,10 +304,7 @@ def setup(
         every = max(args.save_freq // n_envs, 1)
         callbacks.append(Checkpoints(run / "checkpoints", every, text, args.algo != "ppo"))
     if args.eval_freq:
-        seed, eval_vec = args.seed + EVAL_SEED_OFFSET, "dummy" if vec == "subproc" else vec
-        # The native env runs the evaluation episodes side by side (one batched predict per step)
-        n_eval = args.eval_episodes if eval_vec == "native" else 1
-        eval_env = make_monitored_vec_env(args.env_id, n_eval, seed, env_kwargs, eval_vec)
+        eval_env = make_eval_env(args, env_kwargs, vec, wedge)
         envs.callback(eval_env.close)
         if norm is not None:  # EvalCallback copies the training statistics before each evaluation
             eval_env = VecNormalize(eval_env, **{**norm, "training": False, "norm_reward": False})
@@ -319,6 +316,31 @@ def setup(
     if args.progress_bar:
         callbacks.append(ProgressBarCallback())
     return model, callbacks, config
+
+
+def make_eval_env(args: TrainArgs, env_kwargs: dict[str, Any], vec: str, wedge: bool) -> Any:
+    """The periodic-evaluation env.  A WedgeTurn run with a longer control interval (dt = k ×
+    the default, n_substeps = k) is evaluated on the default task, acting every k steps
+    (``ActionRepeat``), so that its returns compare with the textbook at the env's own rate.
+    Otherwise the training env.  One env, the episodes in sequence."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
+
+    from wedge_env.agents.run import ActionRepeat, interval_of
+    from wedge_env.agents.sb3 import make_monitored_vec_env
+
+    seed, eval_vec = args.seed + EVAL_SEED_OFFSET, "dummy" if vec == "subproc" else vec
+    k, default_kwargs = 1, env_kwargs
+    with contextlib.suppress(ValueError):  # a dt that is no multiple: the training env
+        k, default_kwargs = interval_of(args.env_id, env_kwargs) if wedge else (1, env_kwargs)
+    if k > 1:
+
+        def make() -> gym.Env:
+            return ActionRepeat(gym.make(args.env_id, **default_kwargs), k)
+
+        venv = DummyVecEnv([make])
+        venv.seed(seed)
+        return VecMonitor(venv)
+    return make_monitored_vec_env(args.env_id, 1, seed, env_kwargs, eval_vec)
 
 
 def resume_config(args: TrainArgs, norm: dict[str, Any] | None) -> dict[str, Any]:

@@ -1,0 +1,122 @@
+"""Every shell command of the README runs: each one, as written, with arguments appended that
+shrink it to seconds (fewer steps, a temporary output folder).  A README command missing from
+HOW fails the test, so the README cannot grow a command that no test runs."""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+README = ROOT / "README.md"
+TINY_PPO = "-n 512 --hyperparams {tmp}/ppo.yml --eval-freq 256 --eval-episodes 1 --no-progress-bar"
+#: README command -> (appended arguments, or None: run elsewhere, with the reason)
+HOW: dict[str, str | tuple[None, str]] = {
+    "make demo": (None, "python -m wedge_env.training.demo, its code, runs below"),
+    "make test": (None, "it is what CI runs (.ci/run)"),
+    'pip install "wedge-env[render]"': (None, "tests/training/test_package.py installs the wheel"),
+    "wedge-watch textbook": "--max-steps 20",
+    "wedge-watch fitted --record videos": "--max-steps 20 --gif-every 10",
+    "wedge-watch results/models/ppo_s0 --record videos": "--max-steps 20 --gif-every 10",
+    "python -m wedge_env.play": "",  # runs until a key quits it: see test_play_starts
+    "wedge-train --algo ppo --seed 0": f"{TINY_PPO} --out {{tmp}}/runs --name RUN",
+    "wedge-train --algo sac --seed 0": "-n 200 --hyperparams {tmp}/sac.yml --eval-freq 0"
+    " --out {tmp}/runs --no-progress-bar",
+    "wedge-train --algo ppo --env-kwargs '{\"slope_deg\": [5, 9]}' --out runs --name ppo_random":
+    f"{TINY_PPO} --out {{tmp}}/runs --name RUN_B",
+    "wedge-train --algo ppo --resume runs/RUN --n-timesteps 500000": f"{TINY_PPO} --out {{tmp}}",
+    "wedge-evaluate --run ppo_s0=runs/RUN_A --run ppo_s1=runs/RUN_B --out evaluation":
+    "--episodes 1 --reps 20 --no-figures --env-kwargs '{\"max_episode_steps\": 50}'",
+    "python -m wedge_env.training.tune --algo ppo --n-trials 20":
+    "--space {tmp}/space.yml --n-trials 1 --out {tmp}/tune",
+    "python -m rl_zoo3.train --algo ppo --env WedgeTurn-v1 --gym-packages wedge_env "
+    "-conf training/hyperparams/ppo.yml":
+    "-n 512 --hyperparams n_envs:2 n_steps:128 batch_size:128 --eval-freq -1 -f {tmp}/zoo_train",
+    "python -m wedge_env.training.collect results/models/ppo_s0 --which final --zoo logs": "",
+    "python -m rl_zoo3.enjoy --algo ppo --env WedgeTurn-v1 --gym-packages wedge_env -f logs "
+    "--exp-id 1": "--no-render -n 100",
+}  # fmt: skip
+
+
+def readme_commands() -> list[str]:
+    """The commands of the README's bash blocks: continuations joined, comments dropped."""
+    commands = []
+    for block in re.findall(r"```bash\n(.*?)```", README.read_text(), flags=re.S):
+        for line in block.replace("\\\n", " ").splitlines():
+            command = " ".join(line.split("#")[0].split())
+            if command:
+                commands.append(command)
+    return commands
+
+
+def test_every_readme_command_has_a_way_to_run() -> None:
+    assert set(readme_commands()) == set(HOW)
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A working directory with results/ linked in, and tiny hyper-parameter files."""
+    tmp = tmp_path_factory.mktemp("readme")
+    (tmp / "results").symlink_to(ROOT / "results")
+    (tmp / "training").symlink_to(ROOT / "training")
+    ppo = {"policy": "MlpPolicy", "n_envs": 2, "n_steps": 128, "batch_size": 128, "n_epochs": 1,
+           "normalize": {"norm_obs": True}, "policy_kwargs": {"net_arch": [8]}}  # fmt: skip
+    sac = {"policy": "MlpPolicy", "n_envs": 2, "learning_starts": 64, "batch_size": 32,
+           "buffer_size": 1000, "policy_kwargs": {"net_arch": [8]}}  # fmt: skip
+    (tmp / "ppo.yml").write_text(yaml.safe_dump({"WedgeTurn-v1": ppo}))
+    (tmp / "sac.yml").write_text(yaml.safe_dump({"WedgeTurn-v1": sac}))
+    space = {"fixed": {**ppo, "n_timesteps": 256}, "search": {"n_epochs": {"low": 1, "high": 2}},
+             "trial": {"eval_freq": 128, "eval_episodes": 1, "startup_trials": 1}}  # fmt: skip
+    (tmp / "space.yml").write_text(yaml.safe_dump({"WedgeTurn-v1": space}))
+    return tmp
+
+
+def run(command: str, workdir: Path, timeout: float = 300) -> subprocess.CompletedProcess:
+    argv = shlex.split(command)
+    if argv[0] == "python":
+        argv[0] = sys.executable
+    elif not argv[0].startswith("/"):  # a console script of this venv
+        argv[0] = str(Path(sys.executable).with_name(argv[0]))
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "SDL_AUDIODRIVER": "dummy"}
+    return subprocess.run(argv, cwd=workdir, env=env, capture_output=True, text=True,
+                          timeout=timeout)  # fmt: skip
+
+
+def test_every_readme_command_runs(workdir: Path) -> None:
+    """In README order, so that train makes the runs that resume and evaluate name."""
+    for command in readme_commands():
+        extra = HOW[command]
+        if isinstance(extra, tuple) or command == "python -m wedge_env.play":
+            continue
+        shrunk = f"{command} {extra.format(tmp=workdir)}"
+        shrunk = shrunk.replace("runs/RUN_A", f"{workdir}/runs/RUN").replace(
+            "runs/RUN_B", f"{workdir}/runs/RUN_B"
+        )
+        shrunk = shrunk.replace("--resume runs/RUN", f"--resume {workdir}/runs/RUN")
+        result = run(shrunk, workdir)
+        assert result.returncode == 0, f"{shrunk}\n{result.stderr[-3000:]}"
+    assert {p.suffix for p in (workdir / "videos").iterdir()} >= {".mp4", ".gif"}
+    assert (workdir / "evaluation" / "comparison.md").is_file()
+    assert (workdir / "logs" / "ppo" / "WedgeTurn-v1_1" / "WedgeTurn-v1.zip").is_file()
+
+
+def test_play_starts_and_waits_for_keys(workdir: Path) -> None:
+    """``python -m wedge_env.play`` opens its (dummy) window and runs until quit; scripted key
+    events are tested in tests/env/test_play.py."""
+    with pytest.raises(subprocess.TimeoutExpired):
+        run("python -m wedge_env.play", workdir, timeout=10)
+
+
+def test_demo_trains_and_compares(workdir: Path) -> None:
+    command = (f"python -m wedge_env.training.demo --n-timesteps 4096 --episodes 2 "
+               f"--runs {workdir}/demo_runs --out {workdir}/demo --no-progress-bar")  # fmt: skip
+    result = run(command, workdir, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "ppo_demo" in (workdir / "demo" / "comparison.md").read_text()
