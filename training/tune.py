@@ -24,6 +24,7 @@ or ``{choices: [...]}``.  A dotted key sets a nested value (``policy_kwargs.net_
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import sys
@@ -179,11 +180,13 @@ def best_hyperparams(study: Any) -> dict[str, Any]:
 
 
 def write_best(study: Any, env_id: str, path: Path) -> None:
-    best = study.best_trial
+    best, space_file = study.best_trial, Path(study.user_attrs["space"]["file"])
+    with contextlib.suppress(ValueError):  # the path as the repo names it, where it can
+        space_file = space_file.relative_to(Path.cwd())
     header = (
         f"# Best trial of the Optuna study {study.study_name!r}: trial {best.number}, "
         f"objective {best.value:.2f}\n# (python -m wedge_env.training.tune; "
-        f"search space {study.user_attrs['space']['file']})\n"
+        f"search space {space_file})\n"
     )
     text = yaml.safe_dump({env_id: best_hyperparams(study)}, sort_keys=False)
     write_text(path, header + text)

@@ -191,12 +191,18 @@ def test_demo_evaluates_at_most_once_per_rollout() -> None:
 
 @pytest.mark.parametrize(
     "module",
-    ["wedge_env.training.evaluate", "wedge_env.training.collect", "wedge_env.training.demo"],
+    [
+        "wedge_env.training.evaluate",
+        "wedge_env.training.collect",
+        "wedge_env.training.demo",
+        "wedge_env.training.tune",
+    ],
 )
 def test_help_imports_no_torch(module: str) -> None:
     code = (f"import sys, {module} as m; sys.argv = ['x', '--help']\ntry: m.cli()\n"
             "except SystemExit: pass\nassert 'torch' not in sys.modules, 'torch'\n"
-            "assert 'stable_baselines3' not in sys.modules, 'SB3'")  # fmt: skip
+            "assert 'stable_baselines3' not in sys.modules, 'SB3'\n"
+            "assert 'optuna' not in sys.modules, 'optuna'")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and "usage" in out.stdout, out.stderr
 

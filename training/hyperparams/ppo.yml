@@ -6,25 +6,29 @@
 # class keys). lin_X is a linear schedule from X to 0. The policy's activation is SB3's
 # default (tanh for PPO).
 #
-# WedgeTurn-v1 is NOT TUNED yet: it starts from the WedgeTurn-v0 values below, until the
-# v1 search (issue 11) replaces them. WedgeTurn-v0's values were tuned on v0; the attempts
-# and the learning curves are in results/tuning.md.
+# WedgeTurn-v1 is the best trial of the Optuna study (python -m wedge_env.training.tune
+# --algo ppo; search space training/hyperparams/search/ppo.yml; every trial in
+# results/tuning/ppo.md), trained for the trial's 1M env steps. How its 5 seeds compare with
+# the textbooks: results/comparison.md. WedgeTurn-v0's values were tuned on v0
+# (results/tuning.md).
 WedgeTurn-v1:
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 1e6
   policy: MlpPolicy
-  n_envs: 16
-  n_steps: 256            # 16 x 256 = 4096 env steps per update
-  batch_size: 512
-  n_epochs: 10
-  gamma: 0.999
+  n_envs: 32
+  n_steps: 128
+  n_epochs: 2
+  gamma: 0.98
   gae_lambda: 0.95
-  learning_rate: lin_5e-4
-  clip_range: 0.2
-  ent_coef: 0.0
+  learning_rate: 0.0017105267238723216
+  clip_range: 0.1
+  ent_coef: 0.001
   vf_coef: 0.5
   max_grad_norm: 0.5
   normalize: {norm_obs: true, norm_reward: true}
-  policy_kwargs: {log_std_init: -1, net_arch: [64, 64]}
+  policy_kwargs:
+    log_std_init: -1.0673784542873874
+    net_arch: [64, 64]
+  batch_size: 512
 
 WedgeTurn-v0:
   n_timesteps: !!float 2e6

@@ -4,12 +4,15 @@
 #       -conf training/hyperparams/sac.yml
 # Nothing here is evaluated or imported (training/config.py refuses wrapper, callback and
 # class keys). The v1 entry passes env_kwargs (an rl-zoo3 key) to gym.make; --env-kwargs on
-# the command line replaces them in rl-zoo3 and is merged over them in wedge_env.training.train.
+# the command line replaces them in rl-zoo3 and is merged over them in training.train.
 #
-# WedgeTurn-v1 is NOT TUNED: a starting point from the v0 trial of issue 11. It decides
-# every 0.08 s (dt 0.08 with 4 RK4 sub-steps of 0.02 s) so that gamma 0.98 looks ~4 s
-# ahead, about a turn; max_episode_steps 375 keeps the 30 s episode. wedge_env.training.train runs
-# the 8 envs as the native batched env by default; rl-zoo3 uses a DummyVecEnv.
+# WedgeTurn-v1 is the best trial of the Optuna study (python -m wedge_env.training.tune
+# --algo sac; search space training/hyperparams/search/sac.yml; every trial in
+# results/tuning/sac.md). It decides every 0.08 s (dt 0.08 with 4 RK4 sub-steps of 0.02 s,
+# 375 decisions per 30 s episode) so that gamma looks about a turn ahead; training.train
+# evaluates it on the default task, acting every 4 steps (agents.run.ActionRepeat), and so
+# does the comparison (evaluate --default-task). training.train runs the 8 envs as the
+# native batched env; rl-zoo3 uses a DummyVecEnv.
 # WedgeTurn-v0: untuned starting values.
 WedgeTurn-v1:
   n_timesteps: !!float 2e5
