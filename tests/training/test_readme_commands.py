@@ -16,7 +16,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
-TINY_PPO = "-n 512 --hyperparams {tmp}/ppo.yml --eval-freq 256 --eval-episodes 1 --no-progress-bar"
+TINY_PPO = "--n-timesteps 512 --hyperparams {tmp}/ppo.yml --eval-freq 256 --eval-episodes 1 --no-progress-bar"
 #: README command -> (appended arguments, or None: run elsewhere, with the reason)
 HOW: dict[str, str | tuple[None, str]] = {
     "make demo": (None, "python -m wedge_env.training.demo, its code, runs below"),
@@ -27,7 +27,7 @@ HOW: dict[str, str | tuple[None, str]] = {
     "wedge-watch results/models/ppo_s0 --record videos": "--max-steps 20 --gif-every 10",
     "python -m wedge_env.play": "",  # runs until a key quits it: see test_play_starts
     "wedge-train --algo ppo --seed 0": f"{TINY_PPO} --out {{tmp}}/runs --name RUN",
-    "wedge-train --algo sac --seed 0": "-n 200 --hyperparams {tmp}/sac.yml --eval-freq 0"
+    "wedge-train --algo sac --seed 0": "--n-timesteps 200 --hyperparams {tmp}/sac.yml --eval-freq 0"
     " --out {tmp}/runs --no-progress-bar",
     "wedge-train --algo ppo --env-kwargs '{\"slope_deg\": [5, 9]}' --out runs --name ppo_random":
     f"{TINY_PPO} --out {{tmp}}/runs --name RUN_B",
@@ -95,7 +95,7 @@ def test_every_readme_command_runs(workdir: Path) -> None:
         extra = HOW[command]
         if isinstance(extra, tuple) or command == "python -m wedge_env.play":
             continue
-        shrunk = f"{command} {extra.format(tmp=workdir)}"
+        shrunk = f"{command} {extra}".replace("{tmp}", str(workdir))
         shrunk = shrunk.replace("runs/RUN_A", f"{workdir}/runs/RUN").replace(
             "runs/RUN_B", f"{workdir}/runs/RUN_B"
         )
