@@ -16,7 +16,10 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
-TINY_PPO = "--n-timesteps 512 --hyperparams {tmp}/ppo.yml --eval-freq 256 --eval-episodes 1 --no-progress-bar"
+TINY_PPO = (
+    "--n-timesteps 512 --hyperparams {tmp}/ppo.yml --eval-freq 256 --eval-episodes 1"
+    " --no-progress-bar"
+)
 #: README command -> (appended arguments, or None: run elsewhere, with the reason)
 HOW: dict[str, str | tuple[None, str]] = {
     "make demo": (None, "python -m wedge_env.training.demo, its code, runs below"),
