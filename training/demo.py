@@ -29,8 +29,9 @@ class Args:
     """Train the tuned PPO, evaluate it against the textbook and baselines into OUT/."""
 
     seed: int = 0
-    n_timesteps: int | None = None
-    """env steps to train; default: the hyper-parameter file's"""
+    n_timesteps: int | None = 500_000
+    """env steps to train (every tuned seed beat the paper textbook by 500k); None: the
+    hyper-parameter file's 1M"""
     eval_freq: int | None = None
     """env steps between evaluations; default: n_timesteps / 20; at least one rollout"""
     episodes: int = 20

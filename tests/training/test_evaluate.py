@@ -186,7 +186,8 @@ def test_cli_errors_exit_2_with_one_line(module, argv, tmp_path, monkeypatch, ca
 def test_demo_evaluates_at_most_once_per_rollout() -> None:
     hp = {"n_envs": 16, "n_steps": 256, "n_timesteps": 1_000_000}
     assert demo.eval_freq(demo.Args(eval_freq=512), hp) == 16 * 256
-    assert demo.eval_freq(demo.Args(), hp) == 1_000_000 // demo.N_EVALUATIONS
+    assert demo.eval_freq(demo.Args(), hp) == 500_000 // demo.N_EVALUATIONS
+    assert demo.eval_freq(demo.Args(n_timesteps=None), hp) == 1_000_000 // demo.N_EVALUATIONS
 
 
 @pytest.mark.parametrize(
