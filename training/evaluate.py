@@ -280,10 +280,11 @@ def time_to_beat(doc: dict[str, Any], targets: Sequence[str] = ("textbook", "fit
         if row["kind"] == "run" and (curve := learning_curve(row["path"])) is not None:
             row["curve"] = {k: v.tolist() for k, v in curve.items()}
             beat = {}
+            per = {"steps": row.get("decision_interval", 1), "wall_s": 1}  # steps of the task
             for target, level in lines.items():
                 above = np.flatnonzero(curve["returns"] > level)
                 first = int(above[0]) if above.size else None
-                beat[target] = {k: None if first is None else float(curve[k][first])
+                beat[target] = {k: None if first is None else float(curve[k][first]) * per[k]
                                 for k in ("steps", "wall_s") if k in curve}  # fmt: skip
             row["time_to_beat"] = beat
     for row in rows.values():
@@ -323,7 +324,8 @@ def beat_table(doc: dict[str, Any]) -> str:
     return (
         "\n## Time to beat the textbooks\n\nThe first periodic evaluation during training (5 "
         "deterministic episodes on the training run's evaluation seeds) whose mean return "
-        "exceeds the target's mean return in the table above; wall seconds from the start of "
+        "exceeds the target's mean return in the table above; env steps of the evaluated task "
+        "(a run that acts every k steps counts k per decision); wall seconds from the start of "
         "training, evaluations included. Groups: median [min, max] over the seeds (beaten/all; "
         "no median unless every seed beat it).\n\n" + markdown_table(header, table)
     )

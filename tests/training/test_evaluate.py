@@ -238,8 +238,11 @@ def test_time_to_beat_is_the_first_evaluation_above_the_target(tmp_path: Path) -
                  wall_s=np.array([10.0, 20.0, 30.0]))  # fmt: skip
         rows[f"ppo_s{seed}"] = {"kind": "run", "path": str(folder)}
     rows["ppo (2 seeds)"] = {"kind": "group", "members": ["ppo_s0", "ppo_s1"]}
+    rows["sac"] = {"kind": "run", "path": str(tmp_path / "s1"), "decision_interval": 4}
     doc = {"policies": rows}
     evaluate.time_to_beat(doc)
+    # a run that acts every 4 steps: its decisions count 4 steps of the evaluated task
+    assert rows["sac"]["time_to_beat"]["textbook"] == {"steps": 400.0, "wall_s": 10.0}
     assert rows["ppo_s0"]["time_to_beat"]["textbook"] == {"steps": 200.0, "wall_s": 20.0}
     assert rows["ppo_s0"]["time_to_beat"]["fitted"] == {"steps": None, "wall_s": None}
     assert rows["ppo_s1"]["time_to_beat"]["fitted"] == {"steps": 300.0, "wall_s": 30.0}
