@@ -80,14 +80,20 @@ def one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def read_hyperparams(path: Path, env_id: str) -> dict[str, Any]:
-    """The entry of ``env_id`` in the hyper-parameter file ``path``, checked to run no code."""
+def load_yaml(path: Path, what: str) -> Any:
+    """The content of the YAML file ``path`` (safe: it runs no code); UserError naming
+    ``what`` the file is when it cannot be read or parsed."""
     try:
-        content = yaml.safe_load(path.read_text())
+        return yaml.safe_load(path.read_text())
     except OSError as exc:
-        raise UserError(f"{path}: cannot read the hyper-parameter file ({exc.strerror})") from None
+        raise UserError(f"{path}: cannot read the {what} ({exc.strerror})") from None
     except yaml.YAMLError as exc:
         raise UserError(f"{path}: not valid YAML ({one_line(exc)})") from None
+
+
+def read_hyperparams(path: Path, env_id: str) -> dict[str, Any]:
+    """The entry of ``env_id`` in the hyper-parameter file ``path``, checked to run no code."""
+    content = load_yaml(path, "hyper-parameter file")
     entry = content.get(env_id) if isinstance(content, dict) else None
     if not isinstance(entry, dict):
         listed = ", ".join(map(str, content)) if isinstance(content, dict) else "none"

@@ -34,7 +34,7 @@ from typing import Any
 import yaml
 
 import wedge_env
-from wedge_env.training.config import HYPERPARAMS_DIR, UserError, one_line, parse_args
+from wedge_env.training.config import HYPERPARAMS_DIR, UserError, load_yaml, parse_args
 from wedge_env.training.report import fmt, markdown_table, write_json, write_text
 from wedge_env.training.train import Algo, TrainArgs
 
@@ -66,10 +66,8 @@ class TuneArgs:
 
 
 def read_space(path: Path, env_id: str) -> dict[str, Any]:
-    try:
-        entry = (yaml.safe_load(path.read_text()) or {}).get(env_id)
-    except (OSError, yaml.YAMLError, AttributeError) as exc:
-        raise UserError(f"{path}: cannot read the search space ({one_line(exc)})") from None
+    content = load_yaml(path, "search space")
+    entry = content.get(env_id) if isinstance(content, dict) else None
     if not isinstance(entry, dict) or not {"fixed", "search"} <= set(entry):
         raise UserError(f"{path}: needs an entry {env_id} with 'fixed' and 'search' mappings")
     return entry
