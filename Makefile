@@ -36,7 +36,7 @@ demo: $(STAMP)
 	$(PY) -m wedge_env.training.demo
 
 audit: $(STAMP)
-	$(PY) -m wedge_env.training.task_audit
+	$(PY) -m wedge_env.training.evaluate --policies all --episodes 5 --seed0 0 --out results/audit
 
 benchmark: $(STAMP)
 	$(PY) -m wedge_env.training.benchmark

@@ -29,7 +29,9 @@ import gymnasium as gym
 import numpy as np
 
 from wedge_env import ENV_ID
-from wedge_env.training.config import run_checked
+from wedge_env.training.config import run_cli
+from wedge_env.training.report import markdown_table as table
+from wedge_env.training.report import new_figure, rounded, save_figure, write_json, write_text
 
 COMMAND = "python -m wedge_env.training.benchmark"
 SINGLE_IDS = (ENV_ID, "WedgeTurn-v0", "Pendulum-v1")
@@ -214,7 +216,6 @@ def machine() -> dict[str, Any]:
 
 
 def markdown(res: dict[str, Any]) -> str:
-    from wedge_env.training.report import markdown_table as table
 
     m, s, mem, size = res["machine"], res["single"], res["memory"], Sizes(**res["sizes"])
     kinds = ("steps_per_s", "benchmark_step", "inits_per_s", "renders_per_s")
@@ -250,7 +251,6 @@ def markdown(res: dict[str, Any]) -> str:
 
 
 def plot_scaling(rows: list[dict[str, Any]], path: Path) -> None:
-    from wedge_env.training.plotting import new_figure, save_figure
 
     fig, axes = new_figure(width=6.0, row_height=4.0, title=f"{ENV_ID}: vector env throughput")
     for key, label in (("native", "native WedgeTurnVectorEnv"), ("sync", 'make_vec(..., "sync")')):
@@ -267,7 +267,6 @@ def check(args: Args) -> None:
 
 
 def main(args: Args) -> dict[str, Any]:
-    from wedge_env.training.report import rounded, write_json, write_text
 
     check(args)
     size, start = QUICK if args.quick else FULL, time.perf_counter()
@@ -290,7 +289,7 @@ def main(args: Args) -> dict[str, Any]:
 
 
 def cli() -> None:
-    run_checked(main, Args, COMMAND, check, (OSError,))
+    run_cli(main, Args, COMMAND, check=check, errors=(OSError,))
 
 
 if __name__ == "__main__":

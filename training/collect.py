@@ -20,14 +20,13 @@ import hashlib
 import io
 import os
 import shutil
-import sys
 import zipfile
 from pathlib import Path
 from typing import Literal
 
 import tyro
 
-from wedge_env.training.config import UserError, parse_args
+from wedge_env.training.config import UserError, run_cli
 
 PROG = "python -m wedge_env.training.collect"
 
@@ -62,13 +61,12 @@ def copy_model(source: Path, dest: Path) -> None:
             zout.writestr(item.filename, payload)
 
 
-def export_zoo(args: Args) -> Path:
+def export_zoo(args: Args, config: dict) -> Path:
     """Export ``args.run`` into rl-zoo3's layout under ``args.zoo``; returns the model zip."""
     import yaml
 
-    from wedge_env.agents.run import MODEL, STATS, read_config
+    from wedge_env.agents.run import MODEL, STATS
 
-    config = read_config(args.run)
     source = args.run / "best" if args.which == "best" else args.run
     if not (source / MODEL).is_file():
         raise UserError(f"{source / MODEL} is missing (--which {args.which})")
@@ -86,7 +84,7 @@ def export_zoo(args: Args) -> Path:
 
 
 def main(args: Args) -> Path:
-    """Collect ``args.run``; returns DEST/NAME.  Bad input raises UserError or ValueError."""
+    """Collect ``args.run``; returns DEST/NAME.  Bad input raises UserError."""
     from wedge_env.agents.run import (  # not for --help
         CHECKSUMS,
         CONFIG,
@@ -96,9 +94,12 @@ def main(args: Args) -> Path:
         read_config,
     )
 
+    try:
+        config = read_config(args.run)
+    except ValueError as exc:  # it names the file
+        raise UserError(str(exc)) from None
     if args.zoo is not None:
-        return export_zoo(args)
-    config = read_config(args.run)  # ValueError naming the file
+        return export_zoo(args, config)
     name = args.name or f"{config['algo']}_s{config.get('seed', 0)}"
     source = args.run / "best" if args.which == "best" else args.run
     if Path(name).name != name or name.startswith(".") or not (source / MODEL).is_file():
@@ -131,11 +132,7 @@ def main(args: Args) -> Path:
 
 
 def cli() -> None:
-    try:
-        main(parse_args(Args, PROG))
-    except (UserError, ValueError) as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        sys.exit(2)
+    run_cli(main, Args, PROG)
 
 
 if __name__ == "__main__":

@@ -64,16 +64,29 @@ def parse_args(args_type: Any, prog: str, **kwargs: Any) -> Any:
         raise SystemExit(2) from None
 
 
-def run_checked(main: Any, args_type: Any, prog: str, check: Any, errors: tuple[type, ...]) -> Any:
-    """Parse the CLI, run ``check(args)`` (a user error among ``errors``: one line, exit 2),
-    then ``main(args)``."""
-    args = parse_args(args_type, prog)
+def run_cli(main: Any, args_type: Any, prog: str, *, check: Any = None,
+            errors: tuple[type[BaseException], ...] = (), **kwargs: Any) -> Any:  # fmt: skip
+    """The body of every CLI: parse ``args_type`` with tyro, run ``check(args)`` (a user error
+    among ``errors``), then ``main(args)``, whose result it returns.  Bad input (those errors, or
+    a UserError from either) prints one line "PROG: error: ..." and exits with its exit_code."""
+    args = parse_args(args_type, prog, **kwargs)
     try:
-        check(args)
-    except errors as err:
-        print(f"{prog}: error: {one_line(err)}", file=sys.stderr)
-        raise SystemExit(2) from None
-    return main(args)
+        try:
+            if check is not None:
+                check(args)
+        except errors as exc:
+            raise UserError(one_line(exc)) from None
+        return main(args)
+    except UserError as exc:
+        print(f"{prog}: error: {one_line(exc)}", file=sys.stderr)
+        raise SystemExit(exc.exit_code) from None
+
+
+def invoked(prog: str) -> str:
+    """The command line this process was started with, as PROG ARGS (for the files it names)."""
+    import shlex
+
+    return f"{prog} {shlex.join(sys.argv[1:])}".strip()
 
 
 def one_line(exc: BaseException) -> str:

@@ -11,14 +11,12 @@ results/demo/ (the committed multi-seed comparison in results/ stays as it is).
 from __future__ import annotations
 
 import dataclasses
-import shlex
-import sys
 import time
 from pathlib import Path
 
 import wedge_env
 from wedge_env.training import evaluate
-from wedge_env.training.config import HYPERPARAMS_DIR, UserError, parse_args, read_hyperparams
+from wedge_env.training.config import HYPERPARAMS_DIR, invoked, read_hyperparams, run_cli
 
 PROG = "python -m wedge_env.training.demo"
 N_EVALUATIONS = 20
@@ -69,11 +67,7 @@ def main(args: Args, command: str = PROG) -> dict:
 
 
 def cli() -> None:
-    try:
-        main(parse_args(Args, PROG), command=f"{PROG} {shlex.join(sys.argv[1:])}".strip())
-    except UserError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        sys.exit(2)
+    run_cli(lambda a: main(a, command=invoked(PROG)), Args, PROG)
 
 
 if __name__ == "__main__":

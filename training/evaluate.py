@@ -17,8 +17,6 @@ import json
 import math
 import os
 import re
-import shlex
-import sys
 import warnings
 from collections import Counter
 from collections.abc import Sequence
@@ -31,7 +29,7 @@ import tyro
 
 import wedge_env
 from wedge_env.agents import BUILTIN, builtin_policy
-from wedge_env.training.config import UserError, parse_args
+from wedge_env.training.config import UserError, invoked, run_cli
 from wedge_env.training.report import fmt, markdown_table, rounded, write_json, write_text
 
 PROG = "python -m wedge_env.training.evaluate"
@@ -48,7 +46,8 @@ class Args:
     one executes code from them, so name only runs you trust. No folder is scanned."""
 
     policies: tuple[str, ...] = ("textbook", "fitted", "straight", "random")
-    """built-in policies: textbook, fitted, straight, neutral, random, exploit:NAME"""
+    """built-in policies: textbook, fitted, straight, neutral, random, exploit:NAME; all: every one
+    (the task audit: every exploit rule beside the textbooks)"""
     run: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = ()
     """a run directory as NAME=PATH or PATH (named after its folder); GROUP_sN names are pooled"""
     which: Literal["final", "best"] = "final"
@@ -91,7 +90,7 @@ def make_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
 def load_policies(args: Args, kwargs: dict[str, Any]) -> list[dict[str, Any]]:
     """Every policy with the env it runs on; every error comes before the first rollout."""
     policies = []
-    for name in args.policies:
+    for name in dict.fromkeys(n for p in args.policies for n in (BUILTIN if p == "all" else [p])):
         env_id = args.env_id or wedge_env.ENV_ID
         try:
             agent = builtin_policy(name, make_env(env_id, kwargs).unwrapped.params, args.seed0)
@@ -178,6 +177,7 @@ def summarize(episodes: Sequence[dict]) -> dict[str, Any]:
         "speed_rmse": float(np.sqrt(np.mean(steps["speed_error"] ** 2))),
         "valid_share": float(np.mean(steps["valid"])),
         "radius_median": _median(steps["turn_radius"]),
+        "radius_p5": float(np.nanpercentile(steps["turn_radius"], 5)),
         "terminations": dict(sorted(Counter(e["end"] for e in episodes).items())),
     }
 
@@ -349,7 +349,8 @@ def sweep_table(doc: dict[str, Any]) -> str:
 def markdown(doc: dict[str, Any]) -> str:
     ref, seeds = doc["reference"], doc["seeds"]
     header = ["policy", "return mean ± std", "IQM [95 % CI]", f"P(> {ref})", "turns",
-              "Δx/turn [m]", "speed RMSE [m/s]", "valid", "R [m]", "episodes end"]  # fmt: skip
+              "Δx/turn [m]", "speed RMSE [m/s]", "valid", "R [m]", "R p5 [m]",
+              "episodes end"]  # fmt: skip
     rows, envs = [], []  # the comparison; where each policy ran
     for name, r in doc["policies"].items():
         poi = r.get("p_improvement", [math.nan] * 3)
@@ -360,7 +361,8 @@ def markdown(doc: dict[str, Any]) -> str:
             f"{fmt(r['iqm'][0])} [{fmt(r['iqm'][1])}, {fmt(r['iqm'][2])}]", p_cell,
             r["turns_mean"], r["turn_dx_median"], r["speed_rmse"],
             "–" if math.isnan(r["valid_share"]) else f"{100 * r['valid_share']:.1f} %",
-            r["radius_median"], ", ".join(f"{k} {v}" for k, v in r["terminations"].items()),
+            r["radius_median"], r["radius_p5"],
+            ", ".join(f"{k} {v}" for k, v in r["terminations"].items()),
         ])  # fmt: skip
         if r["kind"] != "group":
             every = (
@@ -374,7 +376,8 @@ def markdown(doc: dict[str, Any]) -> str:
         f"Seeds {seeds[0]}..{seeds[-1]}; runs: the {doc['which']} model, deterministic. IQM: 95 % "
         "bootstrap CI over the episodes, for a bold row (runs GROUP_sN) over the seeds within each "
         f"episode (rliable). P(> {ref}): the chance to beat {ref} on the same episode. Δx/turn, "
-        "R (turn radius, Eq. 39): medians; valid: the share of valid steps.\n\n"
+        "R (turn radius, Eq. 39): medians (R p5: its 5th percentile); valid: the share of valid "
+        "steps.\n\n"
         f"{markdown_table(header, rows)}{beat_table(doc)}{sweep_table(doc)}"
         f"{doc.get('notes', '')}\n## Policies\n\n{where}"
     )
@@ -423,11 +426,7 @@ def main(args: Args, command: str | None = None) -> dict[str, Any]:
 
 
 def cli() -> None:
-    try:
-        main(parse_args(Args, PROG), command=f"{PROG} {shlex.join(sys.argv[1:])}".strip())
-    except UserError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        sys.exit(2)
+    run_cli(lambda a: main(a, command=invoked(PROG)), Args, PROG)
 
 
 if __name__ == "__main__":

@@ -35,7 +35,8 @@ from wedge_env.control_functions import control_functions
 from wedge_env.params import PaperSetup
 from wedge_env.physics import State, force_coefficients, rk4
 from wedge_env.task import TaskParams
-from wedge_env.training.config import run_checked
+from wedge_env.training.config import run_cli
+from wedge_env.training.report import markdown_table, rounded, write_json, write_text
 
 COMMAND = "python -m wedge_env.training.fidelity"
 #: The paper's set-up (Section 3) as reset options, β0 at the reference's turn start.
@@ -160,7 +161,6 @@ def integration_error(dts=INTEGRATION_DTS, substeps=SUBSTEPS) -> dict[str, Any]:
 
 
 def markdown(payload: dict[str, Any]) -> str:
-    from wedge_env.training.report import markdown_table
 
     p, integ = TaskParams(), payload["integration"]
     rows = []
@@ -199,7 +199,6 @@ def check(args: Args) -> None:
 
 def main(args: Args) -> dict[str, Any]:
     from wedge_env.reference import solve_reference
-    from wedge_env.training.report import rounded, write_json, write_text
 
     check(args)
     ref, default = solve_reference(PaperSetup.paper(), args.turns), TaskParams().dt
@@ -220,7 +219,7 @@ def main(args: Args) -> dict[str, Any]:
 
 
 def cli() -> None:
-    run_checked(main, Args, COMMAND, check, (ValueError, OSError, gym.error.Error))
+    run_cli(main, Args, COMMAND, check=check, errors=(ValueError, OSError, gym.error.Error))
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ import numpy as np
 
 from wedge_env.control_functions import control_functions
 from wedge_env.params import ControlParams
-from wedge_env.training.plotting import (
+from wedge_env.training.report import (
     LEFT_TURN_COLOR,
     RIGHT_TURN_COLOR,
     SERIES_COLORS,

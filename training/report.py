@@ -1,13 +1,16 @@
-"""Writing results: atomic files with the umask's mode, Markdown tables, number format.
+"""Writing results: atomic files with the umask's mode, Markdown tables, number format and
+the figure style.
 
 Every CLI writes through here.  A file is written to a temporary sibling, flushed to disk,
 given the mode a plain ``open()`` would give it (0666 less the umask, not mkstemp's
 0600), and moved into place with ``os.replace``: a reader sees the old file or the new
-one, never half of one, however the writer stops.  No matplotlib here (see plotting.py).
+one, never half of one, however the writer stops.  Matplotlib is imported only by the figure
+helpers (Agg backend); PNGs carry no metadata, so an unchanged figure regenerates without a diff.
 """
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import os
@@ -15,6 +18,8 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 
 def _umask() -> int:
@@ -84,3 +89,51 @@ def rounded(obj: Any, digits: int = 6) -> Any:
     if isinstance(obj, list | tuple):
         return [rounded(v, digits) for v in obj]
     return obj
+
+
+#: Colours of the two turn directions, used by every figure that tells them apart.
+LEFT_TURN_COLOR, RIGHT_TURN_COLOR = "tab:blue", "tab:red"
+#: A qualitative cycle for comparing several runs (policies, parameter sets).
+SERIES_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+STYLE = {"figure.dpi": 100, "savefig.dpi": 130, "font.size": 10, "axes.titlesize": 11,
+         "axes.labelsize": 10, "legend.fontsize": 9, "axes.grid": True, "grid.alpha": 0.3,
+         "lines.linewidth": 1.6}  # fmt: skip
+
+
+def new_figure(
+    nrows: int = 1, ncols: int = 1, *, width: float = 7.0, row_height: float = 2.6,
+    sharex: bool | str = False, title: str | None = None,
+) -> tuple[Any, np.ndarray]:  # fmt: skip
+    """A figure in the project style and its axes as a 2-D array (``squeeze=False``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(nrows, ncols, figsize=(width, row_height * nrows), sharex=sharex,
+                                 squeeze=False, layout="constrained")  # fmt: skip
+        if title:
+            fig.suptitle(title)
+        for ax in axes.flat:
+            ax.grid(True, alpha=STYLE["grid.alpha"])
+    return fig, axes
+
+
+def add_direction_arrows(ax: Any, x: Any, y: Any, *, n: int = 3, color: str = "k") -> None:
+    """Draw ``n`` arrowheads along the polyline (x, y), pointing from its start to its end."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    for frac in np.linspace(0.0, 1.0, n + 2)[1:-1] if len(x) >= 3 else ():
+        i = min(int(frac * (len(x) - 1)), len(x) - 2)
+        style = {"arrowstyle": "-|>", "color": color, "lw": 0, "mutation_scale": 14}
+        ax.annotate("", xy=(x[i + 1], y[i + 1]), xytext=(x[i], y[i]), arrowprops=style)
+
+
+def save_figure(fig: Any, path: Path) -> Path:
+    """Save ``fig`` as PNG atomically, without metadata (reproducible bytes), and close it."""
+    import matplotlib.pyplot as plt
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return atomic_write_bytes(path, buffer.getvalue())

@@ -4,7 +4,7 @@
 reproduction.json (per-turn
 records of the paper's set-up and of the two degenerate (A0, κ) pairs, A_m, Ψ_m, Fig. 7's curve,
 and each claim with its measurement, tolerance and computed verdict), REPRODUCTION.md (the claims
-table) and Figs. 3, 5, 6 and 7, all from the β-reference solver and the control functions, and
+table) and Figs. 2, 3, 5, 6 and 7, all from the β-reference solver and the control functions, and
 deterministically: re-running it on an unchanged tree gives no diff.
 """
 
@@ -21,7 +21,18 @@ import numpy as np
 
 from wedge_env.control_functions import attack_share_left, critical_wedge_angle, load_left
 from wedge_env.params import PaperSetup
-from wedge_env.training.config import run_checked
+from wedge_env.training.config import run_cli
+from wedge_env.training.report import (
+    LEFT_TURN_COLOR,
+    RIGHT_TURN_COLOR,
+    add_direction_arrows,
+    markdown_table,
+    new_figure,
+    rounded,
+    save_figure,
+    write_json,
+    write_text,
+)
 
 if TYPE_CHECKING:
     from wedge_env.reference import ReferenceSolution
@@ -260,7 +271,6 @@ class Reproduction:
 
 def compute(n_turns: int = 6) -> Reproduction:
     from wedge_env.reference import solve_reference
-    from wedge_env.training.report import rounded
 
     setup, slopes = setup_for(), np.radians(np.array(CRITICAL_SLOPES_DEG, dtype=float))
     crit = np.degrees(critical_wedge_angle(slopes, 1.0))
@@ -276,7 +286,6 @@ def compute(n_turns: int = 6) -> Reproduction:
 def to_json(rep: Reproduction) -> dict[str, Any]:
     """The contents of reproduction.json (a deviation that is not checkable, or infinitely
     far, as a phase on the wrong side of the fall line, is null)."""
-    from wedge_env.training.report import rounded
 
     out = {"command": COMMAND, "turns": rep.reference.turn_records(), "a_m": rep.setup.a_m,
            "psi_m_deg": rep.setup.control.psi_m_deg}  # fmt: skip
@@ -290,7 +299,6 @@ def to_json(rep: Reproduction) -> dict[str, Any]:
 
 def claims_markdown(rep: Reproduction) -> str:
     from wedge_env.reference import ATOL, RTOL
-    from wedge_env.training.report import markdown_table
 
     recs, setup, c = rep.reference.turn_records(), rep.setup, rep.setup.control
     advance = np.diff(np.concatenate([[0.0], [r["x_end"] for r in recs]]))
@@ -331,16 +339,60 @@ Notes:
 
 {markdown_table(["turn", "t_end [s]", "x_end [m]", "Δx [m]", "y_end [m]", "V min [m/s]",
                  "V max [m/s]", "μ_eff min", "μ_eff max", "R min [m]"], turns)}
-Figures: `fig3_control_functions.png` (Fig. 3), `fig5_kinematics.png` (Fig. 5), \
-`fig6_trajectory.png` (Fig. 6), `fig7_critical_wedge.png` (Fig. 7). The paper's experimental \
-curves (Sahashi and Ichino) are not reproduced: there are no tabulated data.
+Figures: `fig2_coordinates.png` (Fig. 2), `fig3_control_functions.png` (Fig. 3), \
+`fig5_kinematics.png` (Fig. 5), `fig6_trajectory.png` (Fig. 6), `fig7_critical_wedge.png` \
+(Fig. 7). The paper's experimental curves (Sahashi and Ichino) are not reproduced: there are \
+no tabulated data.
 """  # fmt: skip
 
 
+def figure_coordinates(rep: Reproduction, path: Path) -> None:
+    """Fig. 2, seen from above the slope (k̂ towards the viewer, Eq. 5): x down the fall line, y
+    to the skier's left, β the direction of motion from the fall line and γ each ski's angle from
+    the direction of motion, both counter-clockwise; the tips together, γ^(l) < 0 < γ^(r)."""
+
+    fig, axes = new_figure(1, 1, width=6.4, row_height=5.6)
+    ax = axes[0, 0]
+
+    def to_plot(x: float, y: float) -> tuple[float, float]:
+        return y, -x  # x runs down the page, y to the right (the skier's left)
+
+    def arrow(x0, y0, x1, y1, colour, width=0.02):
+        (px, py), (qx, qy) = to_plot(x0, y0), to_plot(x1, y1)
+        ax.annotate("", (qx, qy), (px, py), arrowprops={"arrowstyle": "-|>", "color": colour,
+                                                       "lw": 1.8})  # fmt: skip
+
+    beta, gamma, ski, gap = math.radians(25.0), math.radians(14.0), 1.0, 0.16
+    arrow(-0.4, 0.0, 2.6, 0.0, "0.45")
+    ax.text(*to_plot(2.75, -0.3), "x: fall line", color="0.3")
+    arrow(0.0, -0.4, 0.0, 2.2, "0.45")
+    ax.text(*to_plot(-0.25, 1.7), "y (skier's left)", color="0.3")
+    mx, my = 2.3 * math.cos(beta), 2.3 * math.sin(beta)
+    arrow(0.0, 0.0, mx, my, "tab:blue")
+    ax.text(*to_plot(mx + 0.15, my + 0.05), "motion m̂", color="tab:blue")
+    ax.text(*to_plot(1.45, 0.2), "β", color="tab:blue", fontsize=14)
+    for label, side, g, colour in (("left ski, γ⁽ˡ⁾ < 0", 1.0, -gamma, "tab:green"),
+                                   ("right ski, γ⁽ʳ⁾ > 0", -1.0, gamma, "tab:red")):  # fmt: skip
+        heading = beta + g
+        tip = (0.55 * math.cos(beta), 0.55 * math.sin(beta))
+        tail = (tip[0] - ski * math.cos(heading), tip[1] - ski * math.sin(heading))
+        tail = (tail[0] - side * gap * math.sin(beta), tail[1] + side * gap * math.cos(beta))
+        (ax_, ay_), (bx_, by_) = to_plot(*tail), to_plot(*tip)
+        ax.plot([ax_, bx_], [ay_, by_], color=colour, lw=6, solid_capstyle="round")
+        ax.text(ax_ + (0.12 if side > 0 else -1.55), ay_ + 0.1, label, color=colour)
+    ax.text(-2.1, -3.55,
+            "Loading, edging and side-slipping the RIGHT ski turns you LEFT\n"
+            "(β increases, Eq. 12); the left ski turns you right.  Attack and\n"
+            "edge angles brake: μ_eff = Σ A_N |sin γ| tan Ψ (Eq. 37).", fontsize=9)  # fmt: skip
+    ax.set_xlim(-2.2, 2.6)
+    ax.set_ylim(-3.7, 0.8)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    ax.set_title("Coordinates (Fig. 2), seen from above the slope")
+    save_figure(fig, path)
+
+
 def figure_control_functions(rep: Reproduction, path: Path) -> None:
-    from wedge_env.training.plotting import LEFT_TURN_COLOR as LEFT
-    from wedge_env.training.plotting import RIGHT_TURN_COLOR as RIGHT
-    from wedge_env.training.plotting import add_direction_arrows, new_figure, save_figure
 
     c, am = rep.setup.control, rep.setup.a_m
     fig, axes = new_figure(1, 2, width=10.0, row_height=4.0, title="Control functions of the "
@@ -348,7 +400,7 @@ def figure_control_functions(rep: Reproduction, path: Path) -> None:
     ax_g, ax_n = axes[0]
     b = np.linspace(-c.beta_m, c.beta_m, 401)
     deg = np.degrees(b)
-    for direction, color, name in ((1, LEFT, "left"), (-1, RIGHT, "right")):
+    for direction, color, name in ((1, LEFT_TURN_COLOR, "left"), (-1, RIGHT_TURN_COLOR, "right")):
         # The left turn runs with β increasing, the right turn with β decreasing.
         order = slice(None) if direction == 1 else slice(None, None, -1)
         share = attack_share_left(b, direction, c.beta_m)
@@ -371,12 +423,6 @@ def figure_control_functions(rep: Reproduction, path: Path) -> None:
 
 
 def figure_kinematics(rep: Reproduction, path: Path) -> None:
-    from wedge_env.training.plotting import (
-        LEFT_TURN_COLOR,
-        RIGHT_TURN_COLOR,
-        new_figure,
-        save_figure,
-    )
 
     sol, x = rep.reference, rep.reference["x"]
     fig, axes = new_figure(5, 1, width=8.0, row_height=1.9, sharex=True,
@@ -405,12 +451,6 @@ def figure_kinematics(rep: Reproduction, path: Path) -> None:
 
 
 def figure_trajectory(rep: Reproduction, path: Path) -> None:
-    from wedge_env.training.plotting import (
-        LEFT_TURN_COLOR,
-        RIGHT_TURN_COLOR,
-        new_figure,
-        save_figure,
-    )
 
     sol = rep.reference
     title = "Centre-of-mass trajectory (Fig. 6): A0 = 0.8, κ = 1.67 (equal axes)"
@@ -428,8 +468,6 @@ def figure_trajectory(rep: Reproduction, path: Path) -> None:
 
 
 def figure_critical_wedge(rep: Reproduction, path: Path) -> None:
-    from wedge_env.training.plotting import new_figure, save_figure
-
     fig, axes = new_figure(1, 1, width=6.0, row_height=4.0,
                            title="Critical wedge angle (Fig. 7, Eq. 41, Ψ_m = γ_w)")  # fmt: skip
     ax, alpha, crit5 = axes[0, 0], np.linspace(0.2, 25.0, 300), rep.critical_wedge_deg["5"]
@@ -447,6 +485,7 @@ def figure_critical_wedge(rep: Reproduction, path: Path) -> None:
 
 
 FIGURES = {
+    "fig2_coordinates.png": figure_coordinates,
     "fig3_control_functions.png": figure_control_functions,
     "fig5_kinematics.png": figure_kinematics,
     "fig6_trajectory.png": figure_trajectory,
@@ -463,7 +502,6 @@ def check(args: Args) -> None:
 
 def main(args: Args) -> dict[str, Any]:
     """Compute the reproduction and write its files into ``args.out`` (tables first)."""
-    from wedge_env.training.report import write_json, write_text
 
     check(args)
     rep = compute(args.turns)
@@ -477,7 +515,7 @@ def main(args: Args) -> dict[str, Any]:
 
 
 def cli() -> None:
-    run_checked(main, Args, COMMAND, check, (ValueError, OSError))
+    run_cli(main, Args, COMMAND, check=check, errors=(ValueError, OSError))
 
 
 if __name__ == "__main__":

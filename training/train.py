@@ -62,8 +62,8 @@ from wedge_env.training.config import (
     model_kwargs,
     normalize_kwargs,
     one_line,
-    parse_args,
     read_hyperparams,
+    run_cli,
 )
 from wedge_env.training.report import write_text
 
@@ -398,12 +398,8 @@ def resume_model(args: TrainArgs, venv: Any, norm: dict[str, Any] | None) -> Any
 def cli(argv: Sequence[str] | None = None) -> None:
     """The ``wedge-train`` console script: exit 0, 1 (an error in training), 2 (bad input) or
     128 + the signal that stopped it."""
-    args = parse_args(TrainArgs, "wedge-train", args=argv, description=__doc__)
     try:
-        sys.exit(main(args))
-    except UserError as exc:
-        print(f"wedge-train: error: {exc}", file=sys.stderr)
-        sys.exit(exc.exit_code)
+        sys.exit(run_cli(main, TrainArgs, "wedge-train", args=argv, description=__doc__))
     except Exception as exc:
         print(f"wedge-train: error: {type(exc).__name__}: {one_line(exc)}", file=sys.stderr)
         sys.exit(1)

@@ -27,14 +27,13 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 import wedge_env
-from wedge_env.training.config import HYPERPARAMS_DIR, UserError, load_yaml, parse_args
+from wedge_env.training.config import HYPERPARAMS_DIR, UserError, load_yaml, run_cli
 from wedge_env.training.report import fmt, markdown_table, write_json, write_text
 from wedge_env.training.train import Algo, TrainArgs
 
@@ -222,12 +221,7 @@ def write_report(study: Any, path: Path) -> None:
 
 
 def cli() -> None:
-    prog = "python -m wedge_env.training.tune"
-    try:
-        main(parse_args(TuneArgs, prog, description=__doc__))
-    except UserError as exc:
-        print(f"{prog}: error: {exc}", file=sys.stderr)
-        sys.exit(exc.exit_code)
+    run_cli(main, TuneArgs, "python -m wedge_env.training.tune", description=__doc__)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -24,7 +23,8 @@ import numpy as np
 import tyro
 
 import wedge_env
-from wedge_env.training.config import UserError, one_line, parse_args
+from wedge_env.training.config import UserError, run_cli
+from wedge_env.training.report import atomic_write_bytes
 
 
 @dataclasses.dataclass
@@ -77,13 +77,14 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
 
 
 def save_gif(frames: list[np.ndarray], path: Path, fps: int) -> None:
+    import io
+
     from PIL import Image
 
-    images = [Image.fromarray(f) for f in frames]
-    tmp = path.with_name(f".{path.name}.tmp")
-    images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], loop=0,
+    images, buffer = [Image.fromarray(f) for f in frames], io.BytesIO()
+    images[0].save(buffer, format="GIF", save_all=True, append_images=images[1:], loop=0,
                    duration=round(1000 / fps))  # fmt: skip
-    tmp.replace(path)
+    atomic_write_bytes(path, buffer.getvalue())
 
 
 def main(args: Args) -> list[dict]:
@@ -119,11 +120,7 @@ def main(args: Args) -> list[dict]:
 
 
 def cli() -> None:
-    try:
-        main(parse_args(Args, "python -m wedge_env.training.watch"))
-    except UserError as exc:
-        print(f"python -m wedge_env.training.watch: {one_line(exc)}", file=sys.stderr)
-        sys.exit(2)
+    run_cli(main, Args, "python -m wedge_env.training.watch")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ from gymnasium.envs.registration import register, registry
 from wedge_env.env import WedgeTurnEnv
 from wedge_env.params import ControlParams, InitialState, PaperSetup, Slope
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 #: Episode length: 30 s of skiing at the default dt = 0.02 s.
 MAX_EPISODE_STEPS = 1500

@@ -286,9 +286,9 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     (w_progress + w_turn + w_symmetry)/L* = 5/L* per metre of descent, whatever the turn
     frequency; only turns of the target size, amplitude and speed that stay valid collect
     it.  A turn of half the size earns ≈ 0.5 progress and < 2 % of the turn terms; a
-    straight wedge earns the speed term and one half swing.  results/task_audit.md
-    (``python -m wedge_env.training.task_audit``) gives the returns, turn sizes and validity of the
-    textbooks, the scripted baselines and the exploit rules.
+    straight wedge earns the speed term and one half swing.  results/audit/comparison.md
+    (``make audit``) gives the returns, turn sizes and validity of the textbooks, the scripted
+    baselines and the exploit rules.
 
     ## Starting State
 

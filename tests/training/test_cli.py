@@ -8,8 +8,8 @@ import sys
 
 import pytest
 
-CLIS = ["train", "evaluate", "demo", "collect", "watch", "task_audit", "fit_map", "fidelity",
-        "diagram", "reproduce_paper", "benchmark"]  # fmt: skip
+CLIS = ["train", "tune", "evaluate", "demo", "collect", "watch", "fit_map", "fidelity",
+        "reproduce_paper", "benchmark"]  # fmt: skip
 
 
 @pytest.mark.parametrize("name", CLIS)
