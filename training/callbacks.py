@@ -201,6 +201,7 @@ class EnvMetrics(BaseCallback):
         self.turn_dx: deque[float] = deque(maxlen=window)
         self.sums: dict[str, float] = {}
         self.steps = 0
+        self.native: Any = None
 
     @staticmethod
     def logged(key: str) -> bool:
@@ -213,14 +214,19 @@ class EnvMetrics(BaseCallback):
     def _on_step(self) -> bool:
         dones = np.asarray(self.locals["dones"])
         infos = self.locals["infos"]
-        batch = getattr(getattr(self, "training_env", None), "batch_info", None)
+        if self.native is None:  # the innermost VecEnv, found once (wrappers forward slowly)
+            env = getattr(self, "training_env", None)
+            self.native = getattr(env, "unwrapped", env)
+        batch = getattr(self.native, "batch_info", None)
         if batch is not None:  # the native env: this step's columns, finals where done
-            final = batch.get("final_info", {})
-            for key in filter(self.logged, {*batch, *final}):  # finished envs: final_info
-                live = np.where(batch.get("_" + key, False) & ~dones, batch.get(key, 0), 0)
-                self._add(key, live + np.where(final.get("_" + key, False), final.get(key, 0), 0))
+            live = ~dones  # a finished env's columns are its reset's; its step is in final_info
+            for info, mask in ((batch, live), (batch.get("final_info", {}), None)):
+                for key in [k for k in info if k.startswith("reward_") or k == "valid"]:
+                    where = info["_" + key] if mask is None else info["_" + key] & mask
+                    total = self.sums.get(key, 0.0) + np.add.reduce(info[key], where=where)
+                    self.sums[key] = float(total)
             if "turn_dx" in batch:
-                self.turn_dx.extend(batch["turn_dx"][batch["_turn_dx"] & ~dones].tolist())
+                self.turn_dx.extend(batch["turn_dx"][batch["_turn_dx"] & live].tolist())
             rows = [infos[i] for i in np.flatnonzero(dones)]
             self.steps += len(dones)
         else:
