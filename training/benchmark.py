@@ -31,7 +31,14 @@ import numpy as np
 from wedge_env import ENV_ID
 from wedge_env.training.config import run_cli
 from wedge_env.training.report import markdown_table as table
-from wedge_env.training.report import new_figure, rounded, save_figure, write_json, write_text
+from wedge_env.training.report import (
+    new_figure,
+    rounded,
+    save_figure,
+    writable_folder,
+    write_json,
+    write_text,
+)
 
 COMMAND = "python -m wedge_env.training.benchmark"
 SINGLE_IDS = (ENV_ID, "WedgeTurn-v0", "Pendulum-v1")
@@ -216,7 +223,6 @@ def machine() -> dict[str, Any]:
 
 
 def markdown(res: dict[str, Any]) -> str:
-
     m, s, mem, size = res["machine"], res["single"], res["memory"], Sizes(**res["sizes"])
     kinds = ("steps_per_s", "benchmark_step", "inits_per_s", "renders_per_s")
     cols = ("num_envs", "native", "sync", "native_over_sync")  # NaN (shown –): not run
@@ -251,7 +257,6 @@ def markdown(res: dict[str, Any]) -> str:
 
 
 def plot_scaling(rows: list[dict[str, Any]], path: Path) -> None:
-
     fig, axes = new_figure(width=6.0, row_height=4.0, title=f"{ENV_ID}: vector env throughput")
     for key, label in (("native", "native WedgeTurnVectorEnv"), ("sync", 'make_vec(..., "sync")')):
         ran = [r for r in rows if not math.isnan(r[key])]
@@ -263,11 +268,10 @@ def plot_scaling(rows: list[dict[str, Any]], path: Path) -> None:
 
 def check(args: Args) -> None:
     """Raise OSError on an unusable ``--out``, before any work."""
-    args.out.mkdir(parents=True, exist_ok=True)
+    writable_folder(args.out)
 
 
 def main(args: Args) -> dict[str, Any]:
-
     check(args)
     size, start = QUICK if args.quick else FULL, time.perf_counter()
     res: dict[str, Any] = {"command": COMMAND + " --quick" * args.quick, "sizes": size._asdict()}

@@ -27,6 +27,7 @@ from typing import Literal
 import tyro
 
 from wedge_env.training.config import UserError, run_cli
+from wedge_env.training.report import atomic_write_bytes, write_text
 
 PROG = "python -m wedge_env.training.collect"
 
@@ -71,14 +72,16 @@ def export_zoo(args: Args, config: dict) -> Path:
     if not (source / MODEL).is_file():
         raise UserError(f"{source / MODEL} is missing (--which {args.which})")
     env_id, log = config["env_id"], args.zoo / config["algo"] / f"{config['env_id']}_1"
-    (log / env_id).mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(source / MODEL, log / f"{env_id}.zip")
     saved = {"env_kwargs": config.get("env_kwargs") or {}, "normalize": False}
-    if (source / STATS).is_file():
-        shutil.copyfile(source / STATS, log / env_id / "vecnormalize.pkl")
-        saved["normalize"] = {**(config.get("normalize") or {}), "norm_reward": False}
-        saved["normalize"].pop("gamma", None)
-    (log / env_id / "config.yml").write_text(yaml.safe_dump(saved))
+    try:
+        atomic_write_bytes(log / f"{env_id}.zip", (source / MODEL).read_bytes())
+        if (source / STATS).is_file():
+            atomic_write_bytes(log / env_id / "vecnormalize.pkl", (source / STATS).read_bytes())
+            saved["normalize"] = {**(config.get("normalize") or {}), "norm_reward": False}
+            saved["normalize"].pop("gamma", None)
+        write_text(log / env_id / "config.yml", yaml.safe_dump(saved))
+    except OSError as exc:
+        raise UserError(f"--zoo {args.zoo}: cannot write there ({exc.strerror or exc})") from None
     print(f"{args.run} ({args.which} model) -> {log / f'{env_id}.zip'} (rl-zoo3 layout)")
     return log / f"{env_id}.zip"
 

@@ -51,7 +51,8 @@ def eval_freq(args: Args, hp: dict) -> int:
 def main(args: Args, command: str = PROG) -> dict:
     from wedge_env.training import train  # SB3 and torch: not for --help
 
-    evaluate.check_out(args.out)  # before minutes of training
+    compare = evaluate.Args(episodes=args.episodes, out=args.out)
+    evaluate.check(compare)  # before minutes of training
     run = args.runs / f"demo_ppo_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
     hp = read_hyperparams(HYPERPARAMS_DIR / "ppo.yml", wedge_env.ENV_ID)
     ppo = train.TrainArgs(algo="ppo", seed=args.seed, n_timesteps=args.n_timesteps, name=run.name,
@@ -60,10 +61,8 @@ def main(args: Args, command: str = PROG) -> dict:
     if status := train.main(ppo):  # a signal stopped training (the model is saved): pass it on
         raise SystemExit(status)
     which = "best" if (run / "best" / "model.zip").is_file() else "final"
-    return evaluate.main(
-        evaluate.Args(run=(f"ppo_demo={run}",), which=which, episodes=args.episodes, out=args.out),
-        command=command,
-    )
+    compare = dataclasses.replace(compare, run=(f"ppo_demo={run}",), which=which)
+    return evaluate.main(compare, command=command)
 
 
 def cli() -> None:

@@ -11,11 +11,9 @@ its CI resampling the seeds within each episode (stratified); P(> reference) on 
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
 import math
-import os
 import re
 import warnings
 from collections import Counter
@@ -30,7 +28,15 @@ import tyro
 import wedge_env
 from wedge_env.agents import BUILTIN, builtin_policy
 from wedge_env.training.config import UserError, invoked, run_cli
-from wedge_env.training.report import fmt, markdown_table, rounded, write_json, write_text
+from wedge_env.training.report import (
+    fmt,
+    markdown_table,
+    rounded,
+    seeded_numpy,
+    writable_folder,
+    write_json,
+    write_text,
+)
 
 PROG = "python -m wedge_env.training.evaluate"
 #: Step info kept per episode (SI, radians, NaN where absent); *_seen: what the policy acted on.
@@ -59,8 +65,9 @@ class Args:
     """env of every policy; None: the default task for the built-ins, its own env for a run"""
     env_kwargs: str = "{}"
     """JSON object of gymnasium.make keyword arguments, e.g. '{"slope_deg": [4, 12]}'"""
-    reference: str = "textbook"
-    """the policy that the probability of improvement compares with"""
+    reference: str | None = None
+    """the policy (or group) that the probability of improvement compares with; None: textbook,
+    where it is evaluated"""
     reps: int = 2000
     """bootstrap resamples of the CIs (a quarter of them for the probability of improvement)"""
     out: Path = Path("evaluation")
@@ -90,7 +97,8 @@ def make_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
 def load_policies(args: Args, kwargs: dict[str, Any]) -> list[dict[str, Any]]:
     """Every policy with the env it runs on; every error comes before the first rollout."""
     policies = []
-    for name in dict.fromkeys(n for p in args.policies for n in (BUILTIN if p == "all" else [p])):
+    others = [b for b in BUILTIN if b not in args.policies]  # "all": the ones not named
+    for name in [n for p in args.policies for n in (others if p == "all" else [p])]:
         env_id = args.env_id or wedge_env.ENV_ID
         try:
             agent = builtin_policy(name, make_env(env_id, kwargs).unwrapped.params, args.seed0)
@@ -159,9 +167,9 @@ def rollout(agent: Any, env_id: str, kwargs: dict[str, Any], seeds: Sequence[int
     return eps
 
 
-def _median(values: np.ndarray) -> float:
-    finite = values[~np.isnan(values)]
-    return float(np.median(finite)) if finite.size else math.nan
+def _percentile(values: np.ndarray, q: float = 50.0) -> float:
+    present = values[~np.isnan(values)]  # NaN: a step without the quantity (R may be inf)
+    return float(np.percentile(present, q)) if present.size else math.nan
 
 
 def summarize(episodes: Sequence[dict]) -> dict[str, Any]:
@@ -173,11 +181,11 @@ def summarize(episodes: Sequence[dict]) -> dict[str, Any]:
         "return_mean": float(returns.mean()),
         "return_std": float(returns.std(ddof=1)) if len(returns) > 1 else math.nan,
         "turns_mean": float(np.mean([e["turns"] for e in episodes])),
-        "turn_dx_median": _median(steps["turn_dx"]),
+        "turn_dx_median": _percentile(steps["turn_dx"]),
         "speed_rmse": float(np.sqrt(np.mean(steps["speed_error"] ** 2))),
         "valid_share": float(np.mean(steps["valid"])),
-        "radius_median": _median(steps["turn_radius"]),
-        "radius_p5": float(np.nanpercentile(steps["turn_radius"], 5)),
+        "radius_median": _percentile(steps["turn_radius"]),
+        "radius_p5": _percentile(steps["turn_radius"], 5.0),
         "terminations": dict(sorted(Counter(e["end"] for e in episodes).items())),
     }
 
@@ -188,7 +196,7 @@ def interval_estimates(scores: dict[str, Any], metric: str, reps: int) -> dict[s
     from rliable import library, metrics  # imports pandas and arch: only for the statistics
 
     fn = metrics.probability_of_improvement if metric == "poi" else metrics.aggregate_iqm
-    with warnings.catch_warnings():  # arch deprecates the RandomState that rliable passes
+    with warnings.catch_warnings(), seeded_numpy(0):  # arch deprecates rliable's RandomState
         warnings.simplefilter("ignore", FutureWarning)
         point, ci = library.get_interval_estimates(
             scores, lambda *x: np.array([fn(*x)]), reps=reps, random_state=np.random.RandomState(0)
@@ -201,17 +209,20 @@ def compare(policies: list[dict[str, Any]], args: Args) -> tuple[dict, dict[str,
     seeds = [args.seed0 + i for i in range(args.episodes)]
     episodes, rows, groups = {}, {}, {}
     for p in policies:
+        if p["kind"] == "run" and (match := re.fullmatch(r"(.+)_s\d+", p["name"])):
+            groups.setdefault(match[1], []).append(p["name"])
+    labels = {f"{g} ({len(m)} seeds)": m for g, m in groups.items() if len(m) > 1}
+    reference = args.reference or "textbook"  # the default may be absent: then no P(> ...)
+    if args.reference and reference not in [*(p["name"] for p in policies), *labels]:
+        raise UserError(f"--reference {reference!r} is none of the policies or groups")
+    for p in policies:
         episodes[p["name"]] = rollout(p["agent"], p["env_id"], p["env_kwargs"], seeds)
         rows[p["name"]] = {k: p[k] for k in ("kind", "env_id", "env_kwargs", "path") if k in p}
         if getattr(p["agent"], "k", 1) > 1:
             rows[p["name"]]["decision_interval"] = p["agent"].k
-        if p["kind"] == "run" and (match := re.fullmatch(r"(.+)_s\d+", p["name"])):
-            groups.setdefault(match[1], []).append(p["name"])
-    for group, members in groups.items():
-        if len(members) > 1:
-            label = f"{group} ({len(members)} seeds)"
-            rows[label] = {"kind": "group", "members": members}
-            episodes[label] = [e for m in members for e in episodes[m]]
+    for label, members in labels.items():
+        rows[label] = {"kind": "group", "members": members}
+        episodes[label] = [e for m in members for e in episodes[m]]
     scores = {}  # (runs × episodes) returns of each row
     for name, row in rows.items():
         row.update(summarize(episodes[name]), returns=[e["return"] for e in episodes[name]])
@@ -220,16 +231,32 @@ def compare(policies: list[dict[str, Any]], args: Args) -> tuple[dict, dict[str,
     iqm = {n: s.reshape(-1, 1) if len(s) == 1 else s for n, s in scores.items()}
     for name, value in interval_estimates(iqm, "iqm", args.reps).items():
         rows[name]["iqm"] = value
-    if (ref := scores.get(args.reference)) is not None:
-        pairs = {n: (s, ref) for n, s in scores.items() if n != args.reference}
+    if (ref := scores.get(reference)) is not None:
+        pairs = {n: (s, ref) for n, s in scores.items() if n != reference}
         single = {n: v for n, v in pairs.items() if len(v[0]) == 1}  # one run: no CI
         for name, value in interval_estimates(single, "poi", 1).items():
             rows[name]["p_improvement"] = [value[0], math.nan, math.nan]
         boot = {n: v for n, v in pairs.items() if n not in single}
         for name, value in interval_estimates(boot, "poi", max(args.reps // 4, 1)).items():
             rows[name]["p_improvement"] = value
-    doc = {"seeds": seeds, "which": args.which, "reference": args.reference, "policies": rows}
+    doc = {"seeds": seeds, "which": args.which, "reference": reference, "policies": rows}
+    doc["task"] = task_of(policies[0])
     return doc, episodes
+
+
+def task_of(policy: dict[str, Any]) -> dict[str, Any]:
+    """The targets and validity limits of ``policy``'s env ([low, high]: drawn per episode)."""
+    env = make_env(policy["env_id"], policy["env_kwargs"])
+    p, ranges = env.unwrapped.params, {n: [lo, hi] for n, lo, hi in env.unwrapped.params.randomize}
+    task = {"policy": policy["name"], "env_id": policy["env_id"], "dt": p.dt,
+            "max_episode_steps": env.spec.max_episode_steps}  # fmt: skip
+    deg = 180 / math.pi
+    for name, scale in (("slope", deg), ("target_speed", 1.0), ("target_amplitude", deg),
+                        ("target_turn_length", 1.0)):  # fmt: skip
+        task[name] = (
+            [v * scale for v in ranges[name]] if name in ranges else getattr(p, name) * scale
+        )
+    return task | {"max_reversed_slip": p.max_reversed_slip, "ski_length": p.ski_length}
 
 
 def sweep(policies: list[dict[str, Any]], args: Args, rows: dict[str, Any]) -> dict[str, Any]:
@@ -346,6 +373,28 @@ def sweep_table(doc: dict[str, Any]) -> str:
     )
 
 
+def task_line(t: dict[str, Any]) -> str:
+    def show(v: Any, unit: str) -> str:
+        return (
+            f"{fmt(v[0])}–{fmt(v[1])}{unit} (drawn per episode)"
+            if isinstance(v, list)
+            else f"{fmt(v)}{unit}"
+        )
+
+    return (
+        f"Task ({t['env_id']}, the env of {t['policy']}): slope {show(t['slope'], '°')}, target "
+        f"speed V* {show(t['target_speed'], ' m/s')}, swing β* {show(t['target_amplitude'], '°')}, "
+        f"turn size L* {show(t['target_turn_length'], ' m')} of x per turn; "
+        f"{t['max_episode_steps']} steps of {fmt(t['dt'])} s. A step is valid when its reversed "
+        f"side-slip share is at most {fmt(t['max_reversed_slip'])} and its turn radius R at least "
+        f"the ski length "
+        f"{fmt(t['ski_length'])} m. Built-ins: textbook is the paper's control functions (Eqs. "
+        "22–34, κ 1.67, A0 0.8), fitted the same with (γ_w, κ) fitted to the task; exploit:NAME "
+        "are the scripted rules of agents/scripted.py that stand in for what an optimiser finds "
+        "(tests/training/test_exploits.py: each scores below the textbook or skis well)."
+    )
+
+
 def markdown(doc: dict[str, Any]) -> str:
     ref, seeds = doc["reference"], doc["seeds"]
     header = ["policy", "return mean ± std", "IQM [95 % CI]", f"P(> {ref})", "turns",
@@ -373,6 +422,7 @@ def markdown(doc: dict[str, Any]) -> str:
     where = markdown_table(["policy", "env", "env kwargs", "source"], envs, "llll")
     return (
         f"# Policy comparison\n\nGenerated by `{doc['command']}`; do not edit by hand.\n\n"
+        f"{task_line(doc['task'])}\n\n"
         f"Seeds {seeds[0]}..{seeds[-1]}; runs: the {doc['which']} model, deterministic. IQM: 95 % "
         "bootstrap CI over the episodes, for a bold row (runs GROUP_sN) over the seeds within each "
         f"episode (rliable). P(> {ref}): the chance to beat {ref} on the same episode. Δx/turn, "
@@ -383,30 +433,36 @@ def markdown(doc: dict[str, Any]) -> str:
     )
 
 
-def check_out(out: Path, figures: bool = True) -> None:
-    """Refuse, before any work, an output folder (or its figures/) that cannot be written."""
-    for folder in (out, out / "figures") if figures else (out,):
-        with contextlib.suppress(OSError):
-            folder.mkdir(parents=True, exist_ok=True)
-        if not (folder.is_dir() and os.access(folder, os.W_OK | os.X_OK)):
-            raise UserError(f"--out {out}: cannot write into {folder}")
-
-
-def main(args: Args, command: str | None = None) -> dict[str, Any]:
-    """Evaluate, write the tables, then the figures; ``command`` is what the files name."""
+def check(args: Args) -> tuple[dict[str, Any], str]:
+    """Refuse bad arguments before any work (``demo`` calls it before training); returns the
+    env kwargs and the notes' text."""
     try:
         kwargs = json.loads(args.env_kwargs)
     except json.JSONDecodeError as exc:
         raise UserError(f"--env-kwargs is not JSON: {exc}") from None
-    if not isinstance(kwargs, dict) or min(args.episodes, args.reps) < 1 or args.seed0 < 0:
-        raise UserError("--env-kwargs must be a JSON object, --episodes/--reps >= 1, --seed0 >= 0")
-    check_out(args.out, args.figures)
-    notes = ""
-    if args.notes is not None:
-        try:
-            notes = f"\n## What the agents learned\n\n{args.notes.read_text().strip()}\n"
-        except OSError as exc:
-            raise UserError(f"--notes {args.notes}: {exc.strerror}") from None
+    if not isinstance(kwargs, dict):
+        raise UserError(f"--env-kwargs must be a JSON object, got {args.env_kwargs}")
+    for name, low in (("episodes", 1), ("reps", 1), ("sweep_episodes", 1), ("seed0", 0)):
+        if getattr(args, name) < low:
+            raise UserError(
+                f"--{name.replace('_', '-')} must be >= {low}, got {getattr(args, name)}"
+            )
+    try:
+        for folder in (args.out, args.out / "figures") if args.figures else (args.out,):
+            writable_folder(folder, "--out")
+    except OSError as exc:
+        raise UserError(str(exc)) from None
+    try:
+        notes = "" if args.notes is None else args.notes.read_text().strip()
+    except OSError as exc:
+        raise UserError(f"--notes {args.notes}: {exc.strerror}") from None
+    return kwargs, notes
+
+
+def main(args: Args, command: str | None = None) -> dict[str, Any]:
+    """Evaluate, write the tables, then the figures; ``command`` is what the files name."""
+    kwargs, notes = check(args)
+    notes = notes and f"\n## What the agents learned\n\n{notes}\n"
     policies = load_policies(args, kwargs)
     doc, episodes = compare(policies, args)
     time_to_beat(doc)

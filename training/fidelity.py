@@ -36,7 +36,13 @@ from wedge_env.params import PaperSetup
 from wedge_env.physics import State, force_coefficients, rk4
 from wedge_env.task import TaskParams
 from wedge_env.training.config import run_cli
-from wedge_env.training.report import markdown_table, rounded, write_json, write_text
+from wedge_env.training.report import (
+    markdown_table,
+    rounded,
+    writable_folder,
+    write_json,
+    write_text,
+)
 
 COMMAND = "python -m wedge_env.training.fidelity"
 #: The paper's set-up (Section 3) as reset options, β0 at the reference's turn start.
@@ -161,7 +167,6 @@ def integration_error(dts=INTEGRATION_DTS, substeps=SUBSTEPS) -> dict[str, Any]:
 
 
 def markdown(payload: dict[str, Any]) -> str:
-
     p, integ = TaskParams(), payload["integration"]
     rows = []
     for r in payload["results"]:
@@ -188,7 +193,7 @@ def markdown(payload: dict[str, Any]) -> str:
 
 def check(args: Args) -> None:
     """Raise ValueError / OSError / gym.error.Error on a bad argument, before any work."""
-    args.out.mkdir(parents=True, exist_ok=True)
+    writable_folder(args.out)
     if args.turns < 1:
         raise ValueError(f"--turns must be at least 1, got {args.turns}")
     for env_id in args.env_ids:

@@ -24,10 +24,11 @@ from wedge_env.training.report import (
     SERIES_COLORS,
     new_figure,
     save_figure,
+    seeded_numpy,
 )
 
 #: At most this many policies in the trajectory and control figures (the first ones).
-MAX_SHOWN = 6
+MAX_SHOWN = 10
 BETA_BIN_DEG = 2.5
 DEG = 180 / math.pi
 CONTROLS = (("load_left", r"$A_N^{(l)}$ load share, left ski", 1.0),
@@ -59,11 +60,21 @@ def figure_returns(doc: dict[str, Any], path: Path) -> None:
     save_figure(fig, path)
 
 
+def shown(doc: dict[str, Any]) -> tuple[list[str], str]:
+    """The policies a per-policy figure draws (not groups, at most MAX_SHOWN), and a title
+    note naming how many were left out."""
+    names = [n for n, r in doc["policies"].items() if r["kind"] != "group"]
+    left_out = f" (the first {MAX_SHOWN} of {len(names)} policies)" * (len(names) > MAX_SHOWN)
+    return names[:MAX_SHOWN], left_out
+
+
 def figure_trajectories(doc: dict[str, Any], episodes: dict[str, list], path: Path) -> None:
-    shown = [n for n, r in doc["policies"].items() if r["kind"] != "group"][:MAX_SHOWN]
+    shown_names, left_out = shown(doc)
     title = f"Paths of the first episode (seed {doc['seeds'][0]}): left turns blue, right red"
-    fig, axes = new_figure(len(shown), 1, width=12.0, row_height=1.9, sharex=True, title=title)
-    for ax, name in zip(axes[:, 0], shown, strict=True):
+    title += left_out
+    fig, axes = new_figure(len(shown_names), 1, width=12.0, row_height=1.9, sharex=True,
+                           title=title)  # fmt: skip
+    for ax, name in zip(axes[:, 0], shown_names, strict=True):
         ep = episodes[name][0]
         for sign, color in ((1, LEFT_TURN_COLOR), (-1, RIGHT_TURN_COLOR)):
             ax.plot(ep["x"], np.where(ep["direction_seen"] == sign, ep["y"], np.nan), color=color)
@@ -84,20 +95,21 @@ def binned(beta_deg: np.ndarray, values: np.ndarray, edges: np.ndarray) -> tuple
 
 
 def figure_control_functions(doc: dict[str, Any], episodes: dict[str, list], path: Path) -> None:
-    shown = [n for n, r in doc["policies"].items() if r["kind"] != "group"][:MAX_SHOWN]
-    amp, slope = math.degrees(episodes[shown[0]][0]["amplitude"]), episodes[shown[0]][0]["slope"]
+    names, left_out = shown(doc)
+    amp, slope = math.degrees(episodes[names[0]][0]["amplitude"]), episodes[names[0]][0]["slope"]
     title = (f"Controls against the β they were applied at (means over {BETA_BIN_DEG:g}° bins); "
-             f"dashed: Eqs. 22–34, β_m {amp:.0f}°, slope {math.degrees(slope):.0f}°")  # fmt: skip
+             f"dashed: Eqs. 22–34, β_m {amp:.0f}°, slope {math.degrees(slope):.0f}°"
+             + left_out)  # fmt: skip
     fig, axes = new_figure(len(CONTROLS), 2, width=11.0, row_height=2.2, sharex=True, title=title)
     edges, beta = np.arange(-amp - 10, amp + 10 + 1e-9, BETA_BIN_DEG), np.linspace(-amp, amp, 201)
-    palette = colors(shown)
+    palette = colors(names)
     for col, sign in enumerate((1, -1)):
         paper = control_functions(np.radians(beta), sign, ControlParams.from_deg(amp), slope)
         for row, (key, label, scale) in enumerate(CONTROLS):
             ax = axes[row, col]
             ax.plot(beta, np.asarray(getattr(paper, key)) * scale, "--", color="0.4", lw=2.2,
                     label="Eqs. 22–34" if row == 0 else None)  # fmt: skip
-            for name in shown:
+            for name in names:
                 pooled = {k: np.concatenate([e[k] for e in episodes[name]])
                           for k in ("beta_seen", "direction_seen", key)}  # fmt: skip
                 on = pooled["direction_seen"] == sign
@@ -122,7 +134,8 @@ def figure_aggregate(doc: dict[str, Any], path: Path) -> None:
         scores[name] = s.T if len(s) == 1 else s
     pooled = np.concatenate([s.ravel() for s in scores.values()])
     taus = np.linspace(pooled.min(), pooled.max(), 60)
-    profiles, cis = library.create_performance_profile(scores, taus, reps=200)
+    with seeded_numpy(0):  # rliable's bootstrap draws from the global generator
+        profiles, cis = library.create_performance_profile(scores, taus, reps=200)
     title = "Aggregates over the episodes and seeds (rliable)"
     fig, axes = new_figure(1, 2, width=12.0, row_height=4.2, title=title)
     plot_utils.plot_performance_profiles(profiles, taus, performance_profile_cis=cis, ax=axes[0, 0],

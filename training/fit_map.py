@@ -22,13 +22,14 @@ from typing import Any
 
 import numpy as np
 
-from wedge_env.agents.fitted import fit_textbook
+from wedge_env.params import Slope
 from wedge_env.training.config import run_cli
 from wedge_env.training.report import (
     markdown_table,
     new_figure,
     rounded,
     save_figure,
+    writable_folder,
     write_json,
     write_text,
 )
@@ -43,6 +44,8 @@ DRIFT_GOAL = 1e-3
 
 
 def _fits_for_slope(slope: float, lengths: tuple[float, ...]) -> list[dict[str, Any]]:
+    from wedge_env.agents.fitted import fit_textbook  # scipy.optimize: not for --help
+
     return [
         fit_textbook(slope, SPEED, length, BETA_M, A0, MAX_WEDGE, MAX_EDGE).to_dict()
         for length in lengths
@@ -157,7 +160,19 @@ class Args:
     """worker processes"""
 
 
+def check(args: Args) -> None:
+    """Raise ValueError or OSError on a bad argument, before any work."""
+    for slope in args.slopes:
+        Slope.from_deg(slope)
+    if not args.slopes or not args.lengths or args.jobs < 1:
+        raise ValueError("give at least one --slopes and --lengths value, and --jobs >= 1")
+    if not all(math.isfinite(L) and L > 0 for L in args.lengths):
+        raise ValueError(f"--lengths must be positive numbers [m], got {args.lengths}")
+    writable_folder(args.out)
+
+
 def main(args: Args) -> list[dict[str, Any]]:
+    check(args)
     slopes, lengths = tuple(sorted(args.slopes)), tuple(sorted(args.lengths))
     start = time.perf_counter()
     fits = compute(slopes, lengths, args.jobs)
@@ -181,7 +196,7 @@ def main(args: Args) -> list[dict[str, Any]]:
 
 
 def cli() -> None:
-    run_cli(main, Args, COMMAND)
+    run_cli(main, Args, COMMAND, check=check, errors=(ValueError, OSError))
 
 
 if __name__ == "__main__":

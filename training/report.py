@@ -10,40 +10,60 @@ helpers (Agg backend); PNGs carry no metadata, so an unchanged figure regenerate
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import math
 import os
+import secrets
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file, fsync, ``os.replace``)."""
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, ``os.replace``).  The
+    temporary file is created with mode 0666, so the kernel applies the umask, as ``open()``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
     try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def writable_folder(path: Path, flag: str = "--out") -> Path:
+    """Create the folder ``path`` if missing and prove that files can be written into it,
+    before any work; OSError naming ``flag`` and the reason otherwise."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError as exc:
+        raise OSError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from None
+    return path
+
+
+@contextlib.contextmanager
+def seeded_numpy(seed: int = 0) -> Iterator[None]:
+    """NumPy's global generator seeded inside the block and restored after it: rliable's
+    bootstrap draws from ``np.random`` whatever ``random_state`` it is given."""
+    state = np.random.get_state()  # noqa: NPY002 (the legacy global is what rliable reads)
+    np.random.seed(seed)  # noqa: NPY002
+    try:
+        yield
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
 
 
 def write_text(path: str | Path, text: str) -> Path:

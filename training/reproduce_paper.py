@@ -30,6 +30,7 @@ from wedge_env.training.report import (
     new_figure,
     rounded,
     save_figure,
+    writable_folder,
     write_json,
     write_text,
 )
@@ -357,7 +358,7 @@ def figure_coordinates(rep: Reproduction, path: Path) -> None:
     def to_plot(x: float, y: float) -> tuple[float, float]:
         return y, -x  # x runs down the page, y to the right (the skier's left)
 
-    def arrow(x0, y0, x1, y1, colour, width=0.02):
+    def arrow(x0, y0, x1, y1, colour):
         (px, py), (qx, qy) = to_plot(x0, y0), to_plot(x1, y1)
         ax.annotate("", (qx, qy), (px, py), arrowprops={"arrowstyle": "-|>", "color": colour,
                                                        "lw": 1.8})  # fmt: skip
@@ -393,7 +394,6 @@ def figure_coordinates(rep: Reproduction, path: Path) -> None:
 
 
 def figure_control_functions(rep: Reproduction, path: Path) -> None:
-
     c, am = rep.setup.control, rep.setup.a_m
     fig, axes = new_figure(1, 2, width=10.0, row_height=4.0, title="Control functions of the "
                            "paper (Fig. 3): A0 = 0.8, κ = 1.67, α = 7°, β_m = 40°")  # fmt: skip
@@ -423,7 +423,6 @@ def figure_control_functions(rep: Reproduction, path: Path) -> None:
 
 
 def figure_kinematics(rep: Reproduction, path: Path) -> None:
-
     sol, x = rep.reference, rep.reference["x"]
     fig, axes = new_figure(5, 1, width=8.0, row_height=1.9, sharex=True,
                            title=f"Kinematics over {rep.n_turns} turns (Fig. 5): "
@@ -451,7 +450,6 @@ def figure_kinematics(rep: Reproduction, path: Path) -> None:
 
 
 def figure_trajectory(rep: Reproduction, path: Path) -> None:
-
     sol = rep.reference
     title = "Centre-of-mass trajectory (Fig. 6): A0 = 0.8, κ = 1.67 (equal axes)"
     fig, axes = new_figure(1, 1, width=10.0, row_height=2.3, title=title)
@@ -497,12 +495,11 @@ def check(args: Args) -> None:
     """Raise ValueError or OSError on a bad argument, before any work."""
     if args.turns < 4:
         raise ValueError(f"--turns must be at least 4 (Fig. 5 shows 4 turns), got {args.turns}")
-    args.out.mkdir(parents=True, exist_ok=True)
+    writable_folder(args.out)
 
 
 def main(args: Args) -> dict[str, Any]:
     """Compute the reproduction and write its files into ``args.out`` (tables first)."""
-
     check(args)
     rep = compute(args.turns)
     result = to_json(rep)

@@ -33,8 +33,8 @@ from typing import Any
 import yaml
 
 import wedge_env
-from wedge_env.training.config import HYPERPARAMS_DIR, UserError, load_yaml, run_cli
-from wedge_env.training.report import fmt, markdown_table, write_json, write_text
+from wedge_env.training.config import HYPERPARAMS_DIR, UserError, load_yaml, one_line, run_cli
+from wedge_env.training.report import fmt, markdown_table, writable_folder, write_json, write_text
 from wedge_env.training.train import Algo, TrainArgs
 
 
@@ -112,7 +112,12 @@ def main(args: TuneArgs) -> Any:
     space = read_space(space_path, args.env_id)
     name = args.study_name or f"{args.env_id.replace('/', '-')}_{args.algo}"
     folder = args.out / name
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        writable_folder(folder, "--out")
+    except OSError as exc:
+        raise UserError(str(exc)) from None
+    if args.n_trials < 0:
+        raise UserError(f"--n-trials must be >= 0, got {args.n_trials}")
     storage = args.storage or f"sqlite:///{folder.with_suffix('.db')}"
     trial_opts = space.get("trial", {})
     keep = int(trial_opts.get("objective_evals", 2))
@@ -150,14 +155,24 @@ def main(args: TuneArgs) -> Any:
     pruner = optuna.pruners.MedianPruner(
         n_startup_trials=int(trial_opts.get("startup_trials", 6)), n_warmup_steps=2
     )
-    study = optuna.create_study(
-        study_name=name, storage=storage, sampler=sampler, pruner=pruner,
-        direction="maximize", load_if_exists=True,
-    )  # fmt: skip
+    try:
+        if not args.n_trials:  # only --best/--report: the study must exist
+            study = optuna.load_study(study_name=name, storage=storage, sampler=sampler)
+        else:
+            study = optuna.create_study(
+                study_name=name, storage=storage, sampler=sampler, pruner=pruner,
+                direction="maximize", load_if_exists=True,
+            )  # fmt: skip
+    except KeyError:
+        raise UserError(f"--n-trials 0: there is no study {name!r} in {storage}") from None
+    except Exception as exc:  # an unusable URL or database: SQLAlchemy raises many kinds
+        raise UserError(f"--storage {storage}: {type(exc).__name__}: {one_line(exc)}") from None
     study.set_user_attr("space", {"file": str(space_path), **space})
     if args.n_trials:
         study.optimize(objective, n_trials=args.n_trials, timeout=args.timeout, catch=())
     if args.best is not None:
+        if not any(t.state.name == "COMPLETE" for t in study.trials):
+            raise UserError(f"--best: study {name!r} in {storage} has no finished trial")
         write_best(study, args.env_id, args.best)
     if args.report is not None:
         write_report(study, args.report)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -24,7 +24,7 @@ import tyro
 
 import wedge_env
 from wedge_env.training.config import UserError, run_cli
-from wedge_env.training.report import atomic_write_bytes
+from wedge_env.training.report import atomic_write_bytes, writable_folder
 
 
 @dataclasses.dataclass
@@ -38,8 +38,8 @@ class Args:
     """episode i is reset with seed + i"""
     record: Path | None = None
     """folder for the mp4 and GIF of each episode (headless); None: show a window"""
-    which: str = "final"
-    """a run's final model or its best one ("best")"""
+    which: Literal["final", "best"] = "final"
+    """a run's final model or the best one of its periodic evaluations"""
     env_kwargs: str = "{}"
     """JSON object of gymnasium.make keyword arguments, e.g. '{"slope_deg": 9}'"""
     max_steps: int | None = None
@@ -49,7 +49,18 @@ class Args:
 
 
 def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
-    """The env (the run's own, for a run) and the policy acting in it."""
+    """The env (the run's own, for a run) and the policy acting in it; UserError, before any
+    episode, for a bad argument."""
+    if min(args.episodes, args.gif_every, args.max_steps or 1) < 1:
+        raise UserError("--episodes, --gif-every and --max-steps must be >= 1")
+    if args.record is not None:
+        existed = args.record.exists()
+        try:
+            writable_folder(args.record, "--record")
+        except OSError as exc:
+            raise UserError(str(exc)) from None
+        if not existed:  # RecordVideo warns about a folder that exists
+            args.record.rmdir()
     try:
         kwargs = json.loads(args.env_kwargs)
     except json.JSONDecodeError as exc:
@@ -76,7 +87,7 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
     return env, policy
 
 
-def save_gif(frames: list[np.ndarray], path: Path, fps: int) -> None:
+def save_gif(frames: list[np.ndarray], path: Path, fps: float) -> None:
     import io
 
     from PIL import Image
@@ -104,14 +115,14 @@ def main(args: Args) -> list[dict]:
             start = False
             obs, reward, terminated, truncated, _ = env.step(action)
             ret, steps = ret + float(reward), steps + 1
-            if args.record is not None and steps % args.gif_every == 1:
+            if args.record is not None and (steps - 1) % args.gif_every == 0:
                 frames.append(env.unwrapped.render())
             if terminated or truncated:
                 break
         record = {"episode": i, "return": ret, "steps": steps}
         if args.record is not None:
             gif = args.record / f"{name}-episode-{i}.gif"
-            save_gif(frames, gif, fps // args.gif_every)
+            save_gif(frames, gif, fps / args.gif_every)
             record["gif"] = str(gif)
         out.append(record)
         print(f"episode {i}: return {ret:.1f} in {steps} steps")

@@ -66,7 +66,7 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_builtins_on_two_episodes_write_the_documented_json(tmp_path: Path) -> None:
     policies = ("textbook", "fitted", "straight", "random", "exploit:bang_bang")
     doc = evaluate.main(tiny(tmp_path, policies=policies), command="the command")
-    assert set(doc) == {"command", "seeds", "which", "reference", "policies"}
+    assert set(doc) == {"command", "seeds", "which", "reference", "policies", "task"}
     assert doc["seeds"] == [1000, 1001] and list(doc["policies"]) == list(policies)
     for name, row in doc["policies"].items():
         assert ROW_KEYS <= set(row) and row["kind"] == "builtin" and row["episodes"] == 2

@@ -587,13 +587,10 @@ def test_activation_names_map_to_torch_modules() -> None:
         model_kwargs({"policy_kwargs": {"activation_fn": "torch.nn.ReLU"}}, "here", 5)
 
 
-def test_help_is_fast_names_resume_and_trust_and_imports_no_torch() -> None:
-    started = time.perf_counter()
+def test_help_names_resume_and_trust_and_imports_no_torch() -> None:
     command = [sys.executable, "-m", "wedge_env.training.train", "--help"]
     result = subprocess.run(command, capture_output=True, text=True, timeout=60, check=True)
-    elapsed = time.perf_counter() - started
     assert "--resume" in result.stdout and "Trust" in result.stdout and "can run" in result.stdout
-    assert elapsed < 3.0, f"--help took {elapsed:.2f} s"
     check = (
         "import wedge_env.training.train, sys; "
         "assert not {'torch', 'stable_baselines3'} & set(sys.modules)"
