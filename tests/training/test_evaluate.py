@@ -113,6 +113,18 @@ def test_iqm_of_three_fake_runs_lies_inside_its_stratified_ci() -> None:
     assert p_lo <= p <= p_hi and p > 0.5
 
 
+def test_the_bootstrap_cis_do_not_depend_on_numpy_global_state() -> None:
+    """rliable draws from np.random whatever random_state it gets: the CIs must not move."""
+    scores = {"x": np.random.default_rng(1).normal(size=(20, 1))}
+    np.random.seed(123)  # noqa: NPY002
+    first = evaluate.interval_estimates(scores, "iqm", 200)
+    np.random.seed(456)  # noqa: NPY002
+    assert evaluate.interval_estimates(scores, "iqm", 200) == first
+    state = np.random.get_state()  # noqa: NPY002  (and the caller's global state is kept)
+    evaluate.interval_estimates(scores, "iqm", 50)
+    assert np.random.get_state()[1].tolist() == state[1].tolist()  # noqa: NPY002
+
+
 def test_no_folder_is_scanned(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     import wedge_env.agents.run
 
