@@ -203,6 +203,9 @@ class EnvMetrics(BaseCallback):
         self.steps = 0
         self.native: Any = None
 
+    def _on_training_start(self) -> None:
+        self.native = None  # found again: the model's env may have changed (set_env)
+
     @staticmethod
     def logged(key: str) -> bool:
         return key.startswith("reward_") or key == "valid"
@@ -212,7 +215,7 @@ class EnvMetrics(BaseCallback):
             self.sums[key] = self.sums.get(key, 0.0) + float(np.sum(values))
 
     def _on_step(self) -> bool:
-        dones = np.asarray(self.locals["dones"])
+        dones = np.asarray(self.locals["dones"], dtype=bool)
         infos = self.locals["infos"]
         if self.native is None:  # the innermost VecEnv, found once (wrappers forward slowly)
             env = getattr(self, "training_env", None)
@@ -220,9 +223,9 @@ class EnvMetrics(BaseCallback):
         batch = getattr(self.native, "batch_info", None)
         if batch is not None:  # the native env: this step's columns, finals where done
             live = ~dones  # a finished env's columns are its reset's; its step is in final_info
-            for info, mask in ((batch, live), (batch.get("final_info", {}), None)):
+            for info, mask in ((batch, live), (batch.get("final_info", {}), True)):
                 for key in [k for k in info if k.startswith("reward_") or k == "valid"]:
-                    where = info["_" + key] if mask is None else info["_" + key] & mask
+                    where = np.logical_and(info.get("_" + key, False), mask)  # no mask: none
                     total = self.sums.get(key, 0.0) + np.add.reduce(info[key], where=where)
                     self.sums[key] = float(total)
             if "turn_dx" in batch:

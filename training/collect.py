@@ -107,11 +107,14 @@ def main(args: Args) -> Path:
     source = args.run / "best" if args.which == "best" else args.run
     if Path(name).name != name or name.startswith(".") or not (source / MODEL).is_file():
         raise UserError(f"need a plain folder --name (got {name!r}) and {source / MODEL} (--which)")
-    target, staging = args.dest / name, args.dest / f".{name}.{os.getpid()}"
-    old = staging.with_name(staging.name + ".old")
+    dest = args.dest.resolve()  # no "..": moving the old copy aside must not move a path
+    target, staging = dest / name, dest / f".{name}.{os.getpid()}"
+    old, moved = staging.with_name(staging.name + ".old"), False
+    if args.run.resolve().is_relative_to(target):
+        raise UserError(f"{args.run} is {target} or inside it: collect into another --dest")
     try:
-        args.dest.mkdir(parents=True, exist_ok=True)
-        for stale in args.dest.glob(f".{name}.[0-9]*"):  # left by a killed collect
+        dest.mkdir(parents=True, exist_ok=True)
+        for stale in dest.glob(f".{name}.[0-9]*"):  # left by a killed collect
             shutil.rmtree(stale)
         staging.mkdir()  # the umask's mode
         copy_model(source / MODEL, staging / MODEL)
@@ -124,8 +127,12 @@ def main(args: Args) -> Path:
         load_run(staging)  # the copy loads, and its checksums hold
         if target.exists():
             os.replace(target, old)
+            moved = True
         os.replace(staging, target)
+        moved = False
     except Exception as exc:  # a corrupt run, an unwritable --dest: the user's to fix
+        if moved:  # put the previous copy back
+            os.replace(old, target)
         raise UserError(f"{args.run} not collected: {type(exc).__name__}: {exc}") from None
     finally:
         for leftover in (staging, old):

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import wedge_env
 from wedge_env.training import evaluate
-from wedge_env.training.config import HYPERPARAMS_DIR, invoked, read_hyperparams, run_cli
+from wedge_env.training.config import HYPERPARAMS_DIR, UserError, invoked, read_hyperparams, run_cli
+from wedge_env.training.report import writable_folder
 
 PROG = "python -m wedge_env.training.demo"
 N_EVALUATIONS = 20
@@ -53,6 +54,12 @@ def main(args: Args, command: str = PROG) -> dict:
 
     compare = evaluate.Args(episodes=args.episodes, out=args.out)
     evaluate.check(compare)  # before minutes of training
+    if args.eval_freq is not None and args.eval_freq < 1:
+        raise UserError(f"--eval-freq must be >= 1, got {args.eval_freq}")
+    try:
+        writable_folder(args.runs, "--runs")
+    except OSError as exc:
+        raise UserError(str(exc)) from None
     run = args.runs / f"demo_ppo_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
     hp = read_hyperparams(HYPERPARAMS_DIR / "ppo.yml", wedge_env.ENV_ID)
     ppo = train.TrainArgs(algo="ppo", seed=args.seed, n_timesteps=args.n_timesteps, name=run.name,

@@ -453,9 +453,11 @@ def check(args: Args) -> tuple[dict[str, Any], str]:
     except OSError as exc:
         raise UserError(str(exc)) from None
     try:
-        notes = "" if args.notes is None else args.notes.read_text().strip()
-    except OSError as exc:
-        raise UserError(f"--notes {args.notes}: {exc.strerror}") from None
+        notes = "" if args.notes is None else args.notes.read_text(encoding="utf-8").strip()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UserError(f"--notes {args.notes}: {getattr(exc, 'strerror', None) or exc}") from None
+    for slope in args.sweep_slopes:  # an impossible slope fails now, not after the rollouts
+        make_env(args.env_id or wedge_env.ENV_ID, {**kwargs, "slope_deg": float(slope)}).close()
     return kwargs, notes
 
 

@@ -196,8 +196,11 @@ def check(args: Args) -> None:
     writable_folder(args.out)
     if args.turns < 1:
         raise ValueError(f"--turns must be at least 1, got {args.turns}")
+    if not args.env_ids or not args.dt:
+        raise ValueError("give at least one --env-ids and one --dt")
     for env_id in args.env_ids:
-        gym.spec(env_id)
+        if not str(gym.spec(env_id).entry_point).startswith("wedge_env."):
+            raise ValueError(f"--env-ids {env_id}: not a WedgeTurn env")
     for dt in args.dt:
         TaskParams(dt=dt)
 

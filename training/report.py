@@ -114,7 +114,8 @@ def rounded(obj: Any, digits: int = 6) -> Any:
 #: Colours of the two turn directions, used by every figure that tells them apart.
 LEFT_TURN_COLOR, RIGHT_TURN_COLOR = "tab:blue", "tab:red"
 #: A qualitative cycle for comparing several runs (policies, parameter sets).
-SERIES_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+SERIES_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
+                 "tab:pink", "tab:gray", "tab:olive", "tab:cyan")  # fmt: skip
 STYLE = {"figure.dpi": 100, "savefig.dpi": 130, "font.size": 10, "axes.titlesize": 11,
          "axes.labelsize": 10, "legend.fontsize": 9, "axes.grid": True, "grid.alpha": 0.3,
          "lines.linewidth": 1.6}  # fmt: skip

@@ -127,6 +127,8 @@ def check_args(args: TrainArgs) -> dict[str, Any]:
         raise UserError("Stable-Baselines3 is not installed: pip install 'wedge-env[train]'")
     if args.algo not in get_args(Algo) or args.vec not in (None, *get_args(Vec)):
         raise UserError(f"unknown --algo {args.algo!r} or --vec {args.vec!r}: see --help")
+    if not 0 <= args.seed < 2**32:
+        raise UserError(f"--seed must be in [0, 2**32), got {args.seed}")
     bounds = {"n_timesteps": 1, "n_envs": 1, "eval_episodes": 1, "eval_freq": 0, "save_freq": 0}
     for name, low in {**bounds, "torch_threads": 0}.items():
         value = getattr(args, name)

@@ -112,12 +112,17 @@ def main(args: TuneArgs) -> Any:
     space = read_space(space_path, args.env_id)
     name = args.study_name or f"{args.env_id.replace('/', '-')}_{args.algo}"
     folder = args.out / name
+    if Path(name).name != name or name in ("", ".", ".."):
+        raise UserError(f"--study-name must be a plain name, got {name!r}")
+    if args.n_trials < 0 or not 0 <= args.seed < 2**32 or (args.timeout or 1) <= 0:
+        raise UserError("--n-trials must be >= 0, --seed in [0, 2**32) and --timeout > 0")
     try:
         writable_folder(folder, "--out")
+        for flag, path in (("--best", args.best), ("--report", args.report)):
+            if path is not None:  # before hours of trials
+                writable_folder(path.parent, flag)
     except OSError as exc:
         raise UserError(str(exc)) from None
-    if args.n_trials < 0:
-        raise UserError(f"--n-trials must be >= 0, got {args.n_trials}")
     storage = args.storage or f"sqlite:///{folder.with_suffix('.db')}"
     trial_opts = space.get("trial", {})
     keep = int(trial_opts.get("objective_evals", 2))

@@ -51,8 +51,8 @@ class Args:
 def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
     """The env (the run's own, for a run) and the policy acting in it; UserError, before any
     episode, for a bad argument."""
-    if min(args.episodes, args.gif_every, args.max_steps or 1) < 1:
-        raise UserError("--episodes, --gif-every and --max-steps must be >= 1")
+    if min(args.episodes, args.gif_every, args.max_steps or 1) < 1 or args.seed < 0:
+        raise UserError("--episodes, --gif-every and --max-steps must be >= 1, --seed >= 0")
     if args.record is not None:
         existed = args.record.exists()
         try:
@@ -69,7 +69,10 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
     if Path(args.policy, "config.yaml").is_file():
         from wedge_env.agents.run import load_run
 
-        policy = load_run(Path(args.policy), which=args.which)
+        try:
+            policy = load_run(Path(args.policy), which=args.which)
+        except Exception as exc:  # a run the user named: any failure to load it is theirs
+            raise UserError(f"{args.policy}: {type(exc).__name__}: {exc}") from None
         env_id, kwargs = policy.env_id, {**policy.env_kwargs, **kwargs}
     if args.max_steps is not None:
         kwargs["max_episode_steps"] = args.max_steps

@@ -5,6 +5,7 @@ command, not a test)."""
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -51,15 +52,31 @@ def test_a_bad_flag_is_one_line_and_exit_2(name):
         ("fidelity", ["--out", "{file}/x"], "--out"),
         ("benchmark", ["--out", "{file}/x"], "--out"),
         ("evaluate", ["--out", "{file}/x"], "--out"),
+        ("evaluate", ["--sweep-slopes", "99", "--out", "{tmp}"], "slope_deg"),
+        (
+            "collect",
+            ["{run}", "--which", "final", "--dest", "{run}/..", "--name", "ppo_s0"],
+            "inside",
+        ),
+        ("tune", ["--study-name", "..", "--out", "{tmp}"], "--study-name"),
+        ("tune", ["--n-trials", "1", "--report", "{file}/r.md", "--out", "{tmp}"], "--report"),
+        ("train", ["--seed", "-1", "--out", "{tmp}/runs"], "--seed"),
+        ("watch", ["textbook", "--seed", "-1"], "--seed"),
+        ("watch", [MODEL, "--which", "best"], "no such model"),
+        ("fidelity", ["--env-ids", "Pendulum-v1", "--out", "{tmp}"], "not a WedgeTurn env"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2_before_any_work(name, argv, says, tmp_path):
     (tmp_path / "a_file").write_text("")  # FILE/x cannot be a folder, whoever runs the test
-    sub = {"{tmp}": str(tmp_path), "{file}": str(tmp_path / "a_file")}
+    run_copy = tmp_path / "models" / "ppo_s0"  # {run}: a copy, never the committed model
+    shutil.copytree(MODEL, run_copy)
+    sub = {"{tmp}": str(tmp_path), "{file}": str(tmp_path / "a_file"), "{run}": str(run_copy)}
     for key, value in sub.items():
         argv = [a.replace(key, value) for a in argv]
     assert says in one_error_line(run(name, *argv))
-    assert not (tmp_path / "runs").exists()  # demo refused before training
+    assert not (tmp_path / "runs").exists()  # demo and train refused before a run folder
+    assert sorted(p.name for p in run_copy.parent.iterdir()) == ["ppo_s0"]  # collect kept it
+    assert (run_copy / "model.zip").is_file()
 
 
 @pytest.mark.parametrize("name", CLIS)
