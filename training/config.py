@@ -68,7 +68,10 @@ def run_cli(main: Any, args_type: Any, prog: str, *, check: Any = None,
             errors: tuple[type[BaseException], ...] = (), **kwargs: Any) -> Any:  # fmt: skip
     """The body of every CLI: parse ``args_type`` with tyro, run ``check(args)`` (a user error
     among ``errors``), then ``main(args)``, whose result it returns.  Bad input (those errors, or
-    a UserError from either) prints one line "PROG: error: ..." and exits with its exit_code."""
+    a UserError from either) prints one line "PROG: error: ..." and exits with its exit_code.
+    Started as a console script (``wedge-evaluate``), PROG is the script's name."""
+    script = Path(sys.argv[0]).name
+    prog = script if script.startswith("wedge-") else prog
     args = parse_args(args_type, prog, **kwargs)
     try:
         try:

@@ -36,3 +36,10 @@ def test_the_scripts_run_when_the_extra_is_there():
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0 and "--algo" in res.stdout
+
+
+def test_a_console_script_names_itself_in_errors(tmp_path):
+    code = ("import sys; sys.argv = ['/x/bin/wedge-evaluate', '--episodes', '0', '--out', "
+            f"{str(tmp_path)!r}]; import wedge_env.training.entry as e; e.evaluate()")  # fmt: skip
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and res.stderr.startswith("wedge-evaluate: error: --episodes")
