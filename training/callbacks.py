@@ -224,7 +224,7 @@ class EnvMetrics(BaseCallback):
         if batch is not None:  # the native env: this step's columns, finals where done
             live = ~dones  # a finished env's columns are its reset's; its step is in final_info
             for info, mask in ((batch, live), (batch.get("final_info", {}), True)):
-                for key in [k for k in info if k.startswith("reward_") or k == "valid"]:
+                for key in [k for k in info if self.logged(k)]:
                     where = np.logical_and(info.get("_" + key, False), mask)  # no mask: none
                     total = self.sums.get(key, 0.0) + np.add.reduce(info[key], where=where)
                     self.sums[key] = float(total)

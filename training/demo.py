@@ -56,10 +56,7 @@ def main(args: Args, command: str = PROG) -> dict:
     evaluate.check(compare)  # before minutes of training
     if args.eval_freq is not None and args.eval_freq < 1:
         raise UserError(f"--eval-freq must be >= 1, got {args.eval_freq}")
-    try:
-        writable_folder(args.runs, "--runs")
-    except OSError as exc:
-        raise UserError(str(exc)) from None
+    writable_folder(args.runs, "--runs")
     run = args.runs / f"demo_ppo_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
     hp = read_hyperparams(HYPERPARAMS_DIR / "ppo.yml", wedge_env.ENV_ID)
     ppo = train.TrainArgs(algo="ppo", seed=args.seed, n_timesteps=args.n_timesteps, name=run.name,

@@ -447,11 +447,8 @@ def check(args: Args) -> tuple[dict[str, Any], str]:
             raise UserError(
                 f"--{name.replace('_', '-')} must be >= {low}, got {getattr(args, name)}"
             )
-    try:
-        for folder in (args.out, args.out / "figures") if args.figures else (args.out,):
-            writable_folder(folder, "--out")
-    except OSError as exc:
-        raise UserError(str(exc)) from None
+    for folder in (args.out, args.out / "figures") if args.figures else (args.out,):
+        writable_folder(folder, "--out")
     try:
         notes = "" if args.notes is None else args.notes.read_text(encoding="utf-8").strip()
     except (OSError, UnicodeDecodeError) as exc:

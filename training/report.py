@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from wedge_env.training.config import UserError
+
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically (temporary file, fsync, ``os.replace``).  The
@@ -45,12 +47,12 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
 
 def writable_folder(path: Path, flag: str = "--out") -> Path:
     """Create the folder ``path`` if missing and prove that files can be written into it,
-    before any work; OSError naming ``flag`` and the reason otherwise."""
+    before any work; a UserError naming ``flag`` and the reason otherwise."""
     try:
         path.mkdir(parents=True, exist_ok=True)
         tempfile.TemporaryFile(dir=path).close()
     except OSError as exc:
-        raise OSError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from None
+        raise UserError(f"{flag} {path}: cannot write there ({exc.strerror or exc})") from None
     return path
 
 

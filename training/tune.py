@@ -116,13 +116,10 @@ def main(args: TuneArgs) -> Any:
         raise UserError(f"--study-name must be a plain name, got {name!r}")
     if args.n_trials < 0 or not 0 <= args.seed < 2**32 or (args.timeout or 1) <= 0:
         raise UserError("--n-trials must be >= 0, --seed in [0, 2**32) and --timeout > 0")
-    try:
-        writable_folder(folder, "--out")
-        for flag, path in (("--best", args.best), ("--report", args.report)):
-            if path is not None:  # before hours of trials
-                writable_folder(path.parent, flag)
-    except OSError as exc:
-        raise UserError(str(exc)) from None
+    writable_folder(folder, "--out")
+    for flag, path in (("--best", args.best), ("--report", args.report)):
+        if path is not None:  # before hours of trials
+            writable_folder(path.parent, flag)
     storage = args.storage or f"sqlite:///{folder.with_suffix('.db')}"
     trial_opts = space.get("trial", {})
     keep = int(trial_opts.get("objective_evals", 2))

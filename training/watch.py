@@ -55,10 +55,7 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
         raise UserError("--episodes, --gif-every and --max-steps must be >= 1, --seed >= 0")
     if args.record is not None:
         existed = args.record.exists()
-        try:
-            writable_folder(args.record, "--record")
-        except OSError as exc:
-            raise UserError(str(exc)) from None
+        writable_folder(args.record, "--record")
         if not existed:  # RecordVideo warns about a folder that exists
             args.record.rmdir()
     try:
