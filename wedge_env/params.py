@@ -68,6 +68,32 @@ DEG = math.pi / 180.0
 
 
 @dataclass(frozen=True)
+class PaperNumbers:
+    """The paper's reference set-up (Section 3), in the paper's own units.
+
+    This is the one place these numbers are written: the parameter defaults, the textbook
+    policies, the paper reproduction and the fidelity check all read :data:`PAPER`.
+    """
+
+    #: Slope inclination α [deg].
+    slope_deg: float = 7.0
+    #: Turn amplitude β_m [deg].
+    beta_m_deg: float = 40.0
+    #: Wedge angle γ_w [deg] (Eq. 22).
+    gamma_w_deg: float = 20.0
+    #: Edging factor κ, Ψ_m = κ γ_w (Eq. 29).
+    kappa: float = 1.67
+    #: Outside-ski load at the fall line A_0 (Eq. 32).
+    a0: float = 0.8
+    #: Initial speed V_0 [m/s].
+    v0: float = 3.0
+
+
+#: The paper's set-up (Section 3): α = 7°, β_m = 40°, γ_w = 20°, κ = 1.67, A0 = 0.8, V0 = 3 m/s.
+PAPER = PaperNumbers()
+
+
+@dataclass(frozen=True)
 class Slope:
     """A plane ski slope of inclination ``alpha`` [rad], α ∈ (0°, 45°]."""
 
@@ -113,10 +139,10 @@ class ControlParams:
     @classmethod
     def from_deg(
         cls,
-        beta_m_deg: float = 40.0,
-        gamma_w_deg: float = 20.0,
-        kappa: float = 1.67,
-        a0: float = 0.8,
+        beta_m_deg: float = PAPER.beta_m_deg,
+        gamma_w_deg: float = PAPER.gamma_w_deg,
+        kappa: float = PAPER.kappa,
+        a0: float = PAPER.a0,
     ) -> ControlParams:
         """The paper's reference set-up by default (Section 3)."""
         return cls(math.radians(beta_m_deg), math.radians(gamma_w_deg), kappa, a0)
@@ -176,10 +202,12 @@ class PaperSetup:
     condition of Eq. 30 can then not be met with a load share in [0, 1].
     """
 
-    slope: Slope = field(default_factory=lambda: Slope.from_deg(7.0))
+    slope: Slope = field(default_factory=lambda: Slope.from_deg(PAPER.slope_deg))
     control: ControlParams = field(default_factory=ControlParams.from_deg)
     initial: InitialState = field(
-        default_factory=lambda: InitialState(v0=3.0, beta0=-TURN_END_FRACTION * math.radians(40.0))
+        default_factory=lambda: InitialState(
+            v0=PAPER.v0, beta0=-TURN_END_FRACTION * math.radians(PAPER.beta_m_deg)
+        )
     )
 
     def __post_init__(self) -> None:
@@ -196,12 +224,12 @@ class PaperSetup:
     @classmethod
     def paper(
         cls,
-        slope_deg: float = 7.0,
-        beta_m_deg: float = 40.0,
-        gamma_w_deg: float = 20.0,
-        kappa: float = 1.67,
-        a0: float = 0.8,
-        v0: float = 3.0,
+        slope_deg: float = PAPER.slope_deg,
+        beta_m_deg: float = PAPER.beta_m_deg,
+        gamma_w_deg: float = PAPER.gamma_w_deg,
+        kappa: float = PAPER.kappa,
+        a0: float = PAPER.a0,
+        v0: float = PAPER.v0,
     ) -> PaperSetup:
         """The paper's set-up (Section 3); the run starts at β = −0.9999 β_m, x = y = 0."""
         control = ControlParams.from_deg(beta_m_deg, gamma_w_deg, kappa, a0)
