@@ -24,8 +24,8 @@ from wedge_env.agents.textbook import TextbookPolicy
 
 _LAZY = {
     "FittedTextbookPolicy": "wedge_env.agents.fitted",
-    "TextbookFit": "wedge_env.agents.fitted",
-    "fit_textbook": "wedge_env.agents.fitted",
+    "TextbookFit": "wedge_env.fit",
+    "fit_textbook": "wedge_env.fit",
     "load_run": "wedge_env.agents.run",
     "RunPolicy": "wedge_env.agents.run",
 }

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wedge_env.control_functions import attack_share_left, critical_wedge_angle, load_left
-from wedge_env.params import PaperSetup
+from wedge_env.params import PAPER, PaperSetup
 from wedge_env.training.config import run_cli
 from wedge_env.training.report import (
     LEFT_TURN_COLOR,
@@ -39,9 +39,6 @@ if TYPE_CHECKING:
     from wedge_env.reference import ReferenceSolution
 
 COMMAND = "python -m wedge_env.training.reproduce_paper"
-#: The paper's set-up (Section 3): α = 7°, β_m = 40°, γ_w = 20°, V0 = 3 m/s, A0 = 0.8, κ = 1.67.
-PAPER = {"slope_deg": 7.0, "beta_m_deg": 40.0, "gamma_w_deg": 20.0, "v0": 3.0}
-A0, KAPPA = 0.8, 1.67
 #: The (A0, κ) pairs the paper calls "not much different" from the reference solution.
 DEGENERATE_PAIRS = ((0.7, 1.78), (0.9, 1.57))
 #: Fig. 7: slope angles [deg] of the critical-wedge table, and Ψ_m = κ γ_w with κ = 1.
@@ -63,8 +60,9 @@ class Args:
     """write the figures (--no-figures: only the JSON and the Markdown)"""
 
 
-def setup_for(a0: float = A0, kappa: float = KAPPA) -> PaperSetup:
-    return PaperSetup.paper(a0=a0, kappa=kappa, **PAPER)
+def setup_for(a0: float = PAPER.a0, kappa: float = PAPER.kappa) -> PaperSetup:
+    """The paper's set-up (:data:`wedge_env.params.PAPER`) with this (A0, κ)."""
+    return PaperSetup.paper(a0=a0, kappa=kappa)
 
 
 def pair_key(a0: float, kappa: float) -> str:
@@ -104,14 +102,6 @@ def speed_ratio_per_turn(setup: PaperSetup) -> float:
     from wedge_env.reference import solve_reference
 
     return float(solve_reference(setup, 1, samples_per_turn=2)["v"][-1] / setup.initial.v0)
-
-
-def zero_drift_kappa(a0: float = A0) -> float:
-    """κ at which a turn ends at the speed it started with (no drift of V), for this A0."""
-    from scipy.optimize import brentq
-
-    drift = lambda k: math.log(speed_ratio_per_turn(setup_for(a0, k)))  # noqa: E731
-    return float(brentq(drift, 1.3, 2.2, xtol=1e-6))
 
 
 def relative_difference(records: list[dict], reference: list[dict], key: str) -> float:
@@ -176,40 +166,80 @@ def just_before(m: Measured) -> float:
     return max(ahead, abs(m["mu_fraction"] - 0.5) / APPROX)
 
 
+@dataclass(frozen=True)
+class Measurements:
+    """What the claims of :func:`paper_claims` are judged on, measured on a reproduction."""
+
+    recs: list[dict[str, float]]
+    #: Each per-turn record key as an array over the turns.
+    rec: dict[str, np.ndarray]
+    #: x advance of each turn [m], and x where each turn crosses the fall line [m].
+    advance: np.ndarray
+    x0: np.ndarray
+    #: :func:`turn_phases`, averaged over the turns.
+    phases: dict[str, float]
+    #: V_end/V_start of one turn (Eq. 15), and the κ at which it is 1.
+    ratio: float
+    kappa0: float
+    #: Within-turn speed swing V_max − V_min and mid-speed (V_min + V_max)/2 per turn.
+    swing: np.ndarray
+    mean_v: np.ndarray
+    #: Per degenerate pair, the largest relative difference of each record key.
+    diffs: list[dict[str, float]]
+
+
+def measure(rep: Reproduction) -> Measurements:
+    """The numbers the paper's claims are compared with."""
+    from wedge_env.fit import zero_drift_kappa  # scipy.optimize: not for --help
+
+    recs, setup, sol, c = rep.reference.turn_records(), rep.setup, rep.reference, rep.setup.control
+    rec = {k: np.array([r[k] for r in recs]) for k in recs[0]}
+    phases = turn_phases(sol)
+    keys = ("x_end", "t_end", "v_min", "v_max", "mu_eff_max", "r_min")
+    return Measurements(
+        recs=recs,
+        rec=rec,
+        advance=np.diff(np.concatenate([[0.0], rec["x_end"]])),
+        x0=fall_line_x(sol),
+        phases={k: float(np.mean([p[k] for p in phases])) for k in phases[0]},
+        ratio=speed_ratio_per_turn(setup),
+        kappa0=zero_drift_kappa(setup.slope.alpha_deg, c.gamma_w_deg, c.beta_m_deg, c.a0),
+        swing=rec["v_max"] - rec["v_min"],
+        mean_v=0.5 * (rec["v_min"] + rec["v_max"]),
+        diffs=[{k: relative_difference(p.turn_records(), recs, k) for k in keys}
+               for p in rep.pairs.values()],
+    )  # fmt: skip
+
+
 def paper_claims(rep: Reproduction) -> list[Claim]:
     """The quantitative claims of the paper's Section 3, measured on ``rep``."""
-    recs, setup, sol = rep.reference.turn_records(), rep.setup, rep.reference
-    rec = {k: np.array([r[k] for r in recs]) for k in recs[0]}
-    advance, x0 = np.diff(np.concatenate([[0.0], rec["x_end"]])), fall_line_x(sol)
-    phases = turn_phases(sol)
-    ph = {k: float(np.mean([p[k] for p in phases])) for k in phases[0]}
-    ratio, kappa0 = speed_ratio_per_turn(setup), zero_drift_kappa()
-    swing, mean_v = rec["v_max"] - rec["v_min"], 0.5 * (rec["v_min"] + rec["v_max"])
-    keys = ("x_end", "t_end", "v_min", "v_max", "mu_eff_max", "r_min")
-    diffs = [{k: relative_difference(p.turn_records(), recs, k) for k in keys}
-             for p in rep.pairs.values()]  # fmt: skip
-    pair_note = "; ".join(f"(A0, κ) = {pair}: " + ", ".join(f"{k} {v:.1%}" for k, v in d.items())
-                          for pair, d in zip(rep.pairs, diffs, strict=True))  # fmt: skip
-    gamma_w, dx_ad = setup.control.gamma_w_deg, APPROX * 4.5
+    m = measure(rep)
+    return [*turn_claims(rep, m), *speed_claims(rep, m), *comparison_claims(rep, m)]
+
+
+def turn_claims(rep: Reproduction, m: Measurements) -> list[Claim]:
+    """Rows 1–4: the leg angle, the turn spacing and μ_eff over a turn."""
+    c, ph, x0 = rep.setup.control, m.phases, m.x0
+    gamma_w, dx_ad = c.gamma_w_deg, APPROX * 4.5
     # fmt: off
     return [
-        Claim("κ = 1.67 corresponds to Ψ_m = 34° (Eq. 29, Section 3)", "34°",
-              {"psi_m_deg": setup.control.psi_m_deg},
-              f"κ γ_w = {setup.control.kappa:g} × {gamma_w:g}° = {{psi_m_deg:.2f}}°",
+        Claim(f"κ = {PAPER.kappa:g} corresponds to Ψ_m = 34° (Eq. 29, Section 3)", "34°",
+              {"psi_m_deg": c.psi_m_deg},
+              f"κ γ_w = {c.kappa:g} × {gamma_w:g}° = {{psi_m_deg:.2f}}°",
               "±0.5° (rounds to 34°)", near(psi_m_deg=(34.0, 0.5)),
               f"Ψ_m = 34° needs κ = {34.0 / gamma_w:.2f}; the zero-drift κ of row 6 gives "
-              f"{kappa0 * gamma_w:.2f}°"),
+              f"{m.kappa0 * gamma_w:.2f}°"),
         Claim("Distance between two points of the same turn phase ≈ 4.5 m (Section 3)",
-              "≈ 4.5 m", {"advance_min": advance.min(), "advance_max": advance.max()},
+              "≈ 4.5 m", {"advance_min": m.advance.min(), "advance_max": m.advance.max()},
               "x advance per turn {advance_min:.2f}–{advance_max:.2f} m",
               f"±{APPROX:.0%} (±{dx_ad:.2f} m), every turn",
               near(advance_min=(4.5, dx_ad), advance_max=(4.5, dx_ad)),
               f"'same phase' read as consecutive (mirror-image) turns; consecutive fall-line "
               f"crossings are {np.diff(x0).min():.2f}–{np.diff(x0).max():.2f} m apart, those of "
               f"the same direction (a full cycle) {(x0[2:] - x0[:-2]).mean():.2f} m. The spacing "
-              f"grows {ratio**2 - 1:.1%} per turn with V² (row 6)"),
+              f"grows {m.ratio**2 - 1:.1%} per turn with V² (row 6)"),
         Claim("μ_eff varies between 0.05 and 0.2 (Eq. 37, Fig. 5)", "0.05–0.2",
-              {"mu_min": rec["mu_eff_min"].min(), "mu_max": rec["mu_eff_max"].max()},
+              {"mu_min": m.rec["mu_eff_min"].min(), "mu_max": m.rec["mu_eff_max"].max()},
               "{mu_min:.4f}–{mu_max:.4f} over all turns",
               "±0.005 and ±0.05 (round to 0.05 and 0.2)",
               near(mu_min=(0.05, 0.005), mu_max=(0.2, 0.05))),
@@ -218,6 +248,15 @@ def paper_claims(rep: Reproduction) -> list[Claim]:
               "peak {mu_peak_after:.1%} of the fall-line-to-turn-end x past the fall line",
               f"±{APPROX:.0%} of that distance", near(mu_peak_after=(0.0, APPROX)),
               f"the peak is at β = {ph['mu_peak_beta_deg']:.1f}° past the fall line"),
+    ]
+    # fmt: on
+
+
+def speed_claims(rep: Reproduction, m: Measurements) -> list[Claim]:
+    """Rows 5–6: where V peaks, and its drift from turn to turn."""
+    c, ph, swing, mean_v = rep.setup.control, m.phases, m.swing, m.mean_v
+    # fmt: off
+    return [
         Claim("Speed maxima just before the fall line, around the phase where μ_eff is about "
               "half way between its extreme values (Section 3)", "qualitative",
               {"v_max_approach": ph["v_max_approach"], "mu_fraction": ph["mu_fraction"]},
@@ -226,16 +265,28 @@ def paper_claims(rep: Reproduction) -> list[Claim]:
               f"'just before': 0–50% (nearer the fall line than the turn's start); 'about half "
               f"way': 50% ± {APPROX:.0%}", just_before,
               f"V peaks at β = ∓{ph['v_max_beta_deg']:.1f}° "
-              f"({ph['v_max_beta_deg'] / setup.control.beta_m_deg:.0%} of β_m), "
+              f"({ph['v_max_beta_deg'] / c.beta_m_deg:.0%} of β_m), "
               f"{ph['v_max_dx_before']:.2f} m in x before the fall line"),
-        Claim("No strong systematic variation of V with x at A0 = 0.8, κ = 1.67 (Section 3)",
+        Claim(f"No strong systematic variation of V with x at A0 = {PAPER.a0:g}, "
+              f"κ = {PAPER.kappa:g} (Section 3)",
               "no strong drift", {"drift": float(np.mean(np.diff(mean_v) / swing[:-1]))},
               "mean V changes by {drift:+.1%} of the within-turn swing per turn",
               f"±{APPROX:.0%} of the swing per turn", near(drift=(0.0, APPROX)),
-              f"V grows by a factor {ratio:.4f} per turn (+{mean_v[-1] - mean_v[0]:.3f} m/s over "
-              f"{len(recs)} turns, against a swing of {swing.mean():.3f} m/s); Eq. 15 is linear "
-              f"in V, so the factor is the same for every turn and V0. Zero drift needs "
-              f"κ = {kappa0:.3f} at A0 = 0.8"),
+              f"V grows by a factor {m.ratio:.4f} per turn (+{mean_v[-1] - mean_v[0]:.3f} m/s "
+              f"over {len(m.recs)} turns, against a swing of {swing.mean():.3f} m/s); Eq. 15 is "
+              f"linear in V, so the factor is the same for every turn and V0. Zero drift needs "
+              f"κ = {m.kappa0:.3f} at A0 = {c.a0:g}"),
+    ]
+    # fmt: on
+
+
+def comparison_claims(rep: Reproduction, m: Measurements) -> list[Claim]:
+    """Rows 7–10: the degenerate pairs, Fig. 7, and the claims against the experiment."""
+    rec, swing, diffs = m.rec, m.swing, m.diffs
+    pair_note = "; ".join(f"(A0, κ) = {pair}: " + ", ".join(f"{k} {v:.1%}" for k, v in d.items())
+                          for pair, d in zip(rep.pairs, diffs, strict=True))  # fmt: skip
+    # fmt: off
+    return [
         Claim("The pairs (0.7, 1.78) and (0.9, 1.57) are 'not much different' from the "
               "reference solution (Section 3)", "not much different",
               {"a0_07": max(diffs[0].values()), "a0_09": max(diffs[1].values())},
@@ -248,7 +299,7 @@ def paper_claims(rep: Reproduction) -> list[Claim]:
         Claim("Amplitude of the speed variation about half of the experiment's (Section 3)",
               "half of an unstated amplitude", {"lo": swing.min(), "hi": swing.max()},
               "V swings by {lo:.3f}–{hi:.3f} m/s within a turn", "— (no number to compare)",
-              None, f"±{swing.mean() / mean_v.mean() / 2:.1%} of the mean; V ranges "
+              None, f"±{swing.mean() / m.mean_v.mean() / 2:.1%} of the mean; V ranges "
               f"{rec['v_min'].min():.2f}–{rec['v_max'].max():.2f} m/s"),
         Claim("Curvature radius at its minima twice lower than measured (Eq. 39, Section 3)",
               "half of unstated minima", {"lo": rec["r_min"].min(), "hi": rec["r_min"].max()},
@@ -298,18 +349,27 @@ def to_json(rep: Reproduction) -> dict[str, Any]:
     return rounded(out, DIGITS)
 
 
+def claim_rows(claims: tuple[Claim, ...]) -> list[list[Any]]:
+    """The claims table of REPRODUCTION.md, one row per claim."""
+    return [[i, c.text, c.paper, c.shown.format(**c.measured), c.tolerance,
+             "—" if c.deviation is None else f"{c.deviation:.2f}", c.verdict]
+            for i, c in enumerate(claims, 1)]  # fmt: skip
+
+
+def turn_rows(recs: list[dict[str, float]]) -> list[list[Any]]:
+    """The per-turn table of REPRODUCTION.md, with each turn's x advance."""
+    advance = np.diff(np.concatenate([[0.0], [r["x_end"] for r in recs]]))
+    keys = ("v_min", "v_max", "mu_eff_min", "mu_eff_max", "r_min")
+    return [[k, *(f"{v:.3f}" for v in (r["t_end"], r["x_end"], dx)), f"{r['y_end']:+.3f}",
+             *(f"{r[key]:.3f}" for key in keys)]
+            for k, (r, dx) in enumerate(zip(recs, advance, strict=True))]  # fmt: skip
+
+
 def claims_markdown(rep: Reproduction) -> str:
     from wedge_env.reference import ATOL, RTOL
 
-    recs, setup, c = rep.reference.turn_records(), rep.setup, rep.setup.control
-    advance = np.diff(np.concatenate([[0.0], [r["x_end"] for r in recs]]))
-    claims = [[i, c.text, c.paper, c.shown.format(**c.measured), c.tolerance,
-               "—" if c.deviation is None else f"{c.deviation:.2f}", c.verdict]
-              for i, c in enumerate(rep.claims, 1)]  # fmt: skip
-    keys = ("v_min", "v_max", "mu_eff_min", "mu_eff_max", "r_min")
-    turns = [[k, *(f"{v:.3f}" for v in (r["t_end"], r["x_end"], dx)), f"{r['y_end']:+.3f}",
-              *(f"{r[key]:.3f}" for key in keys)]
-             for k, (r, dx) in enumerate(zip(recs, advance, strict=True))]  # fmt: skip
+    setup, c = rep.setup, rep.setup.control
+    claims, turns = claim_rows(rep.claims), turn_rows(rep.reference.turn_records())
     notes = "".join(f"- Row {i}: {c.note}.\n" for i, c in enumerate(rep.claims, 1) if c.note)
     return f"""# Reproduction of Komissarov (2022), Mechanics of wedge turns
 
@@ -345,6 +405,16 @@ Figures: `fig2_coordinates.png` (Fig. 2), `fig3_control_functions.png` (Fig. 3),
 (Fig. 7). The paper's experimental curves (Sahashi and Ichino) are not reproduced: there are \
 no tabulated data.
 """  # fmt: skip
+
+
+def set_up(rep: Reproduction, *names: str) -> str:
+    """The named numbers of the reproduction's set-up as a figure title shows them
+    (``a0``, ``kappa``, ``alpha``, ``beta_m``, ``v0``), e.g. "A0 = 0.8, κ = 1.67"."""
+    setup, c = rep.setup, rep.setup.control
+    shown = {"a0": f"A0 = {c.a0:g}", "kappa": f"κ = {c.kappa:g}",
+             "alpha": f"α = {setup.slope.alpha_deg:g}°", "beta_m": f"β_m = {c.beta_m_deg:g}°",
+             "v0": f"V0 = {setup.initial.v0:g} m/s"}  # fmt: skip
+    return ", ".join(shown[n] for n in names)
 
 
 def figure_coordinates(rep: Reproduction, path: Path) -> None:
@@ -395,8 +465,10 @@ def figure_coordinates(rep: Reproduction, path: Path) -> None:
 
 def figure_control_functions(rep: Reproduction, path: Path) -> None:
     c, am = rep.setup.control, rep.setup.a_m
-    fig, axes = new_figure(1, 2, width=10.0, row_height=4.0, title="Control functions of the "
-                           "paper (Fig. 3): A0 = 0.8, κ = 1.67, α = 7°, β_m = 40°")  # fmt: skip
+    title = (
+        f"Control functions of the paper (Fig. 3): {set_up(rep, 'a0', 'kappa', 'alpha', 'beta_m')}"
+    )
+    fig, axes = new_figure(1, 2, width=10.0, row_height=4.0, title=title)
     ax_g, ax_n = axes[0]
     b = np.linspace(-c.beta_m, c.beta_m, 401)
     deg = np.degrees(b)
@@ -426,7 +498,7 @@ def figure_kinematics(rep: Reproduction, path: Path) -> None:
     sol, x = rep.reference, rep.reference["x"]
     fig, axes = new_figure(5, 1, width=8.0, row_height=1.9, sharex=True,
                            title=f"Kinematics over {rep.n_turns} turns (Fig. 5): "
-                           "A0 = 0.8, κ = 1.67, α = 7°, V0 = 3 m/s")  # fmt: skip
+                           f"{set_up(rep, 'a0', 'kappa', 'alpha', 'v0')}")  # fmt: skip
     ax_b, ax_g, ax_v, ax_mu, ax_r = axes[:, 0]
     ax_b.plot(x, np.degrees(sol["beta"]), color="k")
     ax_b.set(ylabel="β [deg]", title="traverse angle")
@@ -451,7 +523,7 @@ def figure_kinematics(rep: Reproduction, path: Path) -> None:
 
 def figure_trajectory(rep: Reproduction, path: Path) -> None:
     sol = rep.reference
-    title = "Centre-of-mass trajectory (Fig. 6): A0 = 0.8, κ = 1.67 (equal axes)"
+    title = f"Centre-of-mass trajectory (Fig. 6): {set_up(rep, 'a0', 'kappa')} (equal axes)"
     fig, axes = new_figure(1, 1, width=10.0, row_height=2.3, title=title)
     ax = axes[0, 0]
     for k in np.unique(sol["turn"]):

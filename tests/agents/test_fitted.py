@@ -1,5 +1,6 @@
-"""The fitted textbook (agents/fitted.py): the fit against independent reference solves and
-independently measured zero-drift facts, the limits, the V² scaling, the policy, fit_map."""
+"""The fitted textbook as a policy (agents/fitted.py): the fitted turn in WedgeTurn-v0, the
+target turn length read from the observation, and the speed trim (the fit itself:
+tests/env/test_fit.py)."""
 
 from __future__ import annotations
 
@@ -11,117 +12,20 @@ import numpy as np
 import pytest
 
 import wedge_env  # noqa: F401  (registers the envs)
-from wedge_env.agents import FittedTextbookPolicy, fit_textbook
-from wedge_env.agents.fitted import zero_drift_kappa
-from wedge_env.params import TURN_END_FRACTION, PaperSetup
-from wedge_env.reference import solve_reference
+from wedge_env.agents import FittedTextbookPolicy
+from wedge_env.fit import FitTarget, fit_textbook
+from wedge_env.params import TURN_END_FRACTION
 from wedge_env.task import OBS_NAMES
 
 # WedgeTurn-v0 is the legacy task; gymnasium warns when it is made.
 pytestmark = pytest.mark.filterwarnings("ignore:.*out of date:DeprecationWarning")
 
-#: Zero-drift κ and x per turn at V0 = 3 m/s, β_m = 40°, A0 = 0.8, measured by an
-#: independent solver: (slope [°], γ_w [°], κ, Δx [m]).
-FACTS = [
-    (5.0, 16.0, 1.92, 4.63),
-    (5.0, 20.0, 1.26, 5.95),
-    (7.0, 20.0, 1.700, 4.23),
-    (7.0, 25.0, 1.13, 5.51),
-    (9.0, 20.0, 2.09, 3.27),
-    (9.0, 25.0, 1.40, 4.27),
-    (12.0, 25.0, 1.77, 3.19),
-    (12.0, 30.0, 1.29, 4.04),
-]
 PAPER_START = {
     "slope_deg": 7.0,
     "initial_speed": 3.0,
     "initial_beta_deg": -TURN_END_FRACTION * 40.0,
     "target_speed": 3.0,
 }
-
-
-def _turns(fit, v0: float, n_turns: int = 2):
-    setup = PaperSetup.paper(fit.slope_deg, fit.beta_m_deg, fit.gamma_w_deg, fit.kappa, fit.a0, v0)
-    return solve_reference(setup, n_turns).turn_records()
-
-
-def test_fit_at_7_deg_gives_zero_drift_and_the_turn_length():
-    fit = fit_textbook(7.0, target_speed=3.0, turn_length=4.5)
-    assert fit.ok and fit.reason == "fitted"
-    assert fit.a0 == 0.8 and fit.beta_m_deg == 40.0
-    # Between the facts' 20° (4.23 m) and 25° (5.51 m).
-    assert 20.0 < fit.gamma_w_deg < 22.0 and 1.4 < fit.kappa < 1.7
-    # An independent solve of two turns from V* at the turn boundary.
-    sol = solve_reference(
-        PaperSetup.paper(7.0, 40.0, fit.gamma_w_deg, fit.kappa, 0.8, v0=3.0), 2, 401
-    )
-    first, second = sol.turn_records()
-    v_first = sol["v"][sol["turn"] == 0][-1]
-    assert abs(v_first / 3.0 - 1.0) < 1e-4 and abs(sol["v"][-1] / 3.0 - 1.0) < 1e-4
-    assert abs(first["x_end"] - 4.5) < 1e-3
-    assert abs(second["x_end"] - first["x_end"] - 4.5) < 1e-3
-    assert abs(fit.drift_per_turn) < 1e-6 and abs(fit.dx_per_turn - 4.5) < 1e-4
-    assert fit.r_min == pytest.approx(first["r_min"], rel=1e-3)
-    assert 0.0 < fit.max_lean_deg < 45.0 and 0.0 < fit.max_lateral_g < 1.0
-    assert first["v_min"] < fit.v_mean < first["v_max"]
-    assert fit.turn_time == pytest.approx(first["t_end"], rel=1e-6)
-
-
-@pytest.mark.parametrize(("slope", "gamma_w", "kappa", "dx"), FACTS)
-def test_zero_drift_kappa_matches_the_independent_facts(slope, gamma_w, kappa, dx):
-    k = zero_drift_kappa(slope, gamma_w)
-    tol = 0.01 if kappa == 1.700 else 0.006  # the facts' rounding
-    assert k == pytest.approx(kappa, abs=tol)
-    sol = solve_reference(PaperSetup.paper(slope, 40.0, gamma_w, k, 0.8, 3.0), 1, 2)
-    assert abs(sol["v"][-1] / 3.0 - 1.0) < 1e-6
-    assert float(sol["x"][-1]) == pytest.approx(dx, abs=0.006)
-
-
-def test_wedge_limit_at_12_deg_returns_no_fit_and_the_nearest_parameters():
-    fit = fit_textbook(12.0, 3.0, 4.5)
-    assert not fit.ok and fit.reason.startswith("wedge limit")
-    assert fit.gamma_w_deg == 30.0
-    assert fit.kappa == pytest.approx(1.29, abs=0.006)  # the zero-drift κ at 30° (facts)
-    assert abs(fit.drift_per_turn) < 1e-6
-    assert fit.dx_per_turn == pytest.approx(4.04, abs=0.006) and fit.dx_per_turn < 4.5
-
-
-def test_edge_limit_and_a_slope_too_steep_to_hold_the_speed():
-    short = fit_textbook(12.0, 3.0, 3.0)
-    assert not short.ok and short.reason.startswith("edge limit")
-    assert short.psi_m_deg == pytest.approx(45.0) and abs(short.drift_per_turn) < 1e-6
-    assert short.dx_per_turn > 3.0
-    steep = fit_textbook(15.0, 3.0, 4.5)
-    assert not steep.ok and "speed grows" in steep.reason
-    assert steep.gamma_w_deg == 30.0 and steep.psi_m_deg == pytest.approx(45.0)
-    assert steep.drift_per_turn > 0.0
-    # At β_m = 85° even A_m = 0 (Eq. 31) loses speed with a 30° wedge on 7°.
-    assert zero_drift_kappa(7.0, 30.0, beta_m_deg=85.0) is None
-    long = fit_textbook(7.0, 3.0, 30.0, beta_m_deg=85.0)
-    assert not long.ok and long.reason.startswith("A_m limit")
-    assert long.gamma_w_deg < 30.0 and abs(long.drift_per_turn) < 1e-6
-
-
-def test_v_squared_scaling():
-    """Eq. 15 is linear in V: the drift ratio does not depend on V0, and x per turn (and
-    R) scale with V0², so the fit depends on L*/V*² only."""
-    fit = fit_textbook(7.0, 3.0, 4.5)
-    slow, fast = _turns(fit, 3.0, 1)[0], _turns(fit, 6.0, 1)[0]
-    assert fast["x_end"] / slow["x_end"] == pytest.approx(4.0, rel=1e-7)
-    assert fast["r_min"] / slow["r_min"] == pytest.approx(4.0, rel=1e-6)
-    assert fast["v_max"] / slow["v_max"] == pytest.approx(2.0, rel=1e-8)
-    doubled = fit_textbook(7.0, 6.0, 18.0)
-    assert (doubled.gamma_w_deg, doubled.kappa) == (fit.gamma_w_deg, fit.kappa)
-    assert doubled.dx_per_turn == pytest.approx(4.0 * fit.dx_per_turn, rel=1e-12)
-    assert doubled.drift_per_turn == fit.drift_per_turn
-    assert abs(fast["x_end"] - 18.0) < 4e-3
-
-
-def test_bad_inputs_raise():
-    with pytest.raises(ValueError, match="target_speed"):
-        fit_textbook(7.0, target_speed=0.0)
-    with pytest.raises(ValueError, match="slope"):
-        fit_textbook(50.0)
 
 
 def _turn_ends(env, policy, options, n_steps=1500):
@@ -172,7 +76,7 @@ def test_policy_reads_the_target_turn_length():
     assert env.action_space.contains(action) and state is None
     key = next(iter(policy._fitted))
     control = policy._fitted[key]
-    fit = fit_textbook(7.0, 3.0, 4.5)
+    fit = fit_textbook(FitTarget(7.0, 3.0, 4.5))
     assert math.degrees(control.gamma_w) == pytest.approx(fit.gamma_w_deg)
     assert control.kappa == fit.kappa
     shorter = obs.copy()
@@ -180,7 +84,7 @@ def test_policy_reads_the_target_turn_length():
     policy.predict(np.stack([obs, shorter]))
     gammas = sorted(math.degrees(c.gamma_w) for c in policy._fitted.values())
     assert len(gammas) == 2
-    assert gammas[0] == pytest.approx(fit_textbook(7.0, 3.0, 4.0).gamma_w_deg)
+    assert gammas[0] == pytest.approx(fit_textbook(FitTarget(7.0, 3.0, 4.0)).gamma_w_deg)
 
 
 # -- the speed trim ---------------------------------------------------------------------------
@@ -217,7 +121,7 @@ def test_speed_gain_zero_reproduces_the_untrimmed_actions(v1_policies):
 
     params, trimmed, untrimmed = v1_policies
     rows, *_ = _v1_rows(trimmed, seed=3, n_steps=300)
-    fit = fit_textbook(7.0, 3.0, 4.5)
+    fit = fit_textbook(FitTarget(7.0, 3.0, 4.5))
     # The untrimmed fitted textbook: TextbookPolicy with the fitted (γ_w, κ).
     plain = TextbookPolicy(params, None, fit.gamma_w_deg, fit.a0, fit.kappa)
     np.testing.assert_array_equal(untrimmed.predict(rows)[0], plain.predict(rows)[0])
@@ -247,7 +151,7 @@ def test_trim_brakes_when_fast_and_stays_inside_the_limits(v1_policies):
 
     params, _, _ = v1_policies
     policy = FittedTextbookPolicy(params, speed_gain=100.0)  # to reach both clips
-    fit = fit_textbook(7.0, 3.0, 4.5)
+    fit = fit_textbook(FitTarget(7.0, 3.0, 4.5))
     env = gym.make("WedgeTurn-v1")
     obs, _ = env.reset(seed=0)
     names = params.obs_names
