@@ -14,17 +14,18 @@ import pytest
 import wedge_env  # noqa: F401  (registers the envs)
 from wedge_env.agents import FittedTextbookPolicy
 from wedge_env.fit import FitTarget, fit_textbook
-from wedge_env.params import TURN_END_FRACTION
+from wedge_env.params import PAPER, TURN_END_FRACTION
 from wedge_env.task import OBS_NAMES
 
 # WedgeTurn-v0 is the legacy task; gymnasium warns when it is made.
 pytestmark = pytest.mark.filterwarnings("ignore:.*out of date:DeprecationWarning")
 
+#: The paper's start (Section 3): V0 = V* on its slope, at the turn boundary of β_m.
 PAPER_START = {
-    "slope_deg": 7.0,
-    "initial_speed": 3.0,
-    "initial_beta_deg": -TURN_END_FRACTION * 40.0,
-    "target_speed": 3.0,
+    "slope_deg": PAPER.slope_deg,
+    "initial_speed": PAPER.v0,
+    "initial_beta_deg": -TURN_END_FRACTION * PAPER.beta_m_deg,
+    "target_speed": PAPER.v0,
 }
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from wedge_env.fit import ENV_LIMITS
+from wedge_env.params import PAPER
 from wedge_env.training import fit_map
 
 
@@ -14,6 +16,14 @@ def test_fit_map_main_writes_the_results(tmp_path: Path):
     assert [f["ok"] for f in fits] == [True, False]
     payload = json.loads((tmp_path / "fitted_textbook.json").read_text())
     assert payload["slopes_deg"] == [7.0, 12.0] and len(payload["fits"]) == 2
+    # The paper's V*, β* and A0, within the default env's action limits.
+    assert (payload["target_speed"], payload["beta_m_deg"], payload["a0"]) == (
+        PAPER.v0,
+        PAPER.beta_m_deg,
+        PAPER.a0,
+    )
+    assert payload["max_wedge_deg"] == round(ENV_LIMITS.max_wedge_deg, 9)
+    assert payload["max_edge_deg"] == ENV_LIMITS.max_edge_deg
     text = (tmp_path / "fitted_textbook.md").read_text()
     assert "| 7 | 21.0" in text and "wedge limit" in text
     assert (tmp_path / "fitted_textbook.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

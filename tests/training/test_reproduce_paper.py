@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from wedge_env.params import PAPER
 from wedge_env.training import reproduce_paper
 from wedge_env.training.reproduce_paper import Args
 
@@ -108,7 +109,7 @@ def test_verdicts_follow_the_measurement(rep: reproduce_paper.Reproduction) -> N
     assert [reproduce_paper.verdict(d) for d in (0.0, 1.0, 1.5, 2.0, 2.01, math.inf)] == [
         "reproduced", "reproduced", "partly", "partly", "not reproduced", "not reproduced",
     ]  # fmt: skip
-    psi = _claim(rep, "κ = 1.67 corresponds to Ψ_m = 34°")
+    psi = _claim(rep, f"κ = {PAPER.kappa:g} corresponds to Ψ_m = 34°")
     assert psi.measured["psi_m_deg"] == pytest.approx(33.4)
     assert psi.verdict == "partly"  # 33.4° does not round to 34°, but lies within 1°
     assert _perturbed(psi, psi_m_deg=34.3) == "reproduced"
@@ -143,3 +144,12 @@ def test_committed_results_are_current(rep: reproduce_paper.Reproduction) -> Non
 
 def test_out_defaults_to_the_working_directory() -> None:
     assert Args().out == Path("results/paper") and not Args().out.is_absolute()
+
+
+def test_the_zero_drift_kappa_is_the_fits(rep: reproduce_paper.Reproduction) -> None:
+    """Row 6 quotes wedge_env.fit's zero-drift κ of the paper's set-up (one function for both)."""
+    from wedge_env.fit import zero_drift_kappa
+
+    k = zero_drift_kappa(PAPER.slope_deg, PAPER.gamma_w_deg, PAPER.beta_m_deg, PAPER.a0)
+    assert reproduce_paper.measure(rep).kappa0 == k
+    assert f"κ = {k:.3f} at A0 = {PAPER.a0:g}" in _claim(rep, "No strong systematic").note
