@@ -52,15 +52,23 @@ def algorithm(name: str) -> Any:
     return classes[name]
 
 
+def read_yaml(path: str | Path, what: str) -> Any:
+    """The content of the YAML file ``path`` (safe: it runs no code); ValueError naming
+    ``what`` the file is when it cannot be read or parsed.  The one YAML reader of the
+    project: run configs here, hyper-parameter and search-space files in ``training``."""
+    path = Path(path)
+    try:
+        return yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the {what} ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not valid YAML ({' '.join(str(exc).split())})") from None
+
+
 def read_config(folder: str | Path) -> dict[str, Any]:
     """The ``config.yaml`` of a run folder (safe YAML: it runs no code)."""
     path = Path(folder) / CONFIG
-    try:
-        config = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read the run's config ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    config = read_yaml(path, "run's config")
     if not isinstance(config, dict) or not {"algo", "env_id"} <= set(config):
         raise ValueError(f"{path}: not a run config (needs at least 'algo' and 'env_id')")
     return config
@@ -185,34 +193,16 @@ class DecisionInterval:
 
 def interval_of(env_id: str, env_kwargs: dict[str, Any]) -> tuple[int, dict[str, Any]]:
     """(k, the env arguments without the interval ones) for a run made with ``dt = k × the
-    default dt`` and ``n_substeps = k``; ValueError for any other dt."""
-    env = gym.make(env_id)
-    default_dt = env.unwrapped.params.dt
-    env.close()
+    default dt`` and ``n_substeps = k``; ValueError for any other dt.  The default dt is
+    that of the registered env's arguments, read without building an env."""
+    from wedge_env.task import make_task_params
+
+    default_dt = make_task_params(**gym.spec(env_id).kwargs).dt
     dt, n_sub = env_kwargs.get("dt", default_dt), env_kwargs.get("n_substeps", 1)
     k = round(dt / default_dt)
     if k < 1 or abs(k * default_dt - dt) > 1e-9 or (k > 1 and n_sub != k):
         raise ValueError(f"dt {dt} with n_substeps {n_sub} is no whole multiple of {default_dt}")
     return k, {key: v for key, v in env_kwargs.items() if k == 1 or key not in INTERVAL_KWARGS}
-
-
-class ActionRepeat(gym.Wrapper):
-    """The env side of :class:`DecisionInterval`, for code that needs an env (SB3's
-    EvalCallback): each step applies the action for ``k`` steps of the wrapped env, sums
-    their rewards and stops at the end of the episode; obs and info are the last step's."""
-
-    def __init__(self, env: gym.Env, k: int) -> None:
-        super().__init__(env)
-        self.k = k
-
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        total = 0.0
-        for _ in range(self.k):
-            obs, reward, terminated, truncated, info = self.env.step(action)
-            total += float(reward)
-            if terminated or truncated:
-                break
-        return obs, total, terminated, truncated, info
 
 
 def load_run(path: str | Path, which: str = "final", device: str = "cpu") -> RunPolicy:
@@ -249,7 +239,9 @@ __all__ = [
     "DecisionInterval",
     "RunPolicy",
     "algorithm",
+    "interval_of",
     "load_run",
     "read_config",
+    "read_yaml",
     "verify_checksums",
 ]

@@ -29,7 +29,7 @@ import gymnasium as gym
 import numpy as np
 
 from wedge_env import ENV_ID
-from wedge_env.training.config import run_cli
+from wedge_env.training.cli import run_cli
 from wedge_env.training.report import markdown_table as table
 from wedge_env.training.report import (
     new_figure,

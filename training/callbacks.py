@@ -27,9 +27,9 @@ import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from wedge_env.agents.run import CONFIG, MODEL, REPLAY_BUFFER, STATS
+from wedge_env.agents.run import CONFIG, MODEL, REPLAY_BUFFER, STATS, DecisionInterval
 from wedge_env.task import TERMINATION_REASONS
-from wedge_env.training.config import UserError
+from wedge_env.training.cli import UserError
 from wedge_env.training.report import atomic_write_bytes, write_text
 
 
@@ -138,11 +138,19 @@ class Checkpoints(BaseCallback):
 
 class Evaluation(EvalCallback):
     """SB3's EvalCallback with ``evaluations.npz`` written atomically to ``npz_path``, plus
-    ``wall_s``: the seconds from the start of ``learn`` to the end of each evaluation."""
+    ``wall_s``: the seconds from the start of ``learn`` to the end of each evaluation.
 
-    def __init__(self, eval_env: Any, npz_path: Path, **kwargs: Any) -> None:
+    Give it one eval env per episode (a VecEnv of ``n_eval_episodes`` envs): the episodes
+    then run side by side, one batched ``predict`` per step.  With ``decision_interval``
+    k > 1 the model acts every k-th step of the eval env and holds its action in between
+    (:class:`wedge_env.agents.run.DecisionInterval`)."""
+
+    def __init__(
+        self, eval_env: Any, npz_path: Path, decision_interval: int = 1, **kwargs: Any
+    ) -> None:
         super().__init__(eval_env, **kwargs)
         self.npz_path = npz_path
+        self.decision_interval = decision_interval
         self.wall_s: list[float] = []
 
     def _on_training_start(self) -> None:
@@ -153,8 +161,13 @@ class Evaluation(EvalCallback):
         # The parent appends to its history and np.savez's it only when log_path is set:
         # give it a buffer in memory, then move the bytes into place atomically.
         self.log_path = buffer = io.BytesIO()  # type: ignore[assignment]
-        keep_going = super()._on_step()
-        self.log_path = None
+        model = self.model
+        if self.decision_interval > 1:  # the parent evaluates self.model: act through k
+            self.model = ActingEvery(model, self.decision_interval)  # type: ignore[assignment]
+        try:
+            keep_going = super()._on_step()
+        finally:
+            self.model, self.log_path = model, None
         if buffer.tell():  # an evaluation ran and was written
             self.wall_s.append(time.perf_counter() - self.started)
             buffer.seek(0)
@@ -163,6 +176,18 @@ class Evaluation(EvalCallback):
             np.savez(out, **history, wall_s=np.array(self.wall_s))
             atomic_write_bytes(self.npz_path, out.getvalue())
         return keep_going
+
+
+class ActingEvery:
+    """``model`` for EvalCallback, its ``predict`` through a :class:`DecisionInterval` of
+    ``k`` steps; every other attribute is the model's."""
+
+    def __init__(self, model: BaseAlgorithm, k: int) -> None:
+        self.model = model
+        self.predict = DecisionInterval(model, k).predict
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.model, name)
 
 
 class Pruning(BaseCallback):

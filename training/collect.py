@@ -26,7 +26,7 @@ from typing import Literal
 
 import tyro
 
-from wedge_env.training.config import UserError, run_cli
+from wedge_env.training.cli import UserError, run_cli
 from wedge_env.training.report import atomic_write_bytes, write_text
 
 PROG = "python -m wedge_env.training.collect"

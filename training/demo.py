@@ -16,7 +16,8 @@ from pathlib import Path
 
 import wedge_env
 from wedge_env.training import evaluate
-from wedge_env.training.config import HYPERPARAMS_DIR, UserError, invoked, read_hyperparams, run_cli
+from wedge_env.training.cli import UserError, invoked, run_cli
+from wedge_env.training.hyperparams import HYPERPARAMS_DIR, read_hyperparams
 from wedge_env.training.report import writable_folder
 
 PROG = "python -m wedge_env.training.demo"

@@ -27,7 +27,7 @@ import tyro
 
 import wedge_env
 from wedge_env.agents import BUILTIN, builtin_policy
-from wedge_env.training.config import UserError, invoked, run_cli
+from wedge_env.training.cli import UserError, invoked, run_cli
 from wedge_env.training.report import (
     fmt,
     markdown_table,

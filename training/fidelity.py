@@ -35,7 +35,7 @@ from wedge_env.control_functions import control_functions
 from wedge_env.params import PaperSetup
 from wedge_env.physics import State, force_coefficients, rk4
 from wedge_env.task import TaskParams
-from wedge_env.training.config import run_cli
+from wedge_env.training.cli import run_cli
 from wedge_env.training.report import (
     markdown_table,
     rounded,

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from wedge_env.params import Slope
-from wedge_env.training.config import run_cli
+from wedge_env.training.cli import run_cli
 from wedge_env.training.report import (
     markdown_table,
     new_figure,

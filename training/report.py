@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from wedge_env.training.config import UserError
+from wedge_env.training.cli import UserError
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:

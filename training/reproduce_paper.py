@@ -21,7 +21,7 @@ import numpy as np
 
 from wedge_env.control_functions import attack_share_left, critical_wedge_angle, load_left
 from wedge_env.params import PaperSetup
-from wedge_env.training.config import run_cli
+from wedge_env.training.cli import run_cli
 from wedge_env.training.report import (
     LEFT_TURN_COLOR,
     RIGHT_TURN_COLOR,

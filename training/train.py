@@ -4,7 +4,7 @@
     wedge-train --algo sac --env-kwargs '{"slope_deg": [5, 9]}'   # random slopes
     python -m wedge_env.training.train --algo ppo --resume runs/WedgeTurn-v1_ppo_s0_20270101-120000
 
-Hyper-parameters are plain YAML keyed by env id, in rl-zoo3's format (training/config.py;
+Hyper-parameters are plain YAML keyed by env id, in rl-zoo3's format (training/hyperparams/;
 default: the packaged training/hyperparams/{algo}.yml).  A hyper-parameter file cannot run
 code: keys that would import code (env_wrapper, callback, ...) are refused.
 
@@ -56,14 +56,12 @@ import tyro
 import yaml
 
 import wedge_env
-from wedge_env.training.config import (
+from wedge_env.training.cli import UserError, env_kwargs_arg, one_line, run_cli
+from wedge_env.training.hyperparams import (
     HYPERPARAMS_DIR,
-    UserError,
     model_kwargs,
     normalize_kwargs,
-    one_line,
     read_hyperparams,
-    run_cli,
 )
 from wedge_env.training.report import write_text
 
@@ -136,15 +134,7 @@ def check_args(args: TrainArgs) -> dict[str, Any]:
             raise UserError(f"--{name.replace('_', '-')} must be >= {low}, got {value}")
     if args.name is not None and (Path(args.name).name != args.name or args.name == ".."):
         raise UserError(f"--name must be a plain folder name, got {args.name!r}")
-    try:
-        kwargs = (
-            json.loads(args.env_kwargs) if isinstance(args.env_kwargs, str) else args.env_kwargs
-        )
-    except json.JSONDecodeError as exc:
-        raise UserError(f"--env-kwargs: not JSON ({exc})") from None
-    if not isinstance(kwargs, dict) or "render_mode" in kwargs:
-        raise UserError("--env-kwargs: expected a JSON object of env arguments (no render_mode)")
-    return dict(kwargs)
+    return env_kwargs_arg(args.env_kwargs)
 
 
 def make_run_folder(args: TrainArgs) -> Path:
@@ -181,37 +171,40 @@ def main(args: TrainArgs, after_eval: Any = None) -> int:
     env_kwargs = check_args(args)
     run = make_run_folder(args)
     print(f"run folder: {run}")
-    from wedge_env.agents.run import (  # agents imports scipy, SB3 torch: not for --help
-        CONFIG,
-        MODEL,
-    )
-    from wedge_env.training.callbacks import StopOnSignal, save_model
+    from wedge_env.agents.run import MODEL  # agents imports scipy, SB3 torch: not for --help
+    from wedge_env.training.callbacks import StopOnSignal
 
     stop = StopOnSignal()
     with stop.installed(), contextlib.ExitStack() as envs:
-        try:
-            model, callbacks, config = setup(args, env_kwargs, run, stop, envs, after_eval)
-        except BaseException as exc:
-            if any(run.iterdir()):
-                write_text(run / "FAILED", f"{type(exc).__name__}: {one_line(exc)}\n")
-            else:
-                run.rmdir()
-            raise
+        model, callbacks, config = setup(args, env_kwargs, run, stop, envs, after_eval)
         stop.training = True
-        started, error = time.time(), None
-        try:
-            model.learn(config["n_timesteps"], callbacks, reset_num_timesteps=not args.resume)
-        except Exception as exc:
-            error = exc
-        save_model(model, run, replay_buffer=args.algo != "ppo")
-        stopped = one_line(error) if error else stop.signum and signal.Signals(stop.signum).name
-        config["result"] = {"num_timesteps": int(model.num_timesteps), "stopped_by": stopped}
-        config["result"]["wall_time_s"] = round(time.time() - started, 2)
-        write_text(run / CONFIG, yaml.safe_dump(config, sort_keys=False))
+        error = learn_and_save(args, model, callbacks, config, run, stop)
     print(f"saved {run / MODEL} after {model.num_timesteps} steps")
     if error is not None:
         raise error
     return 128 + stop.signum if stop.signum else 0
+
+
+@dataclass
+class Experiment:
+    """What the hyper-parameter step resolves: the entry of the file with the command line's
+    overrides, and the env settings every later step uses."""
+
+    spec: Any  # the env id's gymnasium EnvSpec
+    path: Path  # the hyper-parameter file
+    hp: dict[str, Any]  # its entry, with n_envs, n_timesteps and env_kwargs as resolved
+    env_kwargs: dict[str, Any]
+    n_envs: int
+    norm: dict[str, Any] | None  # VecNormalize's arguments; None: no normalisation
+    vec: str
+
+    @property
+    def where(self) -> str:
+        return f"{self.path} [{self.spec.id}]"
+
+    @property
+    def wedge(self) -> bool:
+        return str(self.spec.entry_point).startswith("wedge_env.")
 
 
 def setup(
@@ -222,16 +215,27 @@ def setup(
     envs: contextlib.ExitStack,
     after_eval: Any = None,
 ) -> tuple[Any, list[Any], dict[str, Any]]:
-    """The model, its callbacks and the run's config; the envs close with ``envs``."""
-    import stable_baselines3
-    import torch
-    from stable_baselines3.common.callbacks import ProgressBarCallback
-    from stable_baselines3.common.vec_env import VecNormalize
+    """The named steps before ``learn``: hyper-parameters → env → model → config → callbacks.
+    Returns the model, its callbacks and the run's config; the envs close with ``envs``.  A
+    failure leaves RUN/FAILED (or no run folder, if nothing was written yet)."""
+    try:
+        exp = hyperparameters(args, env_kwargs)
+        venv = make_env(args, exp, run, stop)
+        envs.callback(venv.close)
+        model = make_model(args, exp, venv, run)
+        config = write_config(args, exp, run)
+        callbacks = make_callbacks(args, exp, run, envs, config, stop, after_eval)
+    except BaseException as exc:
+        if any(run.iterdir()):
+            write_text(run / "FAILED", f"{type(exc).__name__}: {one_line(exc)}\n")
+        else:
+            run.rmdir()
+        raise
+    return model, callbacks, config
 
-    from wedge_env.agents.run import CONFIG, algorithm
-    from wedge_env.agents.sb3 import make_monitored_vec_env
-    from wedge_env.training.callbacks import Checkpoints, EnvMetrics, Evaluation, SaveTo
 
+def hyperparameters(args: TrainArgs, env_kwargs: dict[str, Any]) -> Experiment:
+    """Step 1: the file's entry for the env id, overridden by the command line, checked."""
     try:
         spec = gym.spec(args.env_id)
     except gym.error.Error as exc:
@@ -251,47 +255,74 @@ def setup(
     hp.update({"env_kwargs": env_kwargs} if env_kwargs else {})
     if not hp["n_timesteps"]:
         raise UserError(f"{where}: no n_timesteps; add it or pass --n-timesteps")
+    wedge = str(spec.entry_point).startswith("wedge_env.")
+    vec = args.vec or ("native" if wedge else "dummy")
+    return Experiment(spec, path, hp, env_kwargs, n_envs, norm, vec)
+
+
+def make_env(args: TrainArgs, exp: Experiment, run: Path, stop: Any) -> Any:
+    """Step 2: the monitored training VecEnv (RUN/monitor.csv), not yet normalised."""
+    from wedge_env.agents.sb3 import make_monitored_vec_env
+
+    monitor = str(run / "monitor.csv")
+    try:
+        with stop.ignored_by_children():
+            return make_monitored_vec_env(
+                args.env_id, exp.n_envs, args.seed, exp.env_kwargs, exp.vec, monitor
+            )
+    except ValueError as exc:  # native for an env without a WedgeTurn vector env
+        raise UserError(f"--vec {exp.vec}: {one_line(exc)}") from None
+
+
+def make_model(args: TrainArgs, exp: Experiment, venv: Any, run: Path) -> Any:
+    """Step 3: the algorithm on ``venv`` (normalised as the entry says), new or resumed."""
+    import torch
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from wedge_env.agents.run import algorithm
+
     try:
         torch.device(args.device)
     except RuntimeError as exc:
         raise UserError(f"--device {args.device}: {one_line(exc)}") from None
     if args.torch_threads:
         torch.set_num_threads(args.torch_threads)
-    wedge = str(spec.entry_point).startswith("wedge_env.")
-    vec = args.vec or ("native" if wedge else "dummy")
-    try:
-        with stop.ignored_by_children():
-            monitor = str(run / "monitor.csv")
-            venv = make_monitored_vec_env(args.env_id, n_envs, args.seed, env_kwargs, vec, monitor)
-    except ValueError as exc:  # native for an env without a WedgeTurn vector env
-        raise UserError(f"--vec {vec}: {one_line(exc)}") from None
-    envs.callback(venv.close)
     tb = str(run / "tb") if args.tensorboard else None
     if args.resume:
-        model = resume_model(args, venv, norm)
-        model.tensorboard_log, model.verbose = tb, args.verbose
+        model = resume_model(args, venv, exp.norm)
+        model.tensorboard_log = tb
     else:
-        venv = venv if norm is None else VecNormalize(venv, **norm)
+        venv = venv if exp.norm is None else VecNormalize(venv, **exp.norm)
         try:
-            kwargs = model_kwargs(hp, where, int(np.prod(venv.action_space.shape)))
+            kwargs = model_kwargs(exp.hp, exp.where, int(np.prod(venv.action_space.shape)))
             model = algorithm(args.algo)(
                 env=venv, seed=args.seed, device=args.device, tensorboard_log=tb, **kwargs
             )
         except (TypeError, ValueError, AssertionError, KeyError) as exc:
-            raise UserError(f"{where}: {args.algo} refused it: {one_line(exc)}") from None
-        model.verbose = args.verbose
+            raise UserError(f"{exp.where}: {args.algo} refused it: {one_line(exc)}") from None
+    model.verbose = args.verbose
+    return model
+
+
+def write_config(args: TrainArgs, exp: Experiment, run: Path) -> dict[str, Any]:
+    """Step 4: RUN/config.yaml, everything needed to rerun or load the run (plain data)."""
+    import stable_baselines3
+    import torch
+
+    from wedge_env.agents.run import CONFIG
+
     versions = {m.__name__: str(m.__version__) for m in (gym, stable_baselines3, torch)}
     config = {
         "algo": args.algo,
         "env_id": args.env_id,
-        "env_kwargs": env_kwargs,
+        "env_kwargs": exp.env_kwargs,
         "seed": args.seed,
-        "n_envs": n_envs,
-        "vec": vec,
-        "n_timesteps": hp["n_timesteps"],
-        "normalize": norm,
-        "hyperparams_file": str(path),
-        "hyperparams": hp,
+        "n_envs": exp.n_envs,
+        "vec": exp.vec,
+        "n_timesteps": exp.hp["n_timesteps"],
+        "normalize": exp.norm,
+        "hyperparams_file": str(exp.path),
+        "hyperparams": exp.hp,
         "resumed_from": args.resume and str(args.resume),
         "wedge_env_version": wedge_env.__version__,
         "git_commit": git_commit(),
@@ -299,50 +330,96 @@ def setup(
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
     config = json.loads(json.dumps(config))  # plain data: no YAML aliases, no tuples
-    text = yaml.safe_dump(config, sort_keys=False)
-    write_text(run / CONFIG, text)
-    callbacks = [stop] + [EnvMetrics()] * wedge
+    write_text(run / CONFIG, yaml.safe_dump(config, sort_keys=False))
+    return config
+
+
+def make_callbacks(
+    args: TrainArgs,
+    exp: Experiment,
+    run: Path,
+    envs: contextlib.ExitStack,
+    config: dict[str, Any],
+    stop: Any,
+    after_eval: Any = None,
+) -> list[Any]:
+    """Step 5: the signal stop, env metrics (WedgeTurn), checkpoints, the periodic evaluation
+    and the progress bar."""
+    from stable_baselines3.common.callbacks import ProgressBarCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from wedge_env.training.callbacks import Checkpoints, EnvMetrics, Evaluation, SaveTo
+
+    callbacks = [stop] + [EnvMetrics()] * exp.wedge
     if args.save_freq:
-        every = max(args.save_freq // n_envs, 1)
+        every = max(args.save_freq // exp.n_envs, 1)
+        text = yaml.safe_dump(config, sort_keys=False)
         callbacks.append(Checkpoints(run / "checkpoints", every, text, args.algo != "ppo"))
     if args.eval_freq:
-        eval_env = make_eval_env(args, env_kwargs, vec, wedge)
+        eval_env, k = make_eval_env(args, exp)
         envs.callback(eval_env.close)
-        if norm is not None:  # EvalCallback copies the training statistics before each evaluation
-            eval_env = VecNormalize(eval_env, **{**norm, "training": False, "norm_reward": False})
-        every = max(args.eval_freq // n_envs, 1)
-        best = SaveTo(run / "best")
-        kwargs = {"n_eval_episodes": args.eval_episodes, "callback_on_new_best": best, "verbose": 0}
-        kwargs["callback_after_eval"] = after_eval
-        callbacks.append(Evaluation(eval_env, run / "evaluations.npz", eval_freq=every, **kwargs))
+        if exp.norm is not None:  # EvalCallback copies the training statistics each time
+            frozen = {**exp.norm, "training": False, "norm_reward": False}
+            eval_env = VecNormalize(eval_env, **frozen)
+        callbacks.append(
+            Evaluation(
+                eval_env,
+                run / "evaluations.npz",
+                decision_interval=k,
+                eval_freq=max(args.eval_freq // exp.n_envs, 1),
+                n_eval_episodes=args.eval_episodes,
+                callback_on_new_best=SaveTo(run / "best"),
+                callback_after_eval=after_eval,
+                verbose=0,
+            )
+        )
     if args.progress_bar:
         callbacks.append(ProgressBarCallback())
-    return model, callbacks, config
+    return callbacks
 
 
-def make_eval_env(args: TrainArgs, env_kwargs: dict[str, Any], vec: str, wedge: bool) -> Any:
-    """The periodic-evaluation env.  A WedgeTurn run with a longer control interval (dt = k ×
-    the default, n_substeps = k) is evaluated on the default task, acting every k steps
-    (``ActionRepeat``), so that its returns compare with the textbook at the env's own rate.
-    Otherwise the training env.  One env, the episodes in sequence."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
+def make_eval_env(args: TrainArgs, exp: Experiment) -> tuple[Any, int]:
+    """The periodic-evaluation env and the decision interval k of the policy on it.
 
-    from wedge_env.agents.run import ActionRepeat, interval_of
+    One env per episode, side by side (one batched ``predict`` per step; episode i is first
+    reset with seed + 500000 + i).  A WedgeTurn run with a longer control interval (dt = k ×
+    the default, n_substeps = k) is evaluated on the default task acting every k steps
+    (:class:`wedge_env.agents.run.DecisionInterval`), so that its returns compare with the
+    textbook at the env's own rate; otherwise on the training env."""
+    from wedge_env.agents.run import interval_of
     from wedge_env.agents.sb3 import make_monitored_vec_env
 
-    seed, eval_vec = args.seed + EVAL_SEED_OFFSET, "dummy" if vec == "subproc" else vec
-    k, default_kwargs = 1, env_kwargs
+    k, kwargs = 1, exp.env_kwargs
     with contextlib.suppress(ValueError):  # a dt that is no multiple: the training env
-        k, default_kwargs = interval_of(args.env_id, env_kwargs) if wedge else (1, env_kwargs)
-    if k > 1:
+        k, kwargs = interval_of(args.env_id, exp.env_kwargs) if exp.wedge else (1, kwargs)
+    seed, vec = args.seed + EVAL_SEED_OFFSET, "dummy" if exp.vec == "subproc" else exp.vec
+    return make_monitored_vec_env(args.env_id, args.eval_episodes, seed, kwargs, vec), k
 
-        def make() -> gym.Env:
-            return ActionRepeat(gym.make(args.env_id, **default_kwargs), k)
 
-        venv = DummyVecEnv([make])
-        venv.seed(seed)
-        return VecMonitor(venv)
-    return make_monitored_vec_env(args.env_id, 1, seed, env_kwargs, eval_vec)
+def learn_and_save(
+    args: TrainArgs,
+    model: Any,
+    callbacks: list[Any],
+    config: dict[str, Any],
+    run: Path,
+    stop: Any,
+) -> Exception | None:
+    """Steps 6 and 7: ``learn``, then the model, its statistics and the config's result
+    saved whatever ended it (done, a signal, an error: returned)."""
+    from wedge_env.agents.run import CONFIG
+    from wedge_env.training.callbacks import save_model
+
+    started, error = time.time(), None
+    try:
+        model.learn(config["n_timesteps"], callbacks, reset_num_timesteps=not args.resume)
+    except Exception as exc:
+        error = exc
+    save_model(model, run, replay_buffer=args.algo != "ppo")
+    stopped = one_line(error) if error else stop.signum and signal.Signals(stop.signum).name
+    config["result"] = {"num_timesteps": int(model.num_timesteps), "stopped_by": stopped}
+    config["result"]["wall_time_s"] = round(time.time() - started, 2)
+    write_text(run / CONFIG, yaml.safe_dump(config, sort_keys=False))
+    return error
 
 
 def resume_config(args: TrainArgs, norm: dict[str, Any] | None) -> dict[str, Any]:

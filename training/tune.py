@@ -33,7 +33,8 @@ from typing import Any
 import yaml
 
 import wedge_env
-from wedge_env.training.config import HYPERPARAMS_DIR, UserError, load_yaml, one_line, run_cli
+from wedge_env.training.cli import UserError, one_line, run_cli
+from wedge_env.training.hyperparams import HYPERPARAMS_DIR, read_file
 from wedge_env.training.report import fmt, markdown_table, writable_folder, write_json, write_text
 from wedge_env.training.train import Algo, TrainArgs
 
@@ -65,7 +66,7 @@ class TuneArgs:
 
 
 def read_space(path: Path, env_id: str) -> dict[str, Any]:
-    content = load_yaml(path, "search space")
+    content = read_file(path, "search space")
     entry = content.get(env_id) if isinstance(content, dict) else None
     if not isinstance(entry, dict) or not {"fixed", "search"} <= set(entry):
         raise UserError(f"{path}: needs an entry {env_id} with 'fixed' and 'search' mappings")

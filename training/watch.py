@@ -23,7 +23,7 @@ import numpy as np
 import tyro
 
 import wedge_env
-from wedge_env.training.config import UserError, run_cli
+from wedge_env.training.cli import UserError, run_cli
 from wedge_env.training.report import atomic_write_bytes, writable_folder
 
 

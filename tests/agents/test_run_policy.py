@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import wedge_env  # noqa: F401
-from wedge_env.agents.run import DecisionInterval
+from wedge_env.agents.run import DecisionInterval, interval_of
 
 
 class Counter:
@@ -59,16 +59,33 @@ def test_for_default_task_drops_the_interval_arguments():
                                                               env_kwargs=bad))  # fmt: skip
 
 
-def test_action_repeat_sums_k_default_steps_and_stops_at_the_end():
-    from wedge_env.agents.run import ActionRepeat
+def test_interval_of_reads_the_default_dt_without_building_an_env(monkeypatch):
+    def refuse(*args, **kwargs):
+        raise AssertionError("interval_of built an env")
 
-    plain, repeated = gym.make("WedgeTurn-v1"), ActionRepeat(gym.make("WedgeTurn-v1"), 4)
-    action = np.array([0.2, 0.5, -0.5, 0.3, 0.3], dtype=np.float32)
-    plain.reset(seed=5), repeated.reset(seed=5)
-    steps = [plain.step(action) for _ in range(4)]
-    obs, reward, *_ = repeated.step(action)
-    assert reward == pytest.approx(sum(s[1] for s in steps))
-    assert np.array_equal(obs, steps[-1][0])
-    short = ActionRepeat(gym.make("WedgeTurn-v1", max_episode_steps=6), 4)
-    short.reset(seed=0)
-    assert not short.step(action)[3] and short.step(action)[3]  # truncated after 6, not 8
+    monkeypatch.setattr(gym, "make", refuse)
+    assert interval_of("WedgeTurn-v1", {"dt": 0.06, "n_substeps": 3}) == (3, {})
+    assert interval_of("WedgeTurn-v0", {"slope_deg": 8.0}) == (1, {"slope_deg": 8.0})
+
+
+def test_decision_interval_on_the_native_env_matches_the_scalar_env_acting_every_k_steps():
+    """k side-by-side rows of the native env, the policy deciding every k-th step, give each
+    row the return of a scalar env stepped with the same held actions."""
+    k, n = 4, 3
+    policy = DecisionInterval(Counter(), k)
+    venv = gym.make_vec("WedgeTurn-v1", num_envs=n, vectorization_mode="vector_entry_point",
+                        max_episode_steps=10)  # fmt: skip
+    obs, _ = venv.reset(seed=7)
+    start, actions, returns = np.ones(n, dtype=bool), [], np.zeros(n)
+    for _ in range(10):
+        action = policy.predict(obs, episode_start=start)[0] / 10
+        start[:] = False
+        actions.append(action.copy())
+        obs, reward, *_ = venv.step(action)
+        returns += reward
+    assert [a[0, 0] * 10 for a in actions] == [1, 1, 1, 1, 2, 2, 2, 2, 3, 3]
+    for i in range(n):
+        env = gym.make("WedgeTurn-v1", max_episode_steps=10)
+        env.reset(seed=7 + i)
+        scalar = sum(env.step(a[i])[1] for a in actions)
+        assert returns[i] == pytest.approx(scalar, abs=1e-9)

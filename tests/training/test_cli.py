@@ -1,5 +1,5 @@
 """Every CLI answers bad input with exit 2 and one line on stderr ("PROG: error: ..."; tyro's
-boxed errors are folded by wedge_env.training.config.parse_args), before any work; --help
+boxed errors are folded by wedge_env.training.cli.parse_args), before any work; --help
 prints the full help and imports none of the heavy libraries (its speed: the benchmark
 command, not a test)."""
 

@@ -22,7 +22,7 @@ import yaml
 import wedge_env
 from wedge_env.agents import BUILTIN
 from wedge_env.training import collect, demo, evaluate
-from wedge_env.training.config import UserError
+from wedge_env.training.cli import UserError
 
 ROOT = Path(__file__).resolve().parents[2]
 

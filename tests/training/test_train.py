@@ -1,4 +1,4 @@
-"""Tests of ``wedge_env.training.train`` (the CLI), ``wedge_env.training.config``
+"""Tests of ``wedge_env.training.train`` (the CLI), ``wedge_env.training.hyperparams``
 (hyper-parameter files),
 ``wedge_env.training.callbacks`` and ``wedge_env.agents.run`` (a saved run as a policy).
 
@@ -34,7 +34,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from wedge_env.agents.run import ALGOS, algorithm, load_run
 from wedge_env.task import TaskParams
 from wedge_env.training import callbacks
-from wedge_env.training.config import HYPERPARAMS_DIR, UserError, model_kwargs, read_hyperparams
+from wedge_env.training.cli import UserError
+from wedge_env.training.hyperparams import HYPERPARAMS_DIR, model_kwargs, read_hyperparams
 from wedge_env.training.train import TrainArgs, cli, main
 
 ENV_ID = wedge_env.ENV_ID

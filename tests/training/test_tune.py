@@ -12,7 +12,8 @@ import yaml
 pytest.importorskip("optuna")
 
 from wedge_env.training import tune
-from wedge_env.training.config import HYPERPARAMS_DIR, UserError, read_hyperparams
+from wedge_env.training.cli import UserError
+from wedge_env.training.hyperparams import HYPERPARAMS_DIR, read_hyperparams
 
 SPACE = {
     "WedgeTurn-v1": {

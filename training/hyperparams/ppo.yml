@@ -2,8 +2,8 @@
 #   python -m wedge_env.training.train --algo ppo
 #   python -m rl_zoo3.train --algo ppo --env WedgeTurn-v1 --gym-packages wedge_env \
 #       -conf training/hyperparams/ppo.yml
-# Nothing here is evaluated or imported (training/config.py refuses wrapper, callback and
-# class keys). lin_X is a linear schedule from X to 0. The policy's activation is SB3's
+# Nothing here is evaluated or imported (training/hyperparams/__init__.py refuses wrapper,
+# callback and class keys). lin_X is a linear schedule from X to 0. The policy's activation is SB3's
 # default (tanh for PPO).
 #
 # WedgeTurn-v1 is the best trial of the Optuna study (python -m wedge_env.training.tune

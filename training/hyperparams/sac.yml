@@ -2,9 +2,9 @@
 #   python -m wedge_env.training.train --algo sac
 #   python -m rl_zoo3.train --algo sac --env WedgeTurn-v1 --gym-packages wedge_env \
 #       -conf training/hyperparams/sac.yml
-# Nothing here is evaluated or imported (training/config.py refuses wrapper, callback and
-# class keys). The v1 entry passes env_kwargs (an rl-zoo3 key) to gym.make; --env-kwargs on
-# the command line replaces them in rl-zoo3 and is merged over them in training.train.
+# Nothing here is evaluated or imported (training/hyperparams/__init__.py refuses wrapper,
+# callback and class keys). The v1 entry passes env_kwargs (an rl-zoo3 key) to gym.make;
+# --env-kwargs on the command line replaces them in rl-zoo3 and is merged over them in training.train.
 #
 # WedgeTurn-v1 is the best trial of the Optuna study (python -m wedge_env.training.tune
 # --algo sac; search space training/hyperparams/search/sac.yml; every trial in

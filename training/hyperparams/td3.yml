@@ -2,8 +2,8 @@
 #   python -m wedge_env.training.train --algo td3
 #   python -m rl_zoo3.train --algo td3 --env WedgeTurn-v1 --gym-packages wedge_env \
 #       -conf training/hyperparams/td3.yml
-# Nothing here is evaluated or imported (training/config.py refuses wrapper, callback and
-# class keys).
+# Nothing here is evaluated or imported (training/hyperparams/__init__.py refuses wrapper,
+# callback and class keys).
 #
 # NOT TUNED, either version. WedgeTurn-v1 takes SAC's v1 setting (the 0.08 s decision
 # interval, 8 envs, 8 gradient steps per 8 env steps, 128 x 128 nets) with Gaussian action

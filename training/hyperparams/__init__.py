@@ -16,18 +16,17 @@ with ``yaml.safe_load``.  ``policy_kwargs.activation_fn`` may name one of
 
 from __future__ import annotations
 
-import contextlib
 import copy
-import io
 import re
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
+from wedge_env.agents.run import read_yaml
+from wedge_env.training.cli import UserError
+
+HYPERPARAMS_DIR = Path(__file__).resolve().parent
 CODE_KEYS = ("env_wrapper", "vec_env_wrapper", "callback", "frame_stack", "replay_buffer_class")
 # rl-zoo3 evals these when they are strings; here they must be YAML mappings.
 MAPPING_KEYS = ("normalize", "policy_kwargs", "replay_buffer_kwargs", "env_kwargs")
@@ -37,79 +36,18 @@ ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "Leak
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 
-class UserError(Exception):
-    """Bad input (a file, an argument); the CLIs print it as one line and exit 2."""
-
-    exit_code = 2
-
-
-def parse_args(args_type: Any, prog: str, **kwargs: Any) -> Any:
-    """``tyro.cli(args_type, prog=prog)``, with tyro's boxed parse errors as one line on
-    stderr ("PROG: error: ..."; exit 2); ``--help`` prints as usual."""
-    import tyro
-
-    captured = io.StringIO()
+def read_file(path: Path, what: str) -> Any:
+    """The content of the YAML file ``path`` (:func:`wedge_env.agents.run.read_yaml`), its
+    errors as UserError."""
     try:
-        with contextlib.redirect_stderr(captured):
-            return tyro.cli(args_type, prog=prog, **kwargs)
-    except SystemExit as exc:
-        text = captured.getvalue()
-        if exc.code != 2 or not text.strip():
-            sys.stderr.write(text)
-            raise
-        lines = [line.strip(" │╭╮╰╯─┃━") for line in text.splitlines()]
-        useful = [ln for ln in lines if ln and not ln.startswith("For full helptext")]
-        message = "; ".join(dict.fromkeys(useful[1:] or useful))  # skip the box title
-        print(f"{prog}: error: {' '.join(message.split())}", file=sys.stderr)
-        raise SystemExit(2) from None
-
-
-def run_cli(main: Any, args_type: Any, prog: str, *, check: Any = None,
-            errors: tuple[type[BaseException], ...] = (), **kwargs: Any) -> Any:  # fmt: skip
-    """The body of every CLI: parse ``args_type`` with tyro, run ``check(args)`` (a user error
-    among ``errors``), then ``main(args)``, whose result it returns.  Bad input (those errors, or
-    a UserError from either) prints one line "PROG: error: ..." and exits with its exit_code.
-    Started as a console script (``wedge-evaluate``), PROG is the script's name."""
-    script = Path(sys.argv[0]).name
-    prog = script if script.startswith("wedge-") else prog
-    args = parse_args(args_type, prog, **kwargs)
-    try:
-        try:
-            if check is not None:
-                check(args)
-        except errors as exc:
-            raise UserError(one_line(exc)) from None
-        return main(args)
-    except UserError as exc:
-        print(f"{prog}: error: {one_line(exc)}", file=sys.stderr)
-        raise SystemExit(exc.exit_code) from None
-
-
-def invoked(prog: str) -> str:
-    """The command line this process was started with, as PROG ARGS (for the files it names)."""
-    import shlex
-
-    return f"{prog} {shlex.join(sys.argv[1:])}".strip()
-
-
-def one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split()) or type(exc).__name__
-
-
-def load_yaml(path: Path, what: str) -> Any:
-    """The content of the YAML file ``path`` (safe: it runs no code); UserError naming
-    ``what`` the file is when it cannot be read or parsed."""
-    try:
-        return yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise UserError(f"{path}: cannot read the {what} ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise UserError(f"{path}: not valid YAML ({one_line(exc)})") from None
+        return read_yaml(path, what)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
 
 
 def read_hyperparams(path: Path, env_id: str) -> dict[str, Any]:
     """The entry of ``env_id`` in the hyper-parameter file ``path``, checked to run no code."""
-    content = load_yaml(path, "hyper-parameter file")
+    content = read_file(path, "hyper-parameter file")
     entry = content.get(env_id) if isinstance(content, dict) else None
     if not isinstance(entry, dict):
         listed = ", ".join(map(str, content)) if isinstance(content, dict) else "none"
