@@ -27,7 +27,7 @@ import tyro
 
 import wedge_env
 from wedge_env.agents import BUILTIN, builtin_policy
-from wedge_env.training.cli import UserError, invoked, run_cli
+from wedge_env.training.cli import UserError, env_kwargs_arg, invoked, run_cli
 from wedge_env.training.report import (
     fmt,
     markdown_table,
@@ -94,74 +94,114 @@ def make_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
     return env
 
 
-def load_policies(args: Args, kwargs: dict[str, Any]) -> list[dict[str, Any]]:
-    """Every policy with the env it runs on; every error comes before the first rollout."""
+@dataclasses.dataclass(frozen=True)
+class Policy:
+    """A policy of the comparison and the env it runs on."""
+
+    name: str
+    kind: Literal["builtin", "run"]
+    agent: Any  # anything with SB3's ``predict``
+    env_id: str
+    env_kwargs: dict[str, Any]
+    path: str | None = None  # a run's folder
+
+    @property
+    def decision_interval(self) -> int:
+        """Env steps per decision (a run acting on the default task, ``--default-task``)."""
+        return getattr(self.agent, "k", 1)
+
+    def row(self) -> dict[str, Any]:
+        """Where the policy ran, as the comparison's row starts."""
+        row = {"kind": self.kind, "env_id": self.env_id, "env_kwargs": self.env_kwargs}
+        row |= {"path": self.path} if self.path is not None else {}
+        k = self.decision_interval
+        return row | ({"decision_interval": k} if k > 1 else {})
+
+
+def builtin_policies(args: Args, kwargs: dict[str, Any]) -> list[Policy]:
+    """The built-in policies that ``--policies`` names ("all": every one not named)."""
     policies = []
-    others = [b for b in BUILTIN if b not in args.policies]  # "all": the ones not named
+    others = [b for b in BUILTIN if b not in args.policies]
+    env_id = args.env_id or wedge_env.ENV_ID
     for name in [n for p in args.policies for n in (others if p == "all" else [p])]:
-        env_id = args.env_id or wedge_env.ENV_ID
         try:
             agent = builtin_policy(name, make_env(env_id, kwargs).unwrapped.params, args.seed0)
         except ValueError as exc:  # an unknown name, or controls the action space cannot express
             raise UserError(f"{name}: {exc}" if name in BUILTIN else str(exc)) from None
-        policies.append({"name": name, "kind": "builtin", "agent": agent, "env_id": env_id})
-    for text in args.run:
-        name, sep, path = text.partition("=")
-        name, path = (name, path) if sep else (Path(text).name, text)
-        if not re.fullmatch(r"[A-Za-z0-9][\w.-]*", name) or not Path(path, "config.yaml").is_file():
-            raise UserError(f"--run {text}: give NAME=RUN_DIR, a run directory with config.yaml")
-        from wedge_env.agents.run import load_run  # imports SB3 and torch: only when a run is named
+        policies.append(Policy(name, "builtin", agent, env_id, kwargs))
+    return policies
 
+
+def run_policy(text: str, args: Args, kwargs: dict[str, Any]) -> Policy:
+    """The run that ``--run TEXT`` (NAME=PATH or PATH) names, on its own env (``--env-id``
+    and ``--env-kwargs`` on top), or acting on the default task (``--default-task``)."""
+    name, sep, path = text.partition("=")
+    name, path = (name, path) if sep else (Path(text).name, text)
+    if not re.fullmatch(r"[A-Za-z0-9][\w.-]*", name) or not Path(path, "config.yaml").is_file():
+        raise UserError(f"--run {text}: give NAME=RUN_DIR, a run directory with config.yaml")
+    from wedge_env.agents.run import DecisionInterval, load_run  # SB3 and torch: only now
+
+    try:
+        run = load_run(Path(path), which=args.which)
+    except Exception as exc:  # a file the user named: any failure to load it is theirs
+        raise UserError(f"--run {text}: {type(exc).__name__}: {exc}") from None
+    agent, run_kwargs = run, run.env_kwargs
+    if args.default_task:
         try:
-            run = load_run(Path(path), which=args.which)
-        except Exception as exc:  # a file the user named: any failure to load it is theirs
-            raise UserError(f"--run {text}: {type(exc).__name__}: {exc}") from None
-        entry = {"name": name, "kind": "run", "agent": run, "path": path,
-                 "env_id": args.env_id or run.env_id, "run_kwargs": run.env_kwargs}  # fmt: skip
-        if args.default_task:
-            from wedge_env.agents.run import DecisionInterval
+            agent, run_kwargs = DecisionInterval.for_default_task(run)
+        except ValueError as exc:
+            raise UserError(f"--run {text}: --default-task: {exc}") from None
+    env_id = args.env_id or run.env_id
+    return Policy(name, "run", agent, env_id, {**run_kwargs, **kwargs}, path)
 
-            try:
-                entry["agent"], entry["run_kwargs"] = DecisionInterval.for_default_task(run)
-            except ValueError as exc:
-                raise UserError(f"--run {text}: --default-task: {exc}") from None
-        policies.append(entry)
-    if len({p["name"] for p in policies}) < len(policies) or not policies:
-        raise UserError(f"give distinct policy names, got {[p['name'] for p in policies]}")
+
+def load_policies(args: Args, kwargs: dict[str, Any]) -> list[Policy]:
+    """Every policy with the env it runs on; every error comes before the first rollout."""
+    policies = builtin_policies(args, kwargs) + [run_policy(t, args, kwargs) for t in args.run]
+    if len({p.name for p in policies}) < len(policies) or not policies:
+        raise UserError(f"give distinct policy names, got {[p.name for p in policies]}")
     for p in policies:  # one dry step, so that a model for other spaces fails here
-        p["env_kwargs"] = {**p.get("run_kwargs", {}), **kwargs}
-        obs = make_env(p["env_id"], p["env_kwargs"]).reset(seed=args.seed0)[0]
+        obs = make_env(p.env_id, p.env_kwargs).reset(seed=args.seed0)[0]
         try:
-            p["agent"].predict(obs[None])
+            p.agent.predict(obs[None])
         except Exception as exc:
-            raise UserError(f"{p['name']} cannot act in {p['env_id']}: {exc}") from None
+            raise UserError(f"{p.name} cannot act in {p.env_id}: {exc}") from None
     return policies
 
 
 def rollout(agent: Any, env_id: str, kwargs: dict[str, Any], seeds: Sequence[int]) -> list[dict]:
-    """One episode per seed, the envs stepped in lockstep so that each ``predict`` gets a batch.
+    """One episode per seed, side by side on the native vector env (env i reset with
+    ``seeds[i]``: the scalar env's episode of that seed), one batched ``predict`` per step.
     A finished env keeps its last row in the batch, so a stateful policy's rows stay aligned."""
-    envs = [make_env(env_id, kwargs) for _ in seeds]
-    resets = [env.reset(seed=s) for env, s in zip(envs, seeds, strict=True)]
-    obs, seen = np.stack([o for o, _ in resets]), [info for _, info in resets]
-    eps = [{"seed": s, "return": 0.0, "slope": r["slope"], "amplitude": r["target_amplitude"],
-            **{k: [] for k in STEP_KEYS}} for s, r in zip(seeds, seen, strict=True)]  # fmt: skip
-    running, start = np.ones(len(seeds), dtype=bool), np.ones(len(seeds), dtype=bool)
+    n = len(seeds)
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    obs, seen = venv.reset(seed=list(seeds))
+    target_speed = seen["target_speed"]
+    eps = [{"seed": s, "return": 0.0, "slope": float(seen["slope"][i]),
+            "amplitude": float(seen["target_amplitude"][i]), **{k: [] for k in STEP_KEYS}}
+           for i, s in enumerate(seeds)]  # fmt: skip
+    running, start = np.ones(n, dtype=bool), np.ones(n, dtype=bool)
     while running.any():
         actions = np.asarray(agent.predict(obs, episode_start=start, deterministic=True)[0])
         start[:] = False
+        new_obs, reward, terminated, truncated, info = venv.step(actions)
+        info |= {"speed_error": info["speed"] - target_speed, "_speed_error": info["_speed"],
+                 "beta_seen": seen["beta"], "_beta_seen": seen["_beta"],
+                 "direction_seen": seen["turn_direction"],
+                 "_direction_seen": seen["_turn_direction"]}  # fmt: skip
+        columns = {k: np.where(info["_" + k], info[k], math.nan) if k in info
+                   else np.full(n, math.nan) for k in STEP_KEYS}  # fmt: skip
+        ended = running & (terminated | truncated)
         for i in np.flatnonzero(running):
-            o, reward, terminated, truncated, info = envs[i].step(actions[i])
-            eps[i]["return"] += float(reward)
-            info["speed_error"] = info["speed"] - resets[i][1]["target_speed"]
-            info.update(beta_seen=seen[i]["beta"], direction_seen=seen[i]["turn_direction"])
+            eps[i]["return"] += float(reward[i])
             for k in STEP_KEYS:
-                eps[i][k].append(float(info.get(k, math.nan)))
-            obs[i], seen[i] = o, info
-            if terminated or truncated:
-                running[i] = False
-                end = info.get("termination_reason", "?") if terminated else "truncated"
-                eps[i].update(end=end, turns=int(info["turns_completed"]))
+                eps[i][k].append(float(columns[k][i]))
+        for i in np.flatnonzero(ended):
+            end = info["termination_reason"][i] if terminated[i] else "truncated"
+            eps[i].update(end=end, turns=int(info["turns_completed"][i]))
+        obs[running], running = new_obs[running], running & ~ended
+        seen = info
+    venv.close()
     for e in eps:
         e.update({k: np.asarray(v, dtype=float) for k, v in e.items() if isinstance(v, list)})
     return eps
@@ -204,22 +244,20 @@ def interval_estimates(scores: dict[str, Any], metric: str, reps: int) -> dict[s
     return {k: [float(np.ravel(point[k])[0]), *map(float, np.ravel(ci[k]))] for k in scores}
 
 
-def compare(policies: list[dict[str, Any]], args: Args) -> tuple[dict, dict[str, list[dict]]]:
+def compare(policies: list[Policy], args: Args) -> tuple[dict, dict[str, list[dict]]]:
     """Roll out every policy; the comparison document and the episodes of each row."""
     seeds = [args.seed0 + i for i in range(args.episodes)]
     episodes, rows, groups = {}, {}, {}
     for p in policies:
-        if p["kind"] == "run" and (match := re.fullmatch(r"(.+)_s\d+", p["name"])):
-            groups.setdefault(match[1], []).append(p["name"])
+        if p.kind == "run" and (match := re.fullmatch(r"(.+)_s\d+", p.name)):
+            groups.setdefault(match[1], []).append(p.name)
     labels = {f"{g} ({len(m)} seeds)": m for g, m in groups.items() if len(m) > 1}
     reference = args.reference or "textbook"  # the default may be absent: then no P(> ...)
-    if args.reference and reference not in [*(p["name"] for p in policies), *labels]:
+    if args.reference and reference not in [*(p.name for p in policies), *labels]:
         raise UserError(f"--reference {reference!r} is none of the policies or groups")
     for p in policies:
-        episodes[p["name"]] = rollout(p["agent"], p["env_id"], p["env_kwargs"], seeds)
-        rows[p["name"]] = {k: p[k] for k in ("kind", "env_id", "env_kwargs", "path") if k in p}
-        if getattr(p["agent"], "k", 1) > 1:
-            rows[p["name"]]["decision_interval"] = p["agent"].k
+        episodes[p.name] = rollout(p.agent, p.env_id, p.env_kwargs, seeds)
+        rows[p.name] = p.row()
     for label, members in labels.items():
         rows[label] = {"kind": "group", "members": members}
         episodes[label] = [e for m in members for e in episodes[m]]
@@ -240,7 +278,7 @@ def compare(policies: list[dict[str, Any]], args: Args) -> tuple[dict, dict[str,
         for name, value in interval_estimates(boot, "poi", max(args.reps // 4, 1)).items():
             rows[name]["p_improvement"] = value
     doc = {"seeds": seeds, "which": args.which, "reference": reference, "policies": rows}
-    doc["task"] = task_of(policies[0])
+    doc["task"] = task_of(vars(policies[0]))  # task_of reads name, env_id, env_kwargs
     return doc, episodes
 
 
@@ -259,17 +297,17 @@ def task_of(policy: dict[str, Any]) -> dict[str, Any]:
     return task | {"max_reversed_slip": p.max_reversed_slip, "ski_length": p.ski_length}
 
 
-def sweep(policies: list[dict[str, Any]], args: Args, rows: dict[str, Any]) -> dict[str, Any]:
+def sweep(policies: list[Policy], args: Args, rows: dict[str, Any]) -> dict[str, Any]:
     """Return and speed RMSE of every policy (and group) at each of ``args.sweep_slopes``."""
     seeds = [args.seed0 + i for i in range(args.sweep_episodes)]
     out: dict[str, Any] = {"slopes_deg": list(args.sweep_slopes), "seeds": seeds, "policies": {}}
     for p in policies:
         cells = []
         for slope in args.sweep_slopes:
-            kwargs = {**p["env_kwargs"], "slope_deg": float(slope)}
-            s = summarize(rollout(p["agent"], p["env_id"], kwargs, seeds))
+            kwargs = {**p.env_kwargs, "slope_deg": float(slope)}
+            s = summarize(rollout(p.agent, p.env_id, kwargs, seeds))
             cells.append({k: s[k] for k in ("return_mean", "speed_rmse", "valid_share")})
-        out["policies"][p["name"]] = cells
+        out["policies"][p.name] = cells
     for name, row in rows.items():  # a group: the mean over its seeds, and their range
         if row["kind"] == "group":
             members = [out["policies"][m] for m in row["members"]]
@@ -436,12 +474,7 @@ def markdown(doc: dict[str, Any]) -> str:
 def check(args: Args) -> tuple[dict[str, Any], str]:
     """Refuse bad arguments before any work (``demo`` calls it before training); returns the
     env kwargs and the notes' text."""
-    try:
-        kwargs = json.loads(args.env_kwargs)
-    except json.JSONDecodeError as exc:
-        raise UserError(f"--env-kwargs is not JSON: {exc}") from None
-    if not isinstance(kwargs, dict):
-        raise UserError(f"--env-kwargs must be a JSON object, got {args.env_kwargs}")
+    kwargs = env_kwargs_arg(args.env_kwargs)
     for name, low in (("episodes", 1), ("reps", 1), ("sweep_episodes", 1), ("seed0", 0)):
         if getattr(args, name) < low:
             raise UserError(

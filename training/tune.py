@@ -104,13 +104,25 @@ def hyperparams_of(fixed: dict[str, Any], values: dict[str, Any]) -> dict[str, A
 
 def main(args: TuneArgs) -> Any:
     """Run ``args.n_trials`` trials; returns the Optuna study."""
-    import optuna
-
-    from wedge_env.training.callbacks import Pruning
-    from wedge_env.training.train import main as train
-
     space_path = args.space or HYPERPARAMS_DIR / "search" / f"{args.algo}.yml"
     space = read_space(space_path, args.env_id)
+    name, storage = check(args)
+    study = open_study(args, name, storage, space.get("trial", {}))
+    study.set_user_attr("space", {"file": str(space_path), **space})
+    if args.n_trials:
+        objective = make_objective(args, space, args.out / name, storage)
+        study.optimize(objective, n_trials=args.n_trials, timeout=args.timeout, catch=())
+    if args.best is not None:
+        if not any(t.state.name == "COMPLETE" for t in study.trials):
+            raise UserError(f"--best: study {name!r} in {storage} has no finished trial")
+        write_best(study, args.env_id, args.best)
+    if args.report is not None:
+        write_report(study, args.report)
+    return study
+
+
+def check(args: TuneArgs) -> tuple[str, str]:
+    """Refuse bad arguments before hours of trials; the study's name and storage URL."""
     name = args.study_name or f"{args.env_id.replace('/', '-')}_{args.algo}"
     folder = args.out / name
     if Path(name).name != name or name in ("", ".", ".."):
@@ -119,9 +131,41 @@ def main(args: TuneArgs) -> Any:
         raise UserError("--n-trials must be >= 0, --seed in [0, 2**32) and --timeout > 0")
     writable_folder(folder, "--out")
     for flag, path in (("--best", args.best), ("--report", args.report)):
-        if path is not None:  # before hours of trials
+        if path is not None:
             writable_folder(path.parent, flag)
-    storage = args.storage or f"sqlite:///{folder.with_suffix('.db')}"
+    return name, args.storage or f"sqlite:///{folder.with_suffix('.db')}"
+
+
+def open_study(args: TuneArgs, name: str, storage: str, trial_opts: dict[str, Any]) -> Any:
+    """The study in ``storage`` (created unless only --best/--report is asked for), with the
+    TPE sampler and the median pruner."""
+    import optuna
+
+    startup = int(trial_opts.get("startup_trials", 6))
+    sampler = optuna.samplers.TPESampler(seed=args.seed, n_startup_trials=startup)
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=startup, n_warmup_steps=2)
+    try:
+        if not args.n_trials:  # only --best/--report: the study must exist
+            return optuna.load_study(study_name=name, storage=storage, sampler=sampler)
+        return optuna.create_study(
+            study_name=name, storage=storage, sampler=sampler, pruner=pruner,
+            direction="maximize", load_if_exists=True,
+        )  # fmt: skip
+    except KeyError:
+        raise UserError(f"--n-trials 0: there is no study {name!r} in {storage}") from None
+    except Exception as exc:  # an unusable URL or database: SQLAlchemy raises many kinds
+        raise UserError(f"--storage {storage}: {type(exc).__name__}: {one_line(exc)}") from None
+
+
+def make_objective(args: TuneArgs, space: dict[str, Any], folder: Path, storage: str) -> Any:
+    """The objective: one ``training.train`` run per trial (OUT/STUDY/trial_NNN), its value
+    the mean of the last ``objective_evals`` evaluations, pruned after any of them."""
+    import optuna
+
+    from wedge_env.agents.run import read_config
+    from wedge_env.training.callbacks import Pruning
+    from wedge_env.training.train import main as train
+
     trial_opts = space.get("trial", {})
     keep = int(trial_opts.get("objective_evals", 2))
 
@@ -138,7 +182,7 @@ def main(args: TuneArgs) -> Any:
         )  # fmt: skip
         pruning = Pruning(trial)
         status = train(train_args, after_eval=pruning)
-        config = yaml.safe_load((folder / run_name / "config.yaml").read_text())
+        config = read_config(folder / run_name)
         trial.set_user_attr("wall_time_s", config["result"]["wall_time_s"])
         trial.set_user_attr("num_timesteps", config["result"]["num_timesteps"])
         trial.set_user_attr("evaluations", pruning.evaluations)
@@ -152,34 +196,7 @@ def main(args: TuneArgs) -> Any:
             raise UserError("no evaluation ran: n_timesteps < eval_freq in the search space")
         return sum(pruning.evaluations[-keep:]) / len(pruning.evaluations[-keep:])
 
-    sampler = optuna.samplers.TPESampler(
-        seed=args.seed, n_startup_trials=int(trial_opts.get("startup_trials", 6))
-    )
-    pruner = optuna.pruners.MedianPruner(
-        n_startup_trials=int(trial_opts.get("startup_trials", 6)), n_warmup_steps=2
-    )
-    try:
-        if not args.n_trials:  # only --best/--report: the study must exist
-            study = optuna.load_study(study_name=name, storage=storage, sampler=sampler)
-        else:
-            study = optuna.create_study(
-                study_name=name, storage=storage, sampler=sampler, pruner=pruner,
-                direction="maximize", load_if_exists=True,
-            )  # fmt: skip
-    except KeyError:
-        raise UserError(f"--n-trials 0: there is no study {name!r} in {storage}") from None
-    except Exception as exc:  # an unusable URL or database: SQLAlchemy raises many kinds
-        raise UserError(f"--storage {storage}: {type(exc).__name__}: {one_line(exc)}") from None
-    study.set_user_attr("space", {"file": str(space_path), **space})
-    if args.n_trials:
-        study.optimize(objective, n_trials=args.n_trials, timeout=args.timeout, catch=())
-    if args.best is not None:
-        if not any(t.state.name == "COMPLETE" for t in study.trials):
-            raise UserError(f"--best: study {name!r} in {storage} has no finished trial")
-        write_best(study, args.env_id, args.best)
-    if args.report is not None:
-        write_report(study, args.report)
-    return study
+    return objective
 
 
 def best_hyperparams(study: Any) -> dict[str, Any]:

@@ -14,7 +14,6 @@ mp4, Pillow for the GIF).
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -23,7 +22,7 @@ import numpy as np
 import tyro
 
 import wedge_env
-from wedge_env.training.cli import UserError, run_cli
+from wedge_env.training.cli import UserError, env_kwargs_arg, run_cli
 from wedge_env.training.report import atomic_write_bytes, writable_folder
 
 
@@ -58,10 +57,7 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
         writable_folder(args.record, "--record")
         if not existed:  # RecordVideo warns about a folder that exists
             args.record.rmdir()
-    try:
-        kwargs = json.loads(args.env_kwargs)
-    except json.JSONDecodeError as exc:
-        raise UserError(f"--env-kwargs is not JSON: {exc}") from None
+    kwargs = env_kwargs_arg(args.env_kwargs)
     env_id = wedge_env.ENV_ID
     if Path(args.policy, "config.yaml").is_file():
         from wedge_env.agents.run import load_run
