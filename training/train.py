@@ -81,7 +81,7 @@ class TrainArgs:
     env_id: str = wedge_env.ENV_ID
     """Gymnasium env id; its entry of the hyper-parameter file is used."""
     seed: int = 0
-    """Seed of the model and the envs (env i: seed + i; the evaluation env: seed + 500000)."""
+    """Seed of the model and the envs (env i: seed + i; evaluation env i: seed + 500000 + i)."""
     n_timesteps: int | None = None
     """Env steps to train, all envs together (with --resume: further steps); None: the file's."""
     hyperparams: Path | None = None
@@ -100,7 +100,8 @@ class TrainArgs:
     name: str | None = None
     """Run folder name; None: {env_id}_{algo}_s{seed}_{YYYYmmdd-HHMMSS}."""
     eval_freq: int = 10_000
-    """Evaluate on a separate env every this many env steps, keeping the best model; 0: never."""
+    """Evaluate on separate envs (one per episode, side by side) every this many env steps,
+    keeping the best model; 0: never."""
     eval_episodes: int = 5
     """Episodes per evaluation."""
     save_freq: int = 0

@@ -619,3 +619,45 @@ def test_rl_zoo3_trains_from_the_packaged_file(tmp_path: Path, algo: str, overri
     result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-3000:]
     assert (tmp_path / algo / f"{ENV_ID}_1" / f"{ENV_ID}.zip").is_file()
+
+
+@pytest.mark.parametrize(
+    ("env_kwargs", "k"),
+    [({"max_episode_steps": 40}, 1), ({"dt": 0.08, "n_substeps": 4, "max_episode_steps": 10}, 4)],
+)
+def test_periodic_evaluation_runs_its_episodes_side_by_side(tmp_path, env_kwargs, k) -> None:
+    """One eval env per episode (episode i first reset with seed + 500000 + i), one batched
+    predict per decision; a run with dt = k × 0.02 s acts every k steps of the default task."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import configure
+
+    from wedge_env.training import train
+    from wedge_env.training.callbacks import Evaluation
+
+    args = tiny_args(tmp_path, seed=3, eval_episodes=3)
+    exp = train.hyperparameters(args, env_kwargs)
+    venv, interval = train.make_eval_env(args, exp)
+    assert (venv.num_envs, interval) == (3, k)
+    scalar = [gym.make(ENV_ID, **env_kwargs if k == 1 else {}) for _ in range(3)]
+    expected = np.stack([env.reset(seed=500_003 + i)[0] for i, env in enumerate(scalar)])
+    venv.seed(500_003)
+    np.testing.assert_array_equal(venv.reset(), expected)
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, seed=0)
+    model.set_logger(configure(None, []))
+    batches: list[tuple[int, ...]] = []
+    predict = model.predict
+
+    def counted(obs, *a, **kw):
+        batches.append(np.shape(obs))
+        return predict(obs, *a, **kw)
+
+    model.predict = counted  # type: ignore[method-assign]
+    npz = tmp_path / "evaluations.npz"
+    evaluation = Evaluation(venv, npz, k, eval_freq=1, n_eval_episodes=3, verbose=0)
+    evaluation.init_callback(model)
+    evaluation.on_training_start({}, {})
+    evaluation.on_step()
+    lengths = np.load(npz)["ep_lengths"][0]
+    assert len(lengths) == 3 and set(batches) == {(3, venv.observation_space.shape[0])}
+    assert len(batches) == -(-max(lengths) // k)  # one predict per decision, all rows at once
+    assert k == 1 or max(lengths) > 40  # the default task's 1500-step limit, not the run's 10
