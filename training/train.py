@@ -256,9 +256,9 @@ def hyperparameters(args: TrainArgs, env_kwargs: dict[str, Any]) -> Experiment:
     hp.update({"env_kwargs": env_kwargs} if env_kwargs else {})
     if not hp["n_timesteps"]:
         raise UserError(f"{where}: no n_timesteps; add it or pass --n-timesteps")
-    wedge = str(spec.entry_point).startswith("wedge_env.")
-    vec = args.vec or ("native" if wedge else "dummy")
-    return Experiment(spec, path, hp, env_kwargs, n_envs, norm, vec)
+    exp = Experiment(spec, path, hp, env_kwargs, n_envs, norm, vec=args.vec or "")
+    exp.vec = exp.vec or ("native" if exp.wedge else "dummy")
+    return exp
 
 
 def make_env(args: TrainArgs, exp: Experiment, run: Path, stop: Any) -> Any:
