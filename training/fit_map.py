@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wedge_env.params import PAPER, Slope
-from wedge_env.training.config import run_cli
+from wedge_env.training.cli import run_cli
 from wedge_env.training.report import (
     markdown_table,
     new_figure,
