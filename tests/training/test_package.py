@@ -1,9 +1,13 @@
 """The sdist and wheel build, carry their metadata, README, license and package data, and
-the wheel's core needs nothing beyond gymnasium, numpy and scipy (the twine-check role)."""
+the wheel's core needs nothing beyond gymnasium, numpy and scipy (the twine-check role).
+Every file of the package folders is in the wheel, and the files the code opens at run time
+(hyper-parameter files, search spaces) are read from an unpacked wheel."""
 
 from __future__ import annotations
 
 import email
+import os
+import shutil
 import subprocess
 import sys
 import tarfile
@@ -15,11 +19,49 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 
 
+def source_files(top: str = ".") -> list[str]:
+    """The repo's files under ``top``: what git tracks or would track (not what it ignores:
+    .venv, build/, egg-info); outside a git checkout, every file but those."""
+    git = ["git", "-C", str(ROOT), "ls-files", "--cached", "--others", "--exclude-standard"]
+    res = subprocess.run([*git, "--", top], capture_output=True, text=True)
+    if res.returncode == 0 and res.stdout.strip():
+        return [f for f in res.stdout.splitlines() if (ROOT / f).is_file()]
+    skip = {"__pycache__", ".venv", "build", "dist", ".git"}
+    return [
+        p.relative_to(ROOT).as_posix()
+        for p in (ROOT / top).rglob("*")
+        if p.is_file()
+        and not skip & set(p.relative_to(ROOT).parts)
+        and not any(part.endswith(".egg-info") for part in p.parts)
+    ]
+
+
+def wheel_layout() -> dict[str, str]:
+    """Source folder -> folder in the wheel, for every package that pyproject.toml lists."""
+    tomllib = pytest.importorskip("tomllib")
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    mapped = config.get("package-dir", {})
+    layout = {}
+    for package in config["packages"]:
+        prefix = max((m for m in mapped if package == m or package.startswith(m + ".")), key=len,
+                     default=None)  # fmt: skip
+        rest = package if prefix is None else package.removeprefix(prefix).lstrip(".")
+        base = "" if prefix is None else mapped[prefix]
+        source = "/".join(part for part in (base, *rest.split(".")) if part)
+        layout[source] = package.replace(".", "/")
+    return layout
+
+
 @pytest.fixture(scope="module")
 def dist(tmp_path_factory) -> Path:
+    """The sdist and the wheel built from it, from a copy of the checkout's sources: a build
+    in the checkout itself would also pack what an earlier build's egg-info lists."""
     pytest.importorskip("build")
-    out = tmp_path_factory.mktemp("dist")
-    cmd = [sys.executable, "-m", "build", "--no-isolation", "--outdir", str(out), str(ROOT)]
+    out, src = tmp_path_factory.mktemp("dist"), tmp_path_factory.mktemp("src")
+    for name in source_files():
+        (src / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / name, src / name)
+    cmd = [sys.executable, "-m", "build", "--no-isolation", "--outdir", str(out), str(src)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     return out
@@ -45,12 +87,60 @@ def test_wheel_metadata_and_contents(dist):
     assert {n.split("/")[0] for n in names if ".dist-info/" not in n} == {"wedge_env"}
 
 
-def test_sdist_carries_the_sources(dist):
+def test_the_wheel_holds_every_file_of_the_package_folders(dist):
+    """Modules, py.typed, the hyper-parameter files and the search spaces: a file under
+    wedge_env/, agents/ or training/ that is in no listed package (a new subpackage) fails."""
+    layout = wheel_layout()
+    (wheel,) = dist.glob("*.whl")
+    with zipfile.ZipFile(wheel) as zf:
+        names = set(zf.namelist())
+    tops = {source.split("/")[0] for source in layout}
+    assert tops == {"wedge_env", "agents", "training"}
+    for path in (f for top in sorted(tops) for f in source_files(top)):
+        folder, _, name = path.rpartition("/")
+        assert folder in layout, f"{path}: its folder is no package in pyproject.toml"
+        assert f"{layout[folder]}/{name}" in names, f"{path} is not in the wheel"
+    assert "wedge_env/py.typed" in names  # PEP 561: covers wedge_env.agents and .training too
+    assert any(n.startswith("wedge_env/training/hyperparams/search/") for n in names)
+
+
+def test_an_unpacked_wheel_reads_its_hyperparameters_and_search_spaces(dist, tmp_path):
+    """What train, demo and tune open at run time, read through their own readers from the
+    unpacked wheel (outside the repo), for every algorithm the CLIs take."""
+    (wheel,) = dist.glob("*.whl")
+    site = tmp_path / "site"
+    with zipfile.ZipFile(wheel) as zf:
+        zf.extractall(site)
+    script = (
+        "import sys, typing, wedge_env\n"
+        "from wedge_env.training.config import HYPERPARAMS_DIR, read_hyperparams\n"
+        "from wedge_env.training.train import Algo\n"
+        "from wedge_env.training.tune import read_space\n"
+        "assert HYPERPARAMS_DIR.is_relative_to(sys.argv[1]), HYPERPARAMS_DIR\n"
+        "for algo in typing.get_args(Algo):\n"
+        "    read_hyperparams(HYPERPARAMS_DIR / f'{algo}.yml', wedge_env.ENV_ID)\n"
+        "spaces = sorted(p.stem for p in (HYPERPARAMS_DIR / 'search').glob('*.yml'))\n"
+        "for algo in spaces:\n"
+        "    read_space(HYPERPARAMS_DIR / 'search' / f'{algo}.yml', wedge_env.ENV_ID)\n"
+        "print(' '.join(spaces))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    res = subprocess.run([sys.executable, "-c", script, str(site)], capture_output=True,
+                         text=True, timeout=120, cwd=tmp_path, env=env)  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    searched = {Path(f).stem for f in source_files("training/hyperparams/search")}
+    assert searched and set(res.stdout.split()) == searched
+
+
+def test_sdist_carries_the_sources_tests_and_docs(dist):
     (sdist,) = dist.glob("*.tar.gz")
     with tarfile.open(sdist) as tf:
-        names = tf.getnames()
-    for part in ("pyproject.toml", "README.md", "LICENSE", "wedge_env/task.py", "agents/fitted.py"):
-        assert any(n.endswith(part) for n in names), part
+        names = {n.split("/", 1)[1] for n in tf.getnames() if "/" in n}
+    wanted = ["pyproject.toml", "README.md", "LICENSE", "CHANGELOG.md", "CITATION.cff"]
+    for top in (*{s.split("/")[0] for s in wheel_layout()}, "tests"):
+        wanted += source_files(top)
+    missing = [path for path in wanted if path not in names]
+    assert not missing, missing
 
 
 def test_a_clean_venv_with_the_wheel_runs_the_env_the_textbook_and_watch(dist, tmp_path):
