@@ -166,16 +166,17 @@ class SB3VecEnvAdapter(VecEnv):
 
 
 def make_sb3_vec_env(
-    n_envs: int,
+    env_id: str,
+    n_envs: int = 1,
     seed: int | None = None,
     env_kwargs: dict[str, Any] | None = None,
     monitor: bool = True,
     *,
-    env_id: str = "WedgeTurn-v1",
     full_info: bool = False,
     monitor_kwargs: dict[str, Any] | None = None,
 ) -> Any:
-    """An SB3 ``VecEnv`` of ``n_envs`` native batched envs (``gym.make_vec`` of ``env_id``).
+    """An SB3 ``VecEnv`` of ``n_envs`` native batched envs of ``env_id`` (``gym.make_vec``),
+    called like SB3's ``make_vec_env(env_id, n_envs, seed, env_kwargs=...)``.
 
     ``seed`` is applied like ``VecEnv.seed(seed)`` (env i gets ``seed + i`` at the first
     ``reset()``).  ``env_kwargs`` are the env's keyword arguments (the registration's
@@ -183,6 +184,11 @@ def make_sb3_vec_env(
     is wrapped in ``VecMonitor(**monitor_kwargs)`` for episode statistics; pass
     ``monitor=False`` to wrap it yourself.  ``full_info``: see :class:`SB3VecEnvAdapter`.
     """
+    if not isinstance(env_id, str):  # the 0.4 order was (n_envs, seed, ..., env_id=...)
+        raise TypeError(
+            f"make_sb3_vec_env takes the env id first, like SB3's make_vec_env: "
+            f"make_sb3_vec_env('WedgeTurn-v1', n_envs), got env_id={env_id!r}"
+        )
     if gym.spec(env_id).vector_entry_point is None:
         raise ValueError(f"{env_id} has no native WedgeTurnVectorEnv vector entry point")
     kwargs = dict(env_kwargs or {})
@@ -216,7 +222,7 @@ def make_monitored_vec_env(
     spec = gym.spec(env_id)
     kwargs = dict(env_kwargs or {})
     if vec == "native":
-        venv = make_sb3_vec_env(n_envs, seed, kwargs, False, env_id=env_id, full_info=full_info)
+        venv = make_sb3_vec_env(env_id, n_envs, seed, kwargs, False, full_info=full_info)
     elif vec in VEC_KINDS:
         make = partial(gym.make, spec, **kwargs)  # a spec reaches workers that lack wedge_env
         venv = (SubprocVecEnv if vec == "subproc" else DummyVecEnv)([make] * n_envs)

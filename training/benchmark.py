@@ -190,7 +190,7 @@ def bench_ppo(size: Sizes) -> dict[str, Any]:
 
     n, hp = size.ppo_envs, {"n_steps": 256, "batch_size": 1024, "n_epochs": 1, "seed": 0}
     venvs = {
-        "native": partial(make_sb3_vec_env, n),
+        "native": partial(make_sb3_vec_env, ENV_ID, n),
         "dummy": lambda: VecMonitor(DummyVecEnv([partial(gym.make, ENV_ID)] * n)),
     }
 

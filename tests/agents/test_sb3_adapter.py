@@ -30,6 +30,7 @@ def test_sb3_adapter_matches_dummy_vec_env():
     # A narrow corridor, so that episodes also terminate within the short time limit.
     ref = _dummy(n, limit, corridor_half_width=1.5)
     nat = make_sb3_vec_env(
+        "WedgeTurn-v1",
         n,
         env_kwargs={"max_episode_steps": limit, "corridor_half_width": 1.5},
         monitor=False,
@@ -71,7 +72,7 @@ def test_sb3_adapter_matches_dummy_vec_env():
 def test_sb3_adapter_light_infos_and_vec_monitor():
     n, limit = 4, 50
     ref = VecMonitor(_dummy(n, limit))
-    nat = make_sb3_vec_env(n, seed=3, env_kwargs={"max_episode_steps": limit})
+    nat = make_sb3_vec_env("WedgeTurn-v1", n, seed=3, env_kwargs={"max_episode_steps": limit})
     assert isinstance(nat, VecMonitor)
     ref.seed(3)
     o_r = ref.reset()
@@ -95,7 +96,7 @@ def test_sb3_adapter_light_infos_and_vec_monitor():
 
 
 def test_sb3_adapter_attributes_and_methods():
-    nat = make_sb3_vec_env(3, seed=0, monitor=False)
+    nat = make_sb3_vec_env("WedgeTurn-v1", 3, seed=0, monitor=False)
     nat.reset()
     assert nat.get_attr("dt") == [0.02] * 3
     assert nat.get_attr("render_mode", indices=[1]) == [None]
@@ -110,12 +111,24 @@ def test_sb3_adapter_attributes_and_methods():
     assert nat.env_is_wrapped(gym.Wrapper) == [False] * 3
     assert nat.env_method("env_state", 1, indices=[0, 1]) == [nat.venv.env_state(1)] * 2
     with pytest.raises(ValueError, match="no native"):
-        make_sb3_vec_env(2, env_id="Pendulum-v1")
+        make_sb3_vec_env("Pendulum-v1", 2)
+
+
+def test_make_sb3_vec_env_is_called_like_sb3s_make_vec_env():
+    """``(env_id, n_envs, seed)`` as SB3's ``make_vec_env``; the 0.4 order (n_envs first)
+    is refused with the call to write."""
+    venv = make_sb3_vec_env("WedgeTurn-v1", n_envs=2, seed=5)
+    assert isinstance(venv, VecMonitor) and venv.num_envs == 2
+    ref = VecMonitor(_dummy(2, 1500))
+    ref.seed(5)
+    np.testing.assert_array_equal(venv.reset(), ref.reset())
+    with pytest.raises(TypeError, match=r"make_sb3_vec_env\('WedgeTurn-v1', n_envs\)"):
+        make_sb3_vec_env(2, 0)
 
 
 def test_sb3_adapter_per_env_options():
     n = 3
-    ref, nat = _dummy(n, 100), make_sb3_vec_env(n, monitor=False)
+    ref, nat = _dummy(n, 100), make_sb3_vec_env("WedgeTurn-v1", n, monitor=False)
     opts = [{"initial_speed": 2.0}, {}, {"initial_speed": 5.0, "slope_deg": (5.0, 9.0)}]
     for venv in (ref, nat):
         venv.seed(7)
@@ -126,7 +139,7 @@ def test_sb3_adapter_per_env_options():
 def test_ppo_trains_through_the_adapter():
     from stable_baselines3 import PPO
 
-    venv = make_sb3_vec_env(8, seed=0, env_kwargs={"max_episode_steps": 100})
+    venv = make_sb3_vec_env("WedgeTurn-v1", 8, seed=0, env_kwargs={"max_episode_steps": 100})
     model = PPO("MlpPolicy", venv, n_steps=128, batch_size=256, n_epochs=2, seed=0, device="cpu")
     model.learn(total_timesteps=3072)
     assert model.num_timesteps >= 3072

@@ -142,7 +142,7 @@ def test_make_time_randomisation_in_the_sb3_adapter():
     pytest.importorskip("stable_baselines3")
     from wedge_env.agents.sb3 import make_sb3_vec_env
 
-    venv = make_sb3_vec_env(2, 0, {"slope_deg": (5.0, 9.0), "max_episode_steps": 3})
+    venv = make_sb3_vec_env("WedgeTurn-v1", 2, 0, {"slope_deg": (5.0, 9.0), "max_episode_steps": 3})
     slopes = set()
     venv.reset()
     for _ in range(9):

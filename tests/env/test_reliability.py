@@ -107,7 +107,7 @@ def test_sb3_adapter_answers_get_wrapper_attr():
     pytest.importorskip("stable_baselines3")
     from wedge_env.agents.sb3 import make_sb3_vec_env
 
-    venv = make_sb3_vec_env(2, 0, monitor=False)
+    venv = make_sb3_vec_env("WedgeTurn-v1", 2, 0, monitor=False)
     assert venv.env_method("get_wrapper_attr", "dt") == [0.02, 0.02]
 
 

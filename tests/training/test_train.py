@@ -214,7 +214,7 @@ def test_env_metrics_read_the_native_batch_like_the_per_env_infos() -> None:
 
     from wedge_env.agents.sb3 import make_sb3_vec_env
 
-    venv = make_sb3_vec_env(6, seed=3, env_kwargs={"max_episode_steps": 40}, full_info=True)
+    venv = make_sb3_vec_env("WedgeTurn-v1", 6, 3, {"max_episode_steps": 40}, full_info=True)
     venv.reset()
     rng = np.random.default_rng(0)
     batched, per_env = callbacks.EnvMetrics(), callbacks.EnvMetrics()
