@@ -112,9 +112,13 @@ def test_an_unpacked_wheel_reads_its_hyperparameters_and_search_spaces(dist, tmp
     with zipfile.ZipFile(wheel) as zf:
         zf.extractall(site)
     script = (
-        "import sys, typing, wedge_env\n"
-        "from wedge_env.training.config import HYPERPARAMS_DIR, read_hyperparams\n"
+        "import importlib, sys, typing, wedge_env\n"
         "from wedge_env.training.train import Algo\n"
+        "for name in ('wedge_env.training.hyperparams', 'wedge_env.training.config'):\n"
+        "    readers = importlib.import_module(name)  # where HYPERPARAMS_DIR is defined\n"
+        "    if hasattr(readers, 'HYPERPARAMS_DIR'):\n"
+        "        break\n"
+        "HYPERPARAMS_DIR, read_hyperparams = readers.HYPERPARAMS_DIR, readers.read_hyperparams\n"
         "from wedge_env.training.tune import read_space\n"
         "assert HYPERPARAMS_DIR.is_relative_to(sys.argv[1]), HYPERPARAMS_DIR\n"
         "for algo in typing.get_args(Algo):\n"
