@@ -24,7 +24,8 @@ TINY_PPO = (
 HOW: dict[str, str | tuple[None, str]] = {
     "make demo": (None, "python -m wedge_env.training.demo, its code, runs below"),
     "make test": (None, "it is what CI runs (.ci/run)"),
-    'pip install "wedge-env[render]"': (None, "tests/training/test_package.py installs the wheel"),
+    'pip install -e ".[train]"': (None, "make install did it ([dev]); extras checked below"),
+    'pip install -e ".[tune]"': (None, "as above; test_package.py installs the built wheel"),
     "wedge-watch textbook": "--max-steps 20",
     "wedge-watch fitted --record videos": "--max-steps 20 --gif-every 10",
     "wedge-watch results/models/ppo_s0 --record videos": "--max-steps 20 --gif-every 10",
@@ -61,6 +62,37 @@ def readme_commands() -> list[str]:
 
 def test_every_readme_command_has_a_way_to_run() -> None:
     assert set(readme_commands()) == set(HOW)
+
+
+def test_the_readme_pip_lines_name_extras_that_exist() -> None:
+    tomllib = pytest.importorskip("tomllib")
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    extras = project["optional-dependencies"]
+    named = [m for c in readme_commands() if c.startswith("pip ")
+             for m in re.findall(r"\[([\w,-]+)\]", c)]  # fmt: skip
+    assert named and {e for m in named for e in m.split(",")} <= set(extras)
+    assert "tune" in named and "optuna" in " ".join(extras["tune"])
+
+
+def test_the_readme_loads_a_committed_run_and_plain_ppo_load_does_worse(monkeypatch) -> None:
+    """The README's load_run example runs as written; the same model through a bare
+    ``PPO.load``, without its VecNormalize statistics, scores far lower on that episode."""
+    from stable_baselines3 import PPO
+
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    (block,) = [b for b in blocks if "load_run(" in b]
+    monkeypatch.chdir(ROOT)
+    namespace: dict = {}
+    exec(compile(block, "README.md", "exec"), namespace)
+    policy, with_stats = namespace["policy"], namespace["episode_return"]
+    bare = PPO.load("results/models/ppo_s0/model.zip", device="cpu")
+    env = policy.make_env()
+    obs, _ = env.reset(seed=1000)
+    without, done = 0.0, False
+    while not done:
+        obs, reward, terminated, truncated, _ = env.step(bare.predict(obs, deterministic=True)[0])
+        without, done = without + float(reward), terminated or truncated
+    assert with_stats > 80 and without < with_stats / 2, (with_stats, without)
 
 
 @pytest.fixture(scope="module")
@@ -108,6 +140,15 @@ def test_every_readme_command_runs(workdir: Path) -> None:
     assert {p.suffix for p in (workdir / "videos").iterdir()} >= {".mp4", ".gif"}
     assert (workdir / "evaluation" / "comparison.md").is_file()
     assert (workdir / "logs" / "ppo" / "WedgeTurn-v1_1" / "WedgeTurn-v1.zip").is_file()
+    # What the commands wrote where they ran (but for this test's own files and redirections)
+    # is ignored by git, so that running them in the checkout leaves `git status` clean.
+    ours = {"results", "training"} | set(re.findall(r"\{tmp\}/([\w.-]+)", str(HOW)))
+    written = sorted(p.name + "/" * p.is_dir() for p in workdir.iterdir() if p.name not in ours)
+    assert written, "the README commands wrote nothing into their working directory"
+    check = ["git", "-C", str(ROOT), "check-ignore", "--no-index", "--verbose", "--non-matching"]
+    res = subprocess.run([*check, *written], capture_output=True, text=True)
+    unignored = [line.split("\t")[-1] for line in res.stdout.splitlines() if line.startswith("::")]
+    assert res.returncode in (0, 1) and not unignored, f"not in .gitignore: {unignored}"
 
 
 def test_play_starts_and_waits_for_keys(workdir: Path) -> None:

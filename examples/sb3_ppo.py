@@ -1,0 +1,72 @@
+"""SB3 PPO from scratch on the native vector env, with the committed PPO hyper-parameters
+(``training/hyperparams/ppo.yml``, the tuned v1 entry), then scored like ``wedge-evaluate``.
+
+    python examples/sb3_ppo.py                          # 500k env steps: about 3 min
+    python examples/sb3_ppo.py --n-timesteps 4096 --episodes 2 --max-episode-steps 100
+
+It shows the pieces that ``wedge-train`` puts together, in a screen of plain SB3:
+``gym.make_vec`` gives the NumPy-batched env, ``SB3VecEnvAdapter`` makes it an SB3
+``VecEnv``, ``VecNormalize`` keeps the observation statistics that the policy needs at test
+time (a ``model.zip`` without them acts on unscaled observations and skis badly), and the
+trained model plus those frozen statistics is a policy (``RunPolicy``).
+
+Measured on a shared 2-core machine with one torch thread: about 4,100 env steps/s, so the
+default 500k steps (``make demo``'s budget) train in about 2 min, and scoring takes about
+45 s.  ``make demo``, with the same hyper-parameters, passed the paper's textbook after
+about 275k steps (``results/demo/comparison.md``).  Needs ``pip install -e ".[train]"``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from importlib import resources
+
+import gymnasium as gym
+import torch
+import yaml
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+import wedge_env
+from wedge_env.agents.run import RunPolicy
+from wedge_env.agents.sb3 import SB3VecEnvAdapter
+
+
+def main(n_timesteps: int = 500_000, episodes: int = 20, max_episode_steps: int | None = None,
+         seed: int = 0) -> dict:  # fmt: skip
+    path = resources.files("wedge_env.training") / "hyperparams" / "ppo.yml"
+    hp = dict(yaml.safe_load(path.read_text())[wedge_env.ENV_ID])  # plain YAML, rl-zoo3's keys
+    n_envs, normalize, policy = hp.pop("n_envs"), hp.pop("normalize"), hp.pop("policy")
+    hp.pop("n_timesteps")  # the tuned budget (1M); this example's is --n-timesteps
+    kwargs = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
+    torch.set_num_threads(1)  # small nets: more threads only contend (wedge-train's default)
+
+    # SB3 resets finished envs within the step (SAME_STEP), as the adapter requires.
+    venv = gym.make_vec(wedge_env.ENV_ID, num_envs=n_envs, autoreset_mode="same_step", **kwargs)
+    env = VecMonitor(SB3VecEnvAdapter(venv.unwrapped))
+    env.seed(seed)
+    env = VecNormalize(env, gamma=hp["gamma"], **normalize)
+
+    model = PPO(policy, env, seed=seed, device="cpu", **hp)
+    start = time.perf_counter()
+    model.learn(total_timesteps=n_timesteps)
+    elapsed = time.perf_counter() - start
+    print(f"trained {model.num_timesteps} env steps in {elapsed:.0f} s "
+          f"({model.num_timesteps / elapsed:.0f} steps/s)")  # fmt: skip
+
+    env.training, env.norm_reward = False, False  # freeze the statistics for evaluation
+    trained = RunPolicy(model, env, {"algo": "ppo", "env_id": wedge_env.ENV_ID})
+
+    from score import score  # examples/score.py: wedge_env.training.evaluate's protocol
+
+    return score({"ppo": trained}, episodes=episodes, env_kwargs=kwargs)
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--n-timesteps", type=int, default=500_000, help="env steps to train")
+    parser.add_argument("--episodes", type=int, default=20, help="official episodes to score")
+    parser.add_argument("--max-episode-steps", type=int, default=None, help="shorter episodes")
+    parser.add_argument("--seed", type=int, default=0)
+    main(**vars(parser.parse_args()))
