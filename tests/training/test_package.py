@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import email
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -184,3 +185,40 @@ def test_a_clean_venv_with_the_wheel_runs_the_env_the_textbook_and_watch(dist, t
     assert res.returncode == 0, res.stderr[-2000:]
     videos = {p.suffix for p in (tmp_path / "videos").iterdir()}
     assert {".mp4", ".gif"} <= videos
+
+
+def test_citation_changelog_and_readme_bibtex_agree_with_the_version():
+    """CITATION.cff cites this version on its CHANGELOG date, the README's BibTeX says the
+    same, and each CHANGELOG date is that of the commit that set the version (in git)."""
+    yaml = pytest.importorskip("yaml")
+    import wedge_env
+
+    cff = yaml.safe_load((ROOT / "CITATION.cff").read_text())
+    dates = dict(re.findall(r"^## (\d+\.\d+\.\d+) \((\d{4}-\d\d-\d\d)\)", (ROOT / "CHANGELOG.md")
+                            .read_text(), flags=re.M))  # fmt: skip
+    assert cff["type"] == "software" and "preferred-citation" not in cff  # the software
+    assert (
+        cff["version"] == wedge_env.__version__
+        and str(cff["date-released"]) == dates[wedge_env.__version__]
+    )
+    (paper,) = cff["references"]
+    bibtex = re.search(r"```bibtex\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)[1]
+    assert (
+        f"version = {{{cff['version']}}}" in bibtex
+        and f"year    = {{{dates[cff['version']][:4]}}}" in bibtex
+    )
+    assert f"doi     = {{{paper['doi']}}}" in bibtex and paper["title"] in bibtex
+    log = ["git", "-C", str(ROOT), "log", "--reverse", "--format=%H %as", "--"]
+    res = subprocess.run([*log, "wedge_env/__init__.py"], capture_output=True, text=True)
+    if res.returncode != 0 or not res.stdout.strip():
+        pytest.skip("no git history")
+    set_on: dict[str, str] = {}
+    for commit, day in (line.split() for line in res.stdout.splitlines()):
+        show = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:wedge_env/__init__.py"],
+                              capture_output=True, text=True)  # fmt: skip
+        version = re.search(r'__version__ = "([^"]+)"', show.stdout)
+        if version and version[1] not in set_on:
+            set_on[version[1]] = day
+    committed = {v: d for v, d in dates.items() if v in set_on}  # a bump may be uncommitted yet
+    assert committed == {v: set_on[v] for v in committed}
+    assert set(dates) - set(committed) <= {wedge_env.__version__}
