@@ -13,8 +13,8 @@ rate 1.7e-3, clip 0.1, gamma 0.98).  Measured on a shared 2-core machine, 246k e
 (50–75 s of training) and the deterministic policy scored on 5 official episodes: these
 defaults 36.5; the same with log-std 0: -7.9; with the step size annealed to 0 (CleanRL's
 habit): 18.3.  CleanRL's own defaults did not reach 41k steps in 3 minutes there (one env
-per step), with a training return of -82 at 20k.  The default 300k steps take about 2 min with the scoring.  Needs ``pip install -e ".[train]"``
-(torch, tyro, rliable).
+per step), with a training return of -82 at 20k.  The default 300k steps take about 2 min
+with the scoring.  Needs ``pip install -e ".[train]"`` (torch, tyro, rliable).
 
 The native env resets a finished env on the *next* step (Gymnasium's NEXT_STEP mode, which
 the vector NormalizeObservation wrapper requires): that step's action is ignored and its
