@@ -35,7 +35,8 @@ HOW: dict[str, str | tuple[None, str]] = {
     " --out {tmp}/runs --no-progress-bar",
     "wedge-train --algo ppo --env-kwargs '{\"slope_deg\": [5, 9]}' --out runs --name ppo_random":
     f"{TINY_PPO} --out {{tmp}}/runs --name RUN_B",
-    "wedge-train --algo ppo --resume runs/RUN --n-timesteps 500000": f"{TINY_PPO} --out {{tmp}}",
+    "wedge-train --algo ppo --resume runs/RUN --n-timesteps 500000":
+    f"{TINY_PPO} --out {{tmp}}/runs",
     "wedge-evaluate --run ppo_s0=runs/RUN_A --run ppo_s1=runs/RUN_B --out evaluation":
     "--episodes 1 --reps 20 --no-figures --env-kwargs '{\"max_episode_steps\": 50}'",
     "python -m wedge_env.training.tune --algo ppo --n-trials 20":
