@@ -79,7 +79,11 @@ def test_wheel_metadata_and_contents(dist):
         meta["License-Expression"] == "MIT" and meta["Description-Content-Type"] == "text/markdown"
     )
     assert "WedgeTurn-v1" in meta.get_payload()  # the README is the long description
-    core = [r for r in meta.get_all("Requires-Dist") if "extra ==" not in r]
+    requires = meta.get_all("Requires-Dist")
+    tune = [r.split(";")[0].replace(" ", "") for r in requires if 'extra == "tune"' in r]
+    assert {r.split(">")[0] for r in tune} == {"optuna", "wedge-env[train]"}  # tune's needs
+    assert any(r.startswith("wedge-env[") and "tune" in r for r in requires if '"dev"' in r)
+    core = [r for r in requires if "extra ==" not in r]
     assert sorted(r.split(">")[0].split("<")[0] for r in core) == ["gymnasium", "numpy", "scipy"]
     assert "wedge_env/env.py" in names and "wedge_env/training/hyperparams/ppo.yml" in names
     assert "wedge_env/agents/textbook.py" in names and "wedge_env/training/watch.py" in names
