@@ -29,10 +29,9 @@ def score(
     kwargs = dict(env_kwargs or {})
     entries = evaluate.load_policies(args, kwargs)
     entries += [
-        {"name": name, "kind": "custom", "agent": policy, "env_id": wedge_env.ENV_ID,
-         "env_kwargs": kwargs}
+        evaluate.Policy(name, "custom", policy, wedge_env.ENV_ID, kwargs)
         for name, policy in policies.items()
-    ]  # fmt: skip
+    ]
     doc, _ = evaluate.compare(entries, args)
     print(f"{len(doc['seeds'])} episodes (seeds {doc['seeds'][0]}..{doc['seeds'][-1]}):")
     for name, row in doc["policies"].items():

@@ -99,7 +99,7 @@ class Policy:
     """A policy of the comparison and the env it runs on."""
 
     name: str
-    kind: Literal["builtin", "run"]
+    kind: Literal["builtin", "run", "custom"]
     agent: Any  # anything with SB3's ``predict``
     env_id: str
     env_kwargs: dict[str, Any]
