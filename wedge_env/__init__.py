@@ -10,11 +10,9 @@ from gymnasium.envs.registration import register, registry
 
 from wedge_env.env import WedgeTurnEnv
 from wedge_env.params import ControlParams, InitialState, PaperSetup, Slope
+from wedge_env.task.config import MAX_EPISODE_STEPS
 
 __version__ = "0.4.0"
-
-#: Episode length: 30 s of skiing at the default dt = 0.02 s.
-MAX_EPISODE_STEPS = 1500
 #: The default task.
 ENV_ID = "WedgeTurn-v1"
 

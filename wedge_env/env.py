@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import inspect
 import math
-from dataclasses import replace
 from typing import Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
@@ -13,144 +12,25 @@ from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
 from wedge_env.control_functions import critical_wedge_angle
-from wedge_env.params import TURN_END_FRACTION
+from wedge_env.params import PAPER
 from wedge_env.physics import SkiControls
 from wedge_env.task import (
-    KWARGS,
-    RESET_OPTIONS,
+    ACTION_NAMES,
     TERMINATION_REASONS,
-    Episode,
     StepOutput,
-    TaskParams,
     TaskState,
     controls_to_action,
+    env_signature,
     info,
-    initial_state,
-    kwarg_defaults,
     make_task_params,
+    obs_names,
     observation_bounds,
     observe,
+    parse_reset_options,
     reset_info,
+    reset_state,
     task_step,
 )
-
-ACTION_NAMES = {
-    "physical": ("load_left", "attack_left", "attack_right", "edge_left", "edge_right"),
-    "paper": ("load_left", "attack_share_left", "edge_share_left"),
-}
-
-
-def _option_array(name: str, raw: Any) -> np.ndarray:
-    """A reset option as a float64 array; strings, bools and complex values are refused."""
-    try:
-        arr = np.asarray(raw)
-        if arr.dtype.kind not in "iuf":
-            raise TypeError
-        out = arr.astype(np.float64)
-    except (TypeError, ValueError, OverflowError):
-        raise ValueError(
-            f"reset option {name!r} must be a number or a (low, high) pair, got {raw!r}"
-        ) from None
-    if not np.isfinite(out).all():
-        raise ValueError(f"reset option {name!r} must be finite, got {raw!r}")
-    return out
-
-
-def parse_reset_options(
-    params: TaskParams, options: dict[str, Any] | None, n: int | None
-) -> dict[str, tuple[str, Any]]:
-    """Validated reset ``options``: field -> ("value", v) or ("range", (low, high)), SI.
-
-    Each option is a number, a ``(low, high)`` pair to draw uniformly from, or (for the
-    vector env, n given) an array of n values, checked with the constructor's ranges; a
-    bad one raises ValueError naming it.  Quantities without an option take the make-time
-    range (``params.randomize``) if any.
-    """
-    options = dict(options or {})
-    unknown = set(options) - set(RESET_OPTIONS)
-    if unknown:
-        raise ValueError(
-            f"unknown reset option(s) {sorted(unknown)}; known options: {list(RESET_OPTIONS)}"
-        )
-    # field -> ("value", v) or ("range", (lo, hi)), SI units
-    parsed: dict[str, tuple[str, Any]] = {
-        n_: ("range", (lo, hi)) for n_, lo, hi in params.randomize
-    }
-    for kwarg in RESET_OPTIONS:
-        name = KWARGS[kwarg]
-        if options.get(kwarg) is None:
-            continue
-        scale = TaskParams.field_meta(name)["scale"]
-        raw = options[kwarg]
-        arr = _option_array(kwarg, raw) * scale
-        if arr.ndim == 0:
-            parsed[name] = ("value", float(arr))
-        elif arr.shape == (2,):
-            if not arr[0] <= arr[1]:
-                raise ValueError(f"reset option {kwarg!r} range must have low <= high, got {raw!r}")
-            parsed[name] = ("range", (float(arr[0]), float(arr[1])))
-        elif n is not None and arr.shape == (n,):
-            parsed[name] = ("value", arr)
-        else:
-            raise ValueError(
-                f"reset option {kwarg!r} must be a number or a (low, high) pair"
-                + (f" or an array of {n} values" if n is not None else "")
-                + f", got shape {arr.shape}"
-            )
-        for c in np.atleast_1d(arr).tolist():
-            try:
-                replace(params, **{name: c})
-            except ValueError as err:
-                raise ValueError(f"reset option {kwarg!r}: {err}") from None
-    return parsed
-
-
-def draw_reset_values(
-    params: TaskParams,
-    options: dict[str, Any] | None,
-    rng: Any,
-    n: int | None,
-    parsed: dict[str, tuple[str, Any]] | None = None,
-) -> dict[str, Any]:
-    """The episode's values (floats, or arrays of n) for ``options`` (or their ``parsed``
-    form), drawn with ``rng``; every option is checked before anything is drawn, so a bad
-    one leaves ``rng`` where it was."""
-    if parsed is None:
-        parsed = parse_reset_options(params, options, n)
-    values: dict[str, Any] = {}
-    for kwarg in RESET_OPTIONS:
-        name = KWARGS[kwarg]
-        kind, value = parsed.get(name, ("default", getattr(params, name)))
-        if kind == "range":
-            draw = rng.uniform(value[0], value[1], size=n)
-            value = float(draw) if n is None else draw
-        values[name] = value
-    if values["initial_beta"] is None:
-        bound = TURN_END_FRACTION * values["target_amplitude"]
-        draw = rng.uniform(-1.0, 1.0, size=n) * bound
-        values["initial_beta"] = float(draw) if n is None else draw
-    return values
-
-
-def reset_state(
-    params: TaskParams,
-    options: dict[str, Any] | None,
-    rng: Any,
-    n: int | None = None,
-    parsed: dict[str, tuple[str, Any]] | None = None,
-) -> TaskState:
-    """The initial :class:`TaskState` for ``options``, drawn with ``rng``."""
-    values = draw_reset_values(params, options, rng, n, parsed)
-    episode = Episode(*(values[name] for name in Episode._fields))
-    return initial_state(params, episode, values["initial_speed"], values["initial_beta"])
-
-
-def env_signature(*leading: inspect.Parameter) -> inspect.Signature:
-    """An env constructor's signature from the parameter metadata, after ``leading``."""
-    kw = inspect.Parameter.KEYWORD_ONLY
-    params = [inspect.Parameter(k, kw, default=v) for k, v in kwarg_defaults().items()]
-    params.append(inspect.Parameter("reward_weights", kw, default=None))
-    return inspect.Signature([*leading, *params])
 
 
 class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -393,7 +273,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         self.dt = self.params.dt
         k = self.params.action_dim
         self.action_names = ACTION_NAMES[self.params.action_mode]
-        self.obs_names = self.params.obs_names
+        self.obs_names = obs_names(self.params)
         self.action_space = spaces.Box(-1.0, 1.0, (k,), np.float32)
         low, high = observation_bounds(self.params)
         self._obs_low, self._obs_high = low, high
@@ -483,9 +363,15 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         return {keys: action for keys, action in self._key_actions().items() if keys}
 
     def _key_actions(self) -> dict[tuple[str, ...], np.ndarray]:
-        p = self.params
+        p, kappa = self.params, PAPER.kappa
         deg = math.radians
-        hold = critical_wedge_angle(p.slope, 1.67) / 2.0  # Eq. 41: constant speed down
+        # The current episode's slope; before the first reset, the configured slope (the
+        # middle of its range where each episode draws it).
+        if self._state is not None:
+            slope = float(self._state.episode.slope)
+        else:
+            slope = float(np.mean(p.setting("slope")))
+        hold = critical_wedge_angle(slope, kappa) / 2.0  # Eq. 41: constant speed down
 
         def act(load_l, g_l, g_r, psi_l, psi_r):
             controls = SkiControls(load_l, -deg(g_l), deg(g_r), deg(psi_l), deg(psi_r))
@@ -494,7 +380,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         h = math.degrees(hold)
         left, right = act(0.3, 4, 15, 3, 22), act(0.7, 15, 4, 22, 3)
         return {
-            (): act(0.5, h, h, 1.67 * h, 1.67 * h),
+            (): act(0.5, h, h, kappa * h, kappa * h),
             ("a",): left,
             ("d",): right,
             ("s",): act(0.5, 1.6 * h, 1.6 * h, 2.2 * h, 2.2 * h),
@@ -545,11 +431,4 @@ WedgeTurnEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-define
     inspect.Parameter("render_mode", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None),
 )
 
-__all__ = [
-    "ACTION_NAMES",
-    "WedgeTurnEnv",
-    "draw_reset_values",
-    "make_task_params",
-    "parse_reset_options",
-    "reset_state",
-]
+__all__ = ["WedgeTurnEnv"]

@@ -4,9 +4,10 @@ These functions are the only copy of the equations in the project.  The scalar e
 batched env, the β-reference solver and the textbook policy all call them.
 
 Every function works on Python floats *and* on NumPy arrays (batch axis last, state
-component-first with shape ``(4, N)``), with each formula spelled once: :func:`xp` picks
-:mod:`numpy` or :class:`FloatMath` (the same names over :mod:`math`, because NumPy on 0-d
-values costs about a microsecond per operation) once per call.
+component-first with shape ``(4, N)``), with each formula spelled once:
+:func:`array_namespace` picks :mod:`numpy` or :class:`FloatMath` (the same names over
+:mod:`math`, because NumPy on 0-d values costs about a microsecond per operation) once per
+call; functions take that namespace as ``xp``.
 
 Conventions (Eq. 5, Fig. 2): x runs down the fall line, y across it; β is the traverse angle
 from the fall line and γ the angle of attack from the direction of motion, both
@@ -31,14 +32,10 @@ Scalar = TypeVar("Scalar", float, np.ndarray)
 V_FLOOR = 1e-3
 
 
-def _is_array(value: object) -> bool:
-    return isinstance(value, np.ndarray)
-
-
 class FloatMath:
     """The NumPy names this project uses, for Python floats (via :mod:`math`).
 
-    :func:`xp` picks this namespace or :mod:`numpy` once per call, so that each formula
+    :func:`array_namespace` picks this namespace or :mod:`numpy` once per call, so that each formula
     is spelled once for floats and arrays (NumPy on 0-d values costs ~1 µs per operation).
     """
 
@@ -70,7 +67,7 @@ def _fold(ufunc: Any) -> Any:
 np_min_of, np_max_of = _fold(np.minimum), _fold(np.maximum)
 
 
-def xp(*values: object) -> object:
+def array_namespace(*values: object) -> object:
     """:mod:`numpy` if any value is an array, else :class:`FloatMath`."""
     for v in values:
         if type(v) is np.ndarray or isinstance(v, np.ndarray):
@@ -119,7 +116,7 @@ class SkiTerms(NamedTuple):
 
 
 def ski_coefficients(
-    load: Scalar, gamma: Scalar, psi: Scalar, m: object = None
+    load: Scalar, gamma: Scalar, psi: Scalar, xp: object = None
 ) -> tuple[Scalar, Scalar, Scalar]:
     """(cut, braking, turning) coefficients of one ski:
 
@@ -130,18 +127,18 @@ def ski_coefficients(
     sgn γ comes from the edge normal n̂_s of Eq. 5; a ski with γ = 0 does not side-slip
     and so neither cuts snow nor turns (sgn 0 = 0).
     """
-    m = m or xp(load, gamma, psi)
-    cut = load * m.tan(psi)
-    return cut, cut * m.abs(m.sin(gamma)), cut * m.sign(gamma) * m.cos(gamma)
+    xp = xp or array_namespace(load, gamma, psi)
+    cut = load * xp.tan(psi)
+    return cut, cut * xp.abs(xp.sin(gamma)), cut * xp.sign(gamma) * xp.cos(gamma)
 
 
-def ski_terms(controls: SkiControls, m: object = None) -> SkiTerms:
+def ski_terms(controls: SkiControls, xp: object = None) -> SkiTerms:
     """:class:`SkiTerms` of both skis; A_N^(r) = 1 − A_N^(l) (Eq. 8)."""
     load_l, gamma_l, gamma_r, psi_l, psi_r = controls
-    m = m or xp(load_l, gamma_l, gamma_r, psi_l, psi_r)
+    xp = xp or array_namespace(load_l, gamma_l, gamma_r, psi_l, psi_r)
     return SkiTerms(
-        *ski_coefficients(load_l, gamma_l, psi_l, m),
-        *ski_coefficients(1.0 - load_l, gamma_r, psi_r, m),
+        *ski_coefficients(load_l, gamma_l, psi_l, xp),
+        *ski_coefficients(1.0 - load_l, gamma_r, psi_r, xp),
     )
 
 
@@ -166,16 +163,16 @@ def _F(sin_a: float, cos_a: float, sin_b: Scalar, turn: Scalar) -> Scalar:
     return cos_a * turn - sin_a * sin_b  # Eq. (20)
 
 
-def slope_trig(alpha: Scalar, m: object = None) -> tuple[Scalar, Scalar]:
+def slope_trig(alpha: Scalar, xp: object = None) -> tuple[Scalar, Scalar]:
     """(sin α, cos α), for callers that reuse them across :func:`F` and :func:`rk4`."""
-    m = m or xp(alpha)
-    return m.sin(alpha), m.cos(alpha)
+    xp = xp or array_namespace(alpha)
+    return xp.sin(alpha), xp.cos(alpha)
 
 
 def G(alpha: Scalar, beta: Scalar, mu_eff: Scalar) -> Scalar:
     """G = sin α cos β − μ_eff cos α (Eq. 19), so that dV/dt = g G (Eqs. 10, 38)."""
     sin_a, cos_a = slope_trig(alpha)
-    return _G(sin_a, cos_a, xp(beta).cos(beta), mu_eff)
+    return _G(sin_a, cos_a, array_namespace(beta).cos(beta), mu_eff)
 
 
 def F(
@@ -183,15 +180,15 @@ def F(
     beta: Scalar,
     turn: Scalar,
     alpha_trig: tuple[Scalar, Scalar] | None = None,
-    m: object = None,
+    xp: object = None,
 ) -> Scalar:
     """F = −sin α sin β + T cos α (Eq. 20), so that dβ/dt = g F / V (Eq. 12).
 
-    ``alpha_trig`` optionally passes (sin α, cos α) from :func:`slope_trig`; ``m`` the
-    namespace of :func:`xp`.
+    ``alpha_trig`` optionally passes (sin α, cos α) from :func:`slope_trig`; ``xp`` the
+    namespace of :func:`array_namespace`.
     """
     sin_a, cos_a = slope_trig(alpha) if alpha_trig is None else alpha_trig
-    return _F(sin_a, cos_a, (m or xp(beta)).sin(beta), turn)
+    return _F(sin_a, cos_a, (xp or array_namespace(beta)).sin(beta), turn)
 
 
 def _rhs(
@@ -206,6 +203,11 @@ def _rhs(
     sin: Any,
     maximum: Any,
 ) -> tuple[Scalar, Scalar, Scalar, Scalar]:
+    """(dV/dt, dβ/dt, dx/dt, dy/dt) of Eqs. 10, 12–14, the RK4 stage of :func:`rk4`.
+
+    Flat positional arguments on purpose: four calls per RK4 step on the hot path, with
+    (sin α, cos α) and the namespace's functions looked up once per step by the caller.
+    """
     cos_b, sin_b = cos(beta), sin(beta)
     return (
         g * _G(sin_a, cos_a, cos_b, mu_eff),  # Eq. (10)
@@ -218,16 +220,18 @@ def _rhs(
 def rhs(state: State, alpha: Scalar, mu_eff: Scalar, turn: Scalar, g: float = GRAVITY) -> State:
     """Time derivatives (dV/dt, dβ/dt, dx/dt, dy/dt) of Eqs. 10, 12, 13, 14."""
     sin_a, cos_a = slope_trig(alpha)
-    m = xp(*state[:2])
-    return State(*_rhs(state[0], state[1], sin_a, cos_a, mu_eff, turn, g, m.cos, m.sin, m.maximum))
+    xp = array_namespace(*state[:2])
+    return State(
+        *_rhs(state[0], state[1], sin_a, cos_a, mu_eff, turn, g, xp.cos, xp.sin, xp.maximum)
+    )
 
 
 def curvature_radius(v: Scalar, beta_dot: Scalar) -> Scalar:
     """R = V / |dβ/dt| (Eq. 39) [m]; inf on a straight line."""
-    m = xp(v, beta_dot)
-    rate = m.abs(beta_dot)
+    xp = array_namespace(v, beta_dot)
+    rate = xp.abs(beta_dot)
     with np.errstate(divide="ignore"):
-        return m.where(rate > 0.0, v / m.maximum(rate, 1e-300), math.inf)
+        return xp.where(rate > 0.0, v / xp.maximum(rate, 1e-300), math.inf)
 
 
 class StepResult(NamedTuple):
@@ -249,19 +253,20 @@ def rk4(
     n_sub: int = 1,
     g: float = GRAVITY,
     alpha_trig: tuple[Scalar, Scalar] | None = None,
-    m: object = None,
+    xp: object = None,
 ) -> StepResult:
     """Advance Eqs. 10–14 by ``dt`` with ``n_sub`` classical RK4 sub-steps.
 
     The controls, and with them μ_eff and T, are held constant over the interval
     (a zero-order hold), which is how an env step applies an action.  ``alpha_trig``
-    optionally passes (sin α, cos α) from :func:`slope_trig`, ``m`` the namespace of :func:`xp`.
+    optionally passes (sin α, cos α) from :func:`slope_trig`, ``xp`` the namespace of
+    :func:`array_namespace`.
     """
     sin_a, cos_a = slope_trig(alpha) if alpha_trig is None else alpha_trig
     v, b, x, y = state
-    m = m or xp(v, b)
-    cos, sin, maximum, absolute = m.cos, m.sin, m.maximum, m.abs
-    min_of, max_of = (np_min_of, np_max_of) if m is np else (min, max)
+    xp = xp or array_namespace(v, b)
+    cos, sin, maximum, absolute = xp.cos, xp.sin, xp.maximum, xp.abs
+    min_of, max_of = (np_min_of, np_max_of) if xp is np else (min, max)
     v_min, b_max = v, absolute(b)
     h = dt / n_sub
     h2 = 0.5 * h

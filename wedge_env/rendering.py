@@ -167,8 +167,8 @@ class Renderer:
             f"t {float(p.t):5.1f} s   V {v:4.2f} m/s (target {vt:.1f})   "
             f"beta {beta:+5.1f}° (±{amp:.0f})"
         )
-        turns = int(state.turn.count)
-        size = f", last {float(state.turn.prev_dx):.1f} m" if turns else ""
+        turns = int(state.tracker.count)
+        size = f", last {float(state.tracker.prev_dx):.1f} m" if turns else ""
         line2 = (
             f"turns {turns} (target {float(ep.target_turn_length):.1f} m each{size})   "
             f"return {episode_return:6.1f}   slope {math.degrees(float(ep.slope)):.0f}°"
@@ -180,7 +180,7 @@ class Renderer:
         pg.draw.rect(surf, (205, 205, 205), (10, 50, 200, 8))
         pg.draw.rect(surf, (40, 160, 60), (10, 50, int(200 * frac), 8))
         pg.draw.line(surf, TEXT, (110, 47), (110, 61), 2)
-        if last is not None and self.params.version == "v1":
+        if last is not None and self.params.rules.validity:
             valid = bool(last.validity.valid)
             text = "valid" if valid else "outside model validity"
             colour = VALID if valid else INVALID

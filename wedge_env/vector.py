@@ -25,21 +25,21 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from wedge_env.env import ACTION_NAMES, env_signature, make_task_params, reset_state
 from wedge_env.task import (
+    ACTION_NAMES,
+    MAX_EPISODE_STEPS,
     StepOutput,
     TaskState,
+    env_signature,
     info,
+    make_task_params,
     observation_bounds,
     observe,
     reset_info,
+    reset_state,
     task_step,
     tree_map,
 )
-
-#: The registration's time limit (30 s at dt = 0.02 s); kept equal to
-#: ``wedge_env.MAX_EPISODE_STEPS`` (a test checks it) without importing the package here.
-DEFAULT_MAX_EPISODE_STEPS = 1500
 
 
 class _DrawBuffer:
@@ -169,7 +169,8 @@ class WedgeTurnVectorEnv(VectorEnv):
     ## Spaces
 
     ``single_observation_space`` and ``single_action_space`` are the scalar env's;
-    ``observation_space`` is ``(N, 9)`` float32 and ``action_space`` ``(N, k)`` float32.
+    ``observation_space`` is ``(N, 16)`` float32 (v0: ``(N, 9)``) and ``action_space``
+    ``(N, k)`` float32.
     Finite actions are clipped to [−1, 1]; NaN/inf or a wrong shape raise ``ValueError``
     naming the env index and action component, and leave every env's state unchanged.
 
@@ -228,7 +229,7 @@ class WedgeTurnVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
+        max_episode_steps: int | None = MAX_EPISODE_STEPS,
         render_mode: str | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         reset_options: dict[str, Any] | None = None,
@@ -598,7 +599,7 @@ _P = inspect.Parameter
 WedgeTurnVectorEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-defined]
     _P("self", _P.POSITIONAL_OR_KEYWORD),
     _P("num_envs", _P.POSITIONAL_OR_KEYWORD, default=1),
-    _P("max_episode_steps", _P.POSITIONAL_OR_KEYWORD, default=DEFAULT_MAX_EPISODE_STEPS),
+    _P("max_episode_steps", _P.POSITIONAL_OR_KEYWORD, default=MAX_EPISODE_STEPS),
     _P("render_mode", _P.POSITIONAL_OR_KEYWORD, default=None),
     _P("autoreset_mode", _P.POSITIONAL_OR_KEYWORD, default=AutoresetMode.NEXT_STEP),
     _P("reset_options", _P.POSITIONAL_OR_KEYWORD, default=None),
@@ -606,4 +607,4 @@ WedgeTurnVectorEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-
 )
 
 
-__all__ = ["DEFAULT_MAX_EPISODE_STEPS", "WedgeTurnVectorEnv", "add_columns"]
+__all__ = ["WedgeTurnVectorEnv", "add_columns"]

@@ -331,7 +331,7 @@ def test_reset_options_set_the_task():
     assert math.isclose(s.beta, math.radians(20.0))
     assert math.isclose(ep.target_amplitude, math.radians(30.0))
     assert (
-        env.state.turn.direction == -1.0
+        env.state.tracker.direction == -1.0
     )  # starting on the left side, the first turn is a right turn
     assert math.isclose(obs[0], 2.5) and math.isclose(obs[1], -1.5)
     assert math.isclose(obs[8], math.radians(10.0), rel_tol=1e-6)

@@ -16,7 +16,7 @@ from _oracles import ATOL, StressPolicy, assert_infos_equal
 from gymnasium.vector import AutoresetMode
 
 import wedge_env
-from wedge_env.vector import DEFAULT_MAX_EPISODE_STEPS, WedgeTurnVectorEnv
+from wedge_env.vector import WedgeTurnVectorEnv
 
 
 def run_pair(ref, nat, policy, steps, reset_kwargs) -> Counter:
@@ -50,7 +50,7 @@ def test_make_vec_returns_native_env():
     env = gym.make_vec("WedgeTurn-v1", num_envs=3)
     assert isinstance(env, WedgeTurnVectorEnv)
     assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
-    assert env.max_episode_steps == wedge_env.MAX_EPISODE_STEPS == DEFAULT_MAX_EPISODE_STEPS
+    assert env.max_episode_steps == wedge_env.MAX_EPISODE_STEPS
     assert env.observation_space.shape == (3, 16) and env.action_space.shape == (3, 5)
     env2 = gym.make_vec("WedgeTurn-v1", num_envs=2, max_episode_steps=7, action_mode="paper")
     assert env2.max_episode_steps == 7 and env2.single_action_space.shape == (3,)

@@ -1,0 +1,653 @@
+"""Every setting of the task: its keyword argument, unit, range and reset option.
+
+:class:`TaskParams` holds what an episode uses (SI units, radians inside), built and
+validated from the env's keyword arguments by :func:`make_task_params`; each field's
+metadata (:func:`param`) drives the kwargs, the constructor's signature, the validation
+messages, the docstring's argument table and the reset options (:func:`parse_reset_options`,
+:func:`draw_reset_values`).  :data:`VERSIONS` names what a task version changes.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import math
+import numbers
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from wedge_env.params import DEG, GRAVITY, PAPER, TURN_END_FRACTION, check_range
+from wedge_env.physics import V_FLOOR, SkiControls
+
+#: Episode length at registration: 30 s of skiing at the default dt = 0.02 s.
+MAX_EPISODE_STEPS = 1500
+
+TASK_VERSIONS = ("v0", "v1")
+ACTION_MODES = ("physical", "paper")
+ACTION_NAMES = {
+    "physical": ("load_left", "attack_left", "attack_right", "edge_left", "edge_right"),
+    "paper": ("load_left", "attack_share_left", "edge_share_left"),
+}
+
+
+class VersionRules(NamedTuple):
+    """What a task version changes in the shared machinery: the one place that names
+    WedgeTurn-v0's differences (kept so that v0 results re-run bit for bit)."""
+
+    #: Number of observation entries (v0: the first 9 of
+    #: :data:`~wedge_env.task.observe.OBSERVATION`).
+    obs_size: int
+    #: Balance by a lean limit on the snow reaction (v1), or by |F| ≤ max_lateral_accel_g
+    #: (v0, Eq. 20); the lean and the balance scale are reported with the lean limit.
+    lean_limit: bool
+    #: The model-validity measure is computed, reported and costed.
+    validity: bool
+    #: The reward is v1's (per-turn progress potential Φ, turn quality Q), else v0's.
+    turn_potential: bool
+    #: The first ``prev_action`` is the action that holds the initial stance (v0: zeros).
+    stance_action: bool
+    #: v0's observation bounds: |dβ/dt| ≤ g (1 + T_max)/stop_speed, β* ≤ 90°.
+    legacy_bounds: bool
+    #: The settings the version starts from (kwargs given win).
+    settings: dict[str, Any]
+
+
+VERSIONS = {
+    "v1": VersionRules(16, True, True, True, True, False, {}),
+    "v0": VersionRules(
+        9,
+        False,
+        False,
+        False,
+        False,
+        True,
+        {
+            "task_version": "v0",
+            "max_load_rate": math.inf,
+            "max_attack_rate_deg": math.inf,
+            "max_edge_rate_deg": math.inf,
+            "min_attack_deg": 0.0,
+            "dt": 0.02,
+        },
+    ),
+}
+
+
+def param(
+    default: Any,
+    kwarg: str | None = None,
+    *,
+    lo: float | str | None = None,
+    hi: float | str | None = None,
+    lo_open: bool = True,
+    hi_open: bool = False,
+    unit: str = "",
+    deg: bool = False,
+    scale: float = 1.0,
+    episode: bool = False,
+    allow_inf: bool = False,
+    optional: bool = False,
+    integer: bool = False,
+    choices: tuple[str, ...] | None = None,
+    doc: str = "",
+) -> Any:
+    """A :class:`TaskParams` field with the metadata that drives everything about it.
+
+    ``kwarg`` is the env's keyword argument (``deg``: given in degrees, stored in radians);
+    ``lo``/``hi`` its range in the kwarg's unit (a string names another field);
+    ``scale`` converts the kwarg's unit to SI (``deg`` is scale = 1°);
+    ``episode`` makes it a reset option that can also be randomised at make time.  The
+    default is written in the kwarg's unit.
+    """
+    meta = {
+        "kwarg": kwarg,
+        "default": default,
+        "lo": lo,
+        "hi": hi,
+        "lo_open": lo_open,
+        "hi_open": hi_open,
+        "unit": "°" if deg else unit,
+        "scale": DEG if deg else scale,
+        "episode": episode,
+        "allow_inf": allow_inf,
+        "optional": optional,
+        "integer": integer,
+        "choices": choices,
+        "doc": doc,
+    }
+    factor = DEG if deg else scale
+    stored = default * factor if isinstance(default, float) else default
+    return field(default=stored, metadata=meta)
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights and kernel widths of the named reward components (formulas: env docstring)."""
+
+    speed: float = 1.0
+    progress: float = 1.0
+    #: v1: the completed-turn term; v0: its "amplitude" term.
+    turn: float = 2.0
+    symmetry: float = 2.0
+    smoothness: float = 0.1
+    #: v1: cost per second outside the model's validity (see :func:`validity`).
+    validity: float = 2.0
+    termination: float = 10.0
+    #: Width σ_v [m/s] of the speed-tracking kernel exp(−((V − V*)/σ_v)²).
+    speed_sigma: float = 0.75
+    #: Width σ_β [rad] of the amplitude and symmetry kernels.
+    amplitude_sigma: float = 5.0 * DEG
+    #: v1: width of the turn-size kernel, as a fraction of the target turn length L*.
+    size_sigma: float = 0.25
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name.endswith("sigma"):
+                check_range(f"reward_weights['{f.name}']", value, 1e-3 * DEG, 1e3)
+            else:
+                check_range(f"reward_weights['{f.name}']", value, 0.0, 1e6, lo_open=False)
+
+
+@dataclass(frozen=True)
+class TaskParams:
+    """Configuration of the task (SI units, radians inside), validated on construction.
+
+    Each field's metadata (see :func:`param`) holds its keyword argument, unit, range and
+    meaning; the env's kwargs, reset options, validation messages and the docstring's
+    argument table (checked by a test) all come from it.  Fields marked ``episode`` are the
+    per-episode defaults; :attr:`randomize` holds make-time ranges for them.
+    """
+
+    version: str = param("v1", "task_version", choices=TASK_VERSIONS, doc="task version")
+    slope: float = param(
+        PAPER.slope_deg,
+        "slope_deg",
+        lo=0.0,
+        hi=45.0,
+        deg=True,
+        episode=True,
+        doc="slope inclination α (paper: 7°)",
+    )
+    target_speed: float = param(
+        PAPER.v0,
+        "target_speed",
+        lo=0.0,
+        hi="max_speed",
+        hi_open=True,
+        unit=" m/s",
+        episode=True,
+        doc="V* (paper: ≈ 3 m/s)",
+    )
+    initial_speed: float = param(
+        PAPER.v0,
+        "initial_speed",
+        lo="stop_speed",
+        hi="max_speed",
+        unit=" m/s",
+        episode=True,
+        doc="V0",
+    )
+    target_amplitude: float = param(
+        PAPER.beta_m_deg,
+        "target_amplitude_deg",
+        lo=1.0,
+        lo_open=False,
+        hi=85.0,
+        deg=True,
+        episode=True,
+        doc="β* (the paper's β_m = 40°)",
+    )
+    target_turn_length: float = param(
+        4.5,
+        "target_turn_length",
+        lo=1.0,
+        hi=30.0,
+        unit=" m",
+        episode=True,
+        doc="L*, x-advance per turn (paper: ≈ 4.5 m)",
+    )
+    initial_beta: float | None = param(
+        None,
+        "initial_beta_deg",
+        lo=-90.0,
+        hi=90.0,
+        hi_open=True,
+        deg=True,
+        episode=True,
+        optional=True,
+        doc="β0; None: uniform in ±0.9999 β*",
+    )
+    dt: float = param(0.02, "dt", lo=1e-3, hi=0.1, lo_open=False, unit=" s", doc="control interval")
+    n_substeps: int = param(
+        1,
+        "n_substeps",
+        lo=1,
+        hi=100,
+        lo_open=False,
+        integer=True,
+        doc="RK4 sub-steps per control interval",
+    )
+    corridor_half_width: float = param(
+        6.0,
+        "corridor_half_width",
+        lo=0.0,
+        hi=1000.0,
+        unit=" m",
+        doc="w, |y| beyond it ends the episode",
+    )
+    stop_speed: float = param(
+        0.3, "stop_speed", lo=V_FLOOR, hi=10.0, unit=" m/s", doc="V below it ends the episode"
+    )
+    max_speed: float = param(
+        15.0, "max_speed", lo="stop_speed", hi=100.0, unit=" m/s", doc="V above it ends the episode"
+    )
+    max_lean: float = param(
+        PAPER.kappa * PAPER.gamma_w_deg,
+        "max_lean_deg",
+        lo=1.0,
+        hi=80.0,
+        deg=True,
+        doc="v1 balance: largest tilt atan|T| of the snow reaction",
+    )
+    max_lateral_acceleration: float = param(
+        0.6,
+        "max_lateral_accel_g",
+        lo=0.0,
+        hi=100.0,
+        unit=" g",
+        scale=GRAVITY,
+        doc="v0 balance: limit on g|F| (Eq. 20)",
+    )
+    max_load_rate: float = param(
+        2.0, "max_load_rate", lo=0.0, hi=1e6, unit=" /s", allow_inf=True, doc="largest |dA_N/dt|"
+    )
+    max_attack_rate: float = param(
+        75.0,
+        "max_attack_rate_deg",
+        lo=0.0,
+        hi=1e6,
+        deg=True,
+        allow_inf=True,
+        doc="largest |dγ/dt| per ski [°/s]",
+    )
+    max_edge_rate: float = param(
+        120.0,
+        "max_edge_rate_deg",
+        lo=0.0,
+        hi=1e6,
+        deg=True,
+        allow_inf=True,
+        doc="largest |dΨ/dt| per ski [°/s]",
+    )
+    min_attack: float = param(
+        3.0,
+        "min_attack_deg",
+        lo=0.0,
+        hi=10.0,
+        lo_open=False,
+        deg=True,
+        doc="smallest |γ| of each ski (side-slip)",
+    )
+    ski_length: float = param(
+        1.6, "ski_length", lo=0.5, hi=2.5, unit=" m", doc="L_s, for the validity measure"
+    )
+    max_reversed_slip: float = param(
+        0.2,
+        "max_reversed_slip",
+        lo=0.0,
+        hi=0.5,
+        lo_open=False,
+        doc="validity: largest reversed-slip share",
+    )
+    action_mode: str = param(
+        "physical", "action_mode", choices=ACTION_MODES, doc='"physical" (5 actions) or "paper" (3)'
+    )
+    max_attack: float = param(
+        30.0, "max_attack_deg", lo=0.0, hi=90.0, hi_open=True, deg=True, doc="γ_max, physical mode"
+    )
+    max_edge: float = param(
+        45.0, "max_edge_deg", lo=0.0, hi=80.0, deg=True, doc="Ψ_max, physical mode"
+    )
+    wedge: float = param(
+        PAPER.gamma_w_deg,
+        "wedge_deg",
+        lo=0.0,
+        hi=90.0,
+        hi_open=True,
+        deg=True,
+        doc="γ_w, paper mode (Eq. 22)",
+    )
+    leg_angle: float = param(
+        PAPER.kappa * PAPER.gamma_w_deg,
+        "leg_angle_deg",
+        lo=0.0,
+        hi=80.0,
+        deg=True,
+        doc="Ψ_m, paper mode (Eq. 29)",
+    )
+    reward: RewardWeights = field(default_factory=RewardWeights)
+    #: Make-time domain randomisation: field name -> (low, high) in SI units, drawn at
+    #: every reset (and autoreset) for which no reset option is given; such a field holds
+    #: None (:meth:`setting` gives the value or the range).
+    randomize: tuple[tuple[str, float, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        drawn = {name for name, _, _ in self.randomize}
+        for f in _VALIDATION_ORDER:
+            meta = f.metadata
+            value = getattr(self, f.name)
+            name = meta["kwarg"]
+            if meta["choices"] is not None:
+                if value not in meta["choices"]:
+                    raise ValueError(f"{name} must be one of {meta['choices']}, got {value!r}")
+                continue
+            if value is None and (meta["optional"] or f.name in drawn):
+                continue
+            if meta["integer"]:
+                if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                    raise ValueError(f"{name} must be an integer, got {value!r}")
+                object.__setattr__(self, f.name, int(value))  # np.int64(2) -> 2
+                value = int(value)
+            check_range(name, value, *self.bounds(f.name), **self._range_style(f.name))
+        if not isinstance(self.reward, RewardWeights):
+            raise ValueError(f"reward must be RewardWeights, got {type(self.reward).__name__}")
+        ceiling, ceiling_name = (
+            (self.max_attack, "max_attack_deg")
+            if self.action_mode == "physical"
+            else (self.wedge, "wedge_deg")
+        )
+        if self.min_attack > ceiling:
+            raise ValueError(
+                f"min_attack_deg = {math.degrees(self.min_attack):g}° exceeds {ceiling_name} = "
+                f"{math.degrees(ceiling):g}°: lower min_attack_deg or raise {ceiling_name}"
+            )
+        for name, lo, hi in self.randomize:
+            meta = self.field_meta(name)
+            if not meta["episode"]:
+                raise ValueError(f"{meta['kwarg']} cannot be randomised")
+            if not lo <= hi:
+                raise ValueError(f"{meta['kwarg']} range must have low <= high, got {(lo, hi)}")
+            for v in (lo, hi):
+                check_range(meta["kwarg"], v, *self.bounds(name), **self._range_style(name))
+
+    # -- metadata helpers --------------------------------------------------------------------
+    @staticmethod
+    def field_meta(name: str) -> dict[str, Any]:
+        return dict(_FIELDS[name].metadata)
+
+    def bounds(self, name: str) -> tuple[float | None, float | None]:
+        """(low, high) of field ``name`` in SI units (None: unbounded)."""
+        meta = _FIELDS[name].metadata
+        out = []
+        for b in (meta["lo"], meta["hi"]):
+            if isinstance(b, str):
+                out.append(getattr(self, b))
+            else:
+                out.append(None if b is None else b * meta["scale"])
+        return out[0], out[1]
+
+    @staticmethod
+    def _range_style(name: str) -> dict[str, Any]:
+        meta = _FIELDS[name].metadata
+        return {
+            "lo_open": meta["lo_open"],
+            "hi_open": meta["hi_open"],
+            "unit": meta["unit"],
+            "scale": meta["scale"],
+            "allow_inf": meta["allow_inf"],
+        }
+
+    def setting(self, name: str) -> Any:
+        """Field ``name`` as configured: its value, or the ``(low, high)`` range that each
+        episode draws it from."""
+        for n, lo, hi in self.randomize:
+            if n == name:
+                return (lo, hi)
+        return getattr(self, name)
+
+    # -- derived quantities ----------------------------------------------------------------
+    @functools.cached_property
+    def rules(self) -> VersionRules:
+        """What this task version changes (:data:`VERSIONS`)."""
+        return VERSIONS[self.version]
+
+    @property
+    def action_dim(self) -> int:
+        return 5 if self.action_mode == "physical" else 3
+
+    @property
+    def max_turn_coefficient(self) -> float:
+        """Upper bound of |T| of Eq. 12 (and of μ_eff) over the action space."""
+        tan_max = math.tan(self.max_edge if self.action_mode == "physical" else self.leg_angle)
+        if self.rules.lean_limit:
+            return min(tan_max, math.tan(self.max_lean))
+        return tan_max
+
+    @property
+    def max_beta_rate(self) -> float:
+        """Bound of |dβ/dt| = g|F|/V (Eq. 12) while the episode runs (V ≥ stop_speed).
+
+        |F| ≤ sin α + T_max cos α (Eq. 20); v1 takes its maximum over slopes α ∈ (0°, 45°]
+        (at tan α = 1/T_max, or at 45°), v0 the looser 1 + T_max.
+        """
+        t = self.max_turn_coefficient
+        if self.rules.legacy_bounds:
+            return GRAVITY * (1.0 + t) / self.stop_speed
+        alpha = min(math.atan2(1.0, t), 0.25 * math.pi)
+        return GRAVITY * (math.sin(alpha) + t * math.cos(alpha)) / self.stop_speed
+
+    @property
+    def control_limits(self) -> SkiControls:
+        """Largest |value| of each control the action space can express."""
+        if self.action_mode == "physical":
+            return SkiControls(1.0, self.max_attack, self.max_attack, self.max_edge, self.max_edge)
+        return SkiControls(1.0, self.wedge, self.wedge, self.leg_angle, self.leg_angle)
+
+
+_FIELDS = {f.name: f for f in fields(TaskParams)}
+
+
+def _validation_order() -> list[Any]:
+    """Fields with metadata, each after the fields its range refers to."""
+    todo = [f for f in fields(TaskParams) if f.metadata]
+    done: list[Any] = []
+    while todo:
+        names = {f.name for f in done}
+        ready = [
+            f
+            for f in todo
+            if all(
+                not isinstance(b, str) or b in names for b in (f.metadata["lo"], f.metadata["hi"])
+            )
+        ]
+        done += ready
+        todo = [f for f in todo if f not in ready]
+    return done
+
+
+_VALIDATION_ORDER = _validation_order()
+#: Keyword argument -> TaskParams field, for every field with metadata.
+KWARGS = {f.metadata["kwarg"]: f.name for f in fields(TaskParams) if f.metadata}
+#: The reset options (and make-time randomisable kwargs).
+RESET_OPTIONS = tuple(k for k, name in KWARGS.items() if _FIELDS[name].metadata["episode"])
+
+
+def kwarg_defaults() -> dict[str, Any]:
+    """Each keyword argument's default, in the kwarg's unit."""
+    return {k: _FIELDS[name].metadata["default"] for k, name in KWARGS.items()}
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool | str | complex) or value is None:
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    try:
+        out = float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"{name} must be a finite number, got {value!r}") from None
+    return out
+
+
+def _scaled(kwarg: str, value: Any, meta: Any) -> float:
+    """A kwarg's value in SI units; a finite value that overflows is out of its range."""
+    raw = _number(kwarg, value)
+    out = raw * meta["scale"]
+    if math.isfinite(raw) and not math.isfinite(out):
+        lo, hi = meta["lo"], meta["hi"]
+        raise ValueError(
+            f"{kwarg} must be in ({lo}, {hi}]{meta['unit']}, got {raw:g}{meta['unit']}"
+        )
+    return out
+
+
+def make_task_params(**kwargs: Any) -> TaskParams:
+    """Validated :class:`TaskParams` from the env's keyword arguments (degrees for ``*_deg``).
+
+    An episode quantity given as a ``(low, high)`` pair is drawn uniformly at every reset
+    (make-time domain randomisation).  ``task_version="v0"`` starts from
+    :data:`V0_SETTINGS`.  Unknown names raise ValueError listing the valid ones.
+    """
+    weights = kwargs.pop("reward_weights", None)
+    unknown = sorted(set(kwargs) - set(KWARGS))
+    if unknown:
+        raise ValueError(
+            f"unknown keyword argument(s) {unknown}; valid: {sorted([*KWARGS, 'reward_weights'])}"
+        )
+    rules = VERSIONS.get(kwargs.get("task_version", "v1"))
+    if rules is not None:
+        kwargs = {**rules.settings, **kwargs}
+    values: dict[str, Any] = {}
+    randomize = []
+    for kwarg, value in kwargs.items():
+        name = KWARGS[kwarg]
+        meta = _FIELDS[name].metadata
+        if meta["choices"] is not None or meta["integer"] or (meta["optional"] and value is None):
+            values[name] = value
+            continue
+        if meta["episode"] and isinstance(value, tuple | list) and len(value) == 2:
+            lo, hi = (_scaled(kwarg, v, meta) for v in value)
+            if not (math.isfinite(lo) and math.isfinite(hi)):
+                raise ValueError(f"{kwarg} range must be finite, got {value!r}")
+            randomize.append((name, lo, hi))
+            values[name] = None  # drawn per episode: the range is in ``randomize``
+            continue
+        values[name] = _scaled(kwarg, value, meta)
+    return TaskParams(**values, reward=reward_weights(weights), randomize=tuple(randomize))
+
+
+def reward_weights(weights: dict[str, float] | RewardWeights | None) -> RewardWeights:
+    if isinstance(weights, RewardWeights):
+        return weights
+    if weights is not None and not isinstance(weights, dict):
+        raise ValueError(f"reward_weights must be a dict, got {type(weights).__name__}")
+    weights_kw = dict(weights or {})
+    known = {f.name for f in fields(RewardWeights)}
+    unknown = set(weights_kw) - known
+    if unknown:
+        raise ValueError(
+            f"reward_weights has unknown keys {sorted(unknown)}; known: {sorted(known)}"
+        )
+    return RewardWeights(**{k: _number(f"reward_weights['{k}']", v) for k, v in weights_kw.items()})
+
+
+# -- reset options ------------------------------------------------------------------------------
+def _option_array(name: str, raw: Any) -> np.ndarray:
+    """A reset option as a float64 array; strings, bools and complex values are refused."""
+    try:
+        arr = np.asarray(raw)
+        if arr.dtype.kind not in "iuf":
+            raise TypeError
+        out = arr.astype(np.float64)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(
+            f"reset option {name!r} must be a number or a (low, high) pair, got {raw!r}"
+        ) from None
+    if not np.isfinite(out).all():
+        raise ValueError(f"reset option {name!r} must be finite, got {raw!r}")
+    return out
+
+
+def parse_reset_options(
+    params: TaskParams, options: dict[str, Any] | None, n: int | None
+) -> dict[str, tuple[str, Any]]:
+    """Validated reset ``options``: field -> ("value", v) or ("range", (low, high)), SI.
+
+    Each option is a number, a ``(low, high)`` pair to draw uniformly from, or (for the
+    vector env, n given) an array of n values, checked with the constructor's ranges; a
+    bad one raises ValueError naming it.  Quantities without an option take the make-time
+    range (``params.randomize``) if any.
+    """
+    options = dict(options or {})
+    unknown = set(options) - set(RESET_OPTIONS)
+    if unknown:
+        raise ValueError(
+            f"unknown reset option(s) {sorted(unknown)}; known options: {list(RESET_OPTIONS)}"
+        )
+    # field -> ("value", v) or ("range", (lo, hi)), SI units
+    parsed: dict[str, tuple[str, Any]] = {
+        n_: ("range", (lo, hi)) for n_, lo, hi in params.randomize
+    }
+    for kwarg in RESET_OPTIONS:
+        name = KWARGS[kwarg]
+        if options.get(kwarg) is None:
+            continue
+        scale = TaskParams.field_meta(name)["scale"]
+        raw = options[kwarg]
+        arr = _option_array(kwarg, raw) * scale
+        if arr.ndim == 0:
+            parsed[name] = ("value", float(arr))
+        elif arr.shape == (2,):
+            if not arr[0] <= arr[1]:
+                raise ValueError(f"reset option {kwarg!r} range must have low <= high, got {raw!r}")
+            parsed[name] = ("range", (float(arr[0]), float(arr[1])))
+        elif n is not None and arr.shape == (n,):
+            parsed[name] = ("value", arr)
+        else:
+            raise ValueError(
+                f"reset option {kwarg!r} must be a number or a (low, high) pair"
+                + (f" or an array of {n} values" if n is not None else "")
+                + f", got shape {arr.shape}"
+            )
+        for c in np.atleast_1d(arr).tolist():
+            try:
+                replace(params, **{name: c})
+            except ValueError as err:
+                raise ValueError(f"reset option {kwarg!r}: {err}") from None
+    return parsed
+
+
+def draw_reset_values(
+    params: TaskParams,
+    options: dict[str, Any] | None,
+    rng: Any,
+    n: int | None,
+    parsed: dict[str, tuple[str, Any]] | None = None,
+) -> dict[str, Any]:
+    """The episode's values (floats, or arrays of n) for ``options`` (or their ``parsed``
+    form), drawn with ``rng``; every option is checked before anything is drawn, so a bad
+    one leaves ``rng`` where it was."""
+    if parsed is None:
+        parsed = parse_reset_options(params, options, n)
+    values: dict[str, Any] = {}
+    for kwarg in RESET_OPTIONS:
+        name = KWARGS[kwarg]
+        kind, value = parsed.get(name, ("default", getattr(params, name)))
+        if kind == "range":
+            draw = rng.uniform(value[0], value[1], size=n)
+            value = float(draw) if n is None else draw
+        values[name] = value
+    if values["initial_beta"] is None:
+        bound = TURN_END_FRACTION * values["target_amplitude"]
+        draw = rng.uniform(-1.0, 1.0, size=n) * bound
+        values["initial_beta"] = float(draw) if n is None else draw
+    return values
+
+
+def env_signature(*leading: inspect.Parameter) -> inspect.Signature:
+    """An env constructor's signature from the parameter metadata, after ``leading``."""
+    kw = inspect.Parameter.KEYWORD_ONLY
+    params = [inspect.Parameter(k, kw, default=v) for k, v in kwarg_defaults().items()]
+    params.append(inspect.Parameter("reward_weights", kw, default=None))
+    return inspect.Signature([*leading, *params])

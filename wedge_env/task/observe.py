@@ -1,0 +1,161 @@
+"""The observation, as one table of (name, value, low, high).
+
+:data:`OBSERVATION` is the only place the observation's layout is written: the env's
+observation space (:func:`observation_bounds`), the observation itself (:func:`observe`),
+the env docstring's observation table (checked against :func:`observation_table` by a
+test) and every policy's reading of it (:func:`obs_entry`, by name) come from it.
+WedgeTurn-v0 observes the first :attr:`~wedge_env.task.config.VersionRules.obs_size`
+entries, so an entry's index is the same in both versions.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from wedge_env.physics import Scalar, SkiControls, array_namespace
+from wedge_env.task.config import VERSIONS, TaskParams
+from wedge_env.task.state import Episode, Physical, TaskState, TurnTracker
+
+#: Largest turn advance the observation reports [m] (longer straight runs are clipped).
+MAX_TURN_ADVANCE_OBS = 100.0
+
+
+class ObsEntry(NamedTuple):
+    """One observation entry: its name, its value in a state (given the array namespace),
+    its bounds for a task, and its row of the env docstring's table."""
+
+    name: str
+    value: Callable[[Physical, Episode, TurnTracker, SkiControls, Any], Scalar]
+    low: Callable[[TaskParams], float]
+    high: Callable[[TaskParams], float]
+    label: str
+    low_doc: str
+    high_doc: str
+    unit: str
+
+
+def _amplitude_high(p: TaskParams) -> float:
+    """The largest target amplitude the kwarg allows (v0's bound: 90°)."""
+    return 0.5 * math.pi if p.rules.legacy_bounds else p.bounds("target_amplitude")[1]
+
+
+def _limits(name: str) -> tuple[Callable[[TaskParams], float], Callable[[TaskParams], float]]:
+    """(low, high) read from the parameter ``name``'s own range."""
+    return (lambda p: p.bounds(name)[0]), (lambda p: p.bounds(name)[1])
+
+
+def _zero(p: TaskParams) -> float:
+    return 0.0
+
+
+def _one(p: TaskParams) -> float:
+    return 1.0
+
+
+def _minus_one(p: TaskParams) -> float:
+    return -1.0
+
+
+# fmt: off
+#: The observation of WedgeTurn-v1, in order (v0: the first 9 entries); each value is a
+#: function of (phys, episode, tracker, held controls, array namespace).
+OBSERVATION = (
+    ObsEntry("speed", lambda ph, ep, tr, c, xp: ph.v,
+             _zero, lambda p: p.max_speed, "speed V", "0", "max_speed", "m/s"),
+    ObsEntry("speed_error", lambda ph, ep, tr, c, xp: ph.v - ep.target_speed,
+             lambda p: -p.max_speed, lambda p: p.max_speed,
+             "speed error V − V*", "−max_speed", "max_speed", "m/s"),
+    ObsEntry("sin_beta", lambda ph, ep, tr, c, xp: xp.sin(ph.beta),
+             _minus_one, _one, "sin β", "−1", "1", "–"),
+    ObsEntry("cos_beta", lambda ph, ep, tr, c, xp: xp.cos(ph.beta),
+             _minus_one, _one, "cos β", "−1", "1", "–"),
+    ObsEntry("beta_dot", lambda ph, ep, tr, c, xp: ph.beta_dot,
+             lambda p: -p.max_beta_rate, lambda p: p.max_beta_rate,
+             "dβ/dt (Eq. 12, at the new state under the last controls)", "−ω_max", "ω_max",
+             "rad/s"),
+    ObsEntry("lateral_position", lambda ph, ep, tr, c, xp: ph.y,
+             lambda p: -p.corridor_half_width, lambda p: p.corridor_half_width,
+             "lateral position y", "−w", "w", "m"),
+    ObsEntry("turn_direction", lambda ph, ep, tr, c, xp: tr.direction,
+             _minus_one, _one, "turn direction (+1 left, −1 right)", "−1", "1", "–"),
+    ObsEntry("target_amplitude", lambda ph, ep, tr, c, xp: ep.target_amplitude,
+             _zero, _amplitude_high, "target amplitude β*", "0", "85°", "rad"),
+    ObsEntry("slope", lambda ph, ep, tr, c, xp: ep.slope,
+             _zero, _limits("slope")[1], "slope angle α", "0", "π/4", "rad"),
+    ObsEntry("target_turn_length", lambda ph, ep, tr, c, xp: ep.target_turn_length,
+             *_limits("target_turn_length"), "target turn length L*", "1", "30", "m"),
+    ObsEntry("turn_advance", lambda ph, ep, tr, c, xp: ph.x - tr.x0,
+             _zero, lambda p: MAX_TURN_ADVANCE_OBS,
+             "turn advance x − x_turn start", "0", "100", "m"),
+    ObsEntry("load_left", lambda ph, ep, tr, c, xp: c.load_left,
+             _zero, _one, "held load A_N^(l)", "0", "1", "–"),
+    ObsEntry("attack_left", lambda ph, ep, tr, c, xp: c.gamma_left,
+             lambda p: -p.control_limits.gamma_left, _zero, "held γ^(l)", "−γ_max", "0", "rad"),
+    ObsEntry("attack_right", lambda ph, ep, tr, c, xp: c.gamma_right,
+             _zero, lambda p: p.control_limits.gamma_right, "held γ^(r)", "0", "γ_max", "rad"),
+    ObsEntry("edge_left", lambda ph, ep, tr, c, xp: c.psi_left,
+             _zero, lambda p: p.control_limits.psi_left, "held Ψ^(l)", "0", "Ψ_max", "rad"),
+    ObsEntry("edge_right", lambda ph, ep, tr, c, xp: c.psi_right,
+             _zero, lambda p: p.control_limits.psi_right, "held Ψ^(r)", "0", "Ψ_max", "rad"),
+)
+# fmt: on
+
+#: The names of the v1 observation entries, in order.
+OBS_NAMES = tuple(e.name for e in OBSERVATION)
+#: The names of the v0 observation entries (the first ones of :data:`OBS_NAMES`).
+OBS_NAMES_V0 = OBS_NAMES[: VERSIONS["v0"].obs_size]
+#: Observation entry name -> its index (the same in v0 and v1).
+OBS_INDEX = {name: i for i, name in enumerate(OBS_NAMES)}
+
+
+def obs_entry(obs: Any, name: str) -> Any:
+    """The entry ``name`` of an observation: a float of one ``(n,)`` observation, or the
+    ``(N,)`` column of a batch ``(N, n)``.  Policies read the observation through this."""
+    return obs[..., OBS_INDEX[name]]
+
+
+def obs_names(params: TaskParams) -> tuple[str, ...]:
+    """The observation entries of a task."""
+    return OBS_NAMES[: params.rules.obs_size]
+
+
+def observation_table(version: str = "v1") -> list[tuple[str, ...]]:
+    """The rows (index, label, min, max, unit) of the env docstring's observation table."""
+    return [
+        (str(i), e.label, e.low_doc, e.high_doc, e.unit)
+        for i, e in enumerate(OBSERVATION[: VERSIONS[version].obs_size])
+    ]
+
+
+def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the observation, in the order of :func:`obs_names`."""
+    entries = OBSERVATION[: params.rules.obs_size]
+    low = [e.low(params) for e in entries]
+    high = [e.high(params) for e in entries]
+    return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
+
+
+def _values(state: TaskState, xp: Any, size: int) -> list[Scalar]:
+    """The observation entries of ``state`` in table order (one definition for both)."""
+    ph, ep, tr, c = state.phys, state.episode, state.tracker, state.controls
+    return [e.value(ph, ep, tr, c, xp) for e in OBSERVATION[:size]]
+
+
+def observe(state: TaskState, low: np.ndarray, high: np.ndarray, version: str) -> np.ndarray:
+    """Observation (float32, clipped to [low, high]); shape (n,) or (N, n)."""
+    xp = array_namespace(state.phys.v)
+    size = VERSIONS[version].obs_size
+    if xp is np:
+        # Component-first (n, N) with in-place bounds is faster than np.clip of an (N, n)
+        # stack; clipping in float64 then casting equals casting then clipping.
+        obs = np.stack(_values(state, xp, size))
+        np.maximum(obs, low[:, None], out=obs)
+        np.minimum(obs, high[:, None], out=obs)
+        return obs.T.astype(np.float32, order="C")
+    obs = np.array(_values(state, xp, size), dtype=np.float32)
+    np.maximum(obs, low, out=obs)
+    return np.minimum(obs, high, out=obs)
