@@ -109,7 +109,7 @@ from wedge_env.agents.textbook import TextbookPolicy, as_batch, env_task_params
 from wedge_env.params import TURN_END_FRACTION, ControlParams, PaperSetup, Slope, a_m
 from wedge_env.physics import F, SkiControls, force_coefficients
 from wedge_env.reference import TurnFailedError, solve_reference
-from wedge_env.task import TaskParams
+from wedge_env.task import TaskParams, obs_entry
 
 #: ln(V_end/V_start) reported for a turn that cannot be solved: +CAP where A_m < 0
 #: (Eq. 31) or F = 0 inside the turn (too little edging), −CAP where the skier stops.
@@ -595,28 +595,10 @@ class FittedTextbookPolicy(TextbookPolicy):
                     "the observation has no 'target_turn_length' entry (a WedgeTurn-v0 env?): "
                     "pass turn_length"
                 )
-            self._length_index: int | None = names.index("target_turn_length")
-        else:
-            self._length_index = None
         self.turn_length = turn_length
         self.speed_gain = float(speed_gain)
-        self._speed_index = names.index("speed")
-        self._error_index = names.index("speed_error")
-        self._trim_index = [names.index(c) for c in ("sin_beta", "cos_beta", "turn_direction")]
         self._fitted: dict[tuple[float, ...], ControlParams] = {}
         self._trims: dict[tuple[float, ControlParams], _Trim] = {}
-
-    @classmethod
-    def from_env(  # type: ignore[override]
-        cls,
-        env: Any,
-        a0: float = 0.8,
-        transition: str = "lookahead",
-        turn_length: float | None = None,
-        speed_gain: float = SPEED_GAIN,
-    ) -> FittedTextbookPolicy:
-        """Build from an env's public configuration."""
-        return cls(env_task_params(env), a0, transition, turn_length, speed_gain)
 
     def fit(self, slope: float, amplitude: float, speed: float, length: float) -> TextbookFit:
         """The fit for one observation's (α [rad], β* [rad], V* [m/s], L* [m])."""
@@ -644,11 +626,11 @@ class FittedTextbookPolicy(TextbookPolicy):
 
     def _group_keys(self, obs: np.ndarray) -> np.ndarray:
         keys = super()._group_keys(obs)  # (α, β*)
-        v_star = np.round(obs[:, self._speed_index] - obs[:, self._error_index], KEY_DECIMALS)
-        if self._length_index is None:
+        v_star = np.round(obs_entry(obs, "speed") - obs_entry(obs, "speed_error"), KEY_DECIMALS)
+        if self.turn_length is not None:
             length = np.full(len(obs), float(self.turn_length))
         else:
-            length = np.round(obs[:, self._length_index], KEY_DECIMALS)
+            length = np.round(obs_entry(obs, "target_turn_length"), KEY_DECIMALS)
         return np.column_stack([keys, v_star, length])
 
     def _group_control(self, key: np.ndarray) -> ControlParams:
@@ -688,9 +670,11 @@ class FittedTextbookPolicy(TextbookPolicy):
     def _kappa_eff(self, obs: np.ndarray, alpha: float, control: ControlParams) -> np.ndarray:
         """κ_eff = κ (1 + gain e), e = (V − V* u(d β/β_m))/V*, clipped (module docstring)."""
         trim = self._trims[alpha, control]
-        v = obs[:, self._speed_index]
-        v_star = np.maximum(v - obs[:, self._error_index], 0.1)
-        sin_beta, cos_beta, direction = (obs[:, i] for i in self._trim_index)
+        v = obs_entry(obs, "speed")
+        v_star = np.maximum(v - obs_entry(obs, "speed_error"), 0.1)
+        sin_beta, cos_beta, direction = (
+            obs_entry(obs, n) for n in ("sin_beta", "cos_beta", "turn_direction")
+        )
         beta = np.arctan2(sin_beta, cos_beta)
         d = np.where(direction >= 0.0, 1.0, -1.0)
         u = np.interp(d * beta / control.beta_m, trim.s, trim.u)

@@ -23,11 +23,9 @@ import numpy as np
 
 from wedge_env.agents.textbook import ObservationPolicy, env_task_params
 from wedge_env.control_functions import critical_wedge_angle
+from wedge_env.params import PAPER
 from wedge_env.physics import SkiControls
-from wedge_env.task import OBS_NAMES, TaskParams, controls_to_action
-
-_SLOPE = OBS_NAMES.index("slope")
-_OBS = {name: i for i, name in enumerate(OBS_NAMES)}
+from wedge_env.task import TaskParams, controls_to_action, obs_entry
 
 
 class _ScriptedPolicy(ObservationPolicy):
@@ -35,10 +33,6 @@ class _ScriptedPolicy(ObservationPolicy):
 
     def __init__(self, params: TaskParams | Any) -> None:
         self.params = env_task_params(params)  # an env or its TaskParams
-
-    @classmethod
-    def from_env(cls, env: Any, **kwargs: Any):
-        return cls(env_task_params(env), **kwargs)
 
 
 class StraightWedgePolicy(_ScriptedPolicy):
@@ -51,7 +45,7 @@ class StraightWedgePolicy(_ScriptedPolicy):
     centred (shares 1/2) and the speed is not held exactly.
     """
 
-    def __init__(self, params: TaskParams, kappa: float = 1.67) -> None:
+    def __init__(self, params: TaskParams | Any, kappa: float = PAPER.kappa) -> None:
         super().__init__(params)
         if not kappa > 0.0:
             raise ValueError(f"kappa must be > 0, got {kappa!r}")
@@ -73,7 +67,7 @@ class StraightWedgePolicy(_ScriptedPolicy):
             half = np.full(n, 0.5)
             gamma_w, psi_m = self.params.wedge * half, self.params.leg_angle * half
         else:
-            gamma_w = 0.5 * np.array([self._critical(a) for a in obs[:, _SLOPE]])
+            gamma_w = 0.5 * np.array([self._critical(a) for a in obs_entry(obs, "slope")])
             psi_m = self.kappa * gamma_w
         controls = SkiControls(
             load_left=np.full(n, 0.5),
@@ -95,7 +89,7 @@ class NeutralPolicy(_ScriptedPolicy):
 class RandomPolicy(_ScriptedPolicy):
     """Uniform random actions in [−1, 1]^k from its own seeded generator."""
 
-    def __init__(self, params: TaskParams, seed: int | None = None) -> None:
+    def __init__(self, params: TaskParams | Any, seed: int | None = None) -> None:
         super().__init__(params)
         self.rng = np.random.default_rng(seed)
 
@@ -117,7 +111,7 @@ class RulePolicy(_ScriptedPolicy):
 
     def __init__(
         self,
-        params: TaskParams,
+        params: TaskParams | Any,
         outside_load: float = 0.95,
         outside_attack_deg: float = 30.0,
         outside_edge_deg: float = 45.0,
@@ -128,7 +122,7 @@ class RulePolicy(_ScriptedPolicy):
         stop_and_go: bool = False,
     ) -> None:
         super().__init__(params)
-        if params.action_mode != "physical":
+        if self.params.action_mode != "physical":
             raise ValueError("RulePolicy needs action_mode='physical'")
         self.outside_load = outside_load
         self.attack = (math.radians(outside_attack_deg), math.radians(inside_attack_deg))
@@ -158,7 +152,7 @@ class RulePolicy(_ScriptedPolicy):
     def _actions(self, obs: np.ndarray) -> np.ndarray:
         n = obs.shape[0]
         p = self.params
-        err = obs[:, _OBS["speed_error"]]
+        err = obs_entry(obs, "speed_error")
         if self.stop_and_go:
             if self._braking is None or len(self._braking) != n:
                 self._braking = np.zeros(n, dtype=bool)
@@ -167,13 +161,13 @@ class RulePolicy(_ScriptedPolicy):
             edge = np.where(self._braking, p.max_edge, 0.0)
             controls = SkiControls(np.full(n, 0.5), -half, half, edge, edge)
             return controls_to_action(controls, p).T
-        d = np.where(obs[:, _OBS["turn_direction"]] >= 0.0, 1.0, -1.0)
+        d = np.where(obs_entry(obs, "turn_direction") >= 0.0, 1.0, -1.0)
         if self.reverse_at is not None:
             if self._side is None or len(self._side) != n:
                 self._side = d.copy()
             self._side = np.where(np.isnan(self._side), d, self._side)
-            sin_b = obs[:, _OBS["sin_beta"]]
-            limit = np.sin(self.reverse_at * obs[:, _OBS["target_amplitude"]])
+            sin_b = obs_entry(obs, "sin_beta")
+            limit = np.sin(self.reverse_at * obs_entry(obs, "target_amplitude"))
             self._side = np.where(self._side * sin_b >= limit, -self._side, self._side)
             d = self._side
         out_edge = np.clip(self.edge[0] + self.speed_gain * err, 0.0, p.max_edge)
@@ -194,7 +188,7 @@ class RulePolicy(_ScriptedPolicy):
 EXPLOITS: dict[str, dict[str, Any]] = {
     # everything at the limit, outside ski only, switching where the env's turn ends
     "bang_bang": {},
-    # the rule that scored 253 on v0 (PPO: 257): outside edge held by a speed term
+    # the rule that tied PPO on WedgeTurn-v0: outside edge held by a speed term
     "max_frequency": {"outside_attack_deg": 20.0, "outside_edge_deg": 30.0, "speed_gain": 8.0},
     # near-zero attack, full edge: a "carve" outside the snow-machining model
     "carving": {"outside_attack_deg": 3.0, "inside_attack_deg": 3.0, "speed_gain": 8.0},

@@ -31,10 +31,10 @@ with d → −d.  Each step the policy
    functions inside the predicted interval, not at the next step boundary);
 4. holds the control functions evaluated at that predicted midpoint.
 
-At the env's default dt = 0.02 s this reproduces the reference over 6 turns to about
-0.1 % in turn-end x and 0.2 % in speed (see results/fidelity.md, ``python -m
-wedge_env.training.fidelity``).  ``transition="naive"`` gives the naive time-stepped policy for
-comparison (β clamped to ±0.9999 β_m so that an overshoot does not stall it for good).
+At the env's default dt = 0.02 s this follows the reference closely over several turns
+(results/fidelity.md, ``python -m wedge_env.training.fidelity``, gives the errors).
+``transition="naive"`` gives the naive time-stepped policy for comparison (β clamped to
+±0.9999 β_m so that an overshoot does not stall it for good).
 
 ## Paper action mode
 
@@ -55,11 +55,10 @@ from typing import Any
 import numpy as np
 
 from wedge_env.control_functions import control_functions
-from wedge_env.params import GRAVITY, TURN_END_FRACTION, ControlParams
+from wedge_env.params import GRAVITY, PAPER, TURN_END_FRACTION, ControlParams
 from wedge_env.physics import F, G, SkiControls, force_coefficients
-from wedge_env.task import OBS_NAMES, TaskParams, controls_to_action
+from wedge_env.task import TaskParams, controls_to_action, obs_entry, obs_names
 
-_OBS = {name: i for i, name in enumerate(OBS_NAMES)}
 #: p₀: the phase at which a turn starts, b = ∓0.9999 (the reference's start, Section 3).
 PHASE_START = math.acos(TURN_END_FRACTION)
 TRANSITIONS = ("lookahead", "naive")
@@ -99,16 +98,22 @@ def as_batch(obs: Any, n_features: int) -> tuple[np.ndarray, bool]:
 class ObservationPolicy:
     """Base of the observation-only policies: SB3's ``predict`` over single or batched
     observations.  Subclasses set ``params`` and implement ``_actions(obs (N, n)) -> (N, k)``,
-    n the width of the env's observation (``params.obs_names``: 9 entries in WedgeTurn-v0,
-    more in v1, whose first 9 are v0's, so the column indices of :data:`OBS_NAMES` hold).
+    n the width of the env's observation (:func:`~wedge_env.task.obs_names`), and read its
+    entries by name with :func:`~wedge_env.task.obs_entry`.
     """
 
     params: TaskParams
 
+    @classmethod
+    def from_env(cls, env: Any, *args: Any, **kwargs: Any) -> Any:
+        """``cls(env, *args, **kwargs)``: every policy takes an env (or a wrapper or vector
+        env of one) or its :class:`TaskParams` first, read with :func:`env_task_params`."""
+        return cls(env, *args, **kwargs)
+
     @property
     def obs_names(self) -> tuple[str, ...]:
         """The names of the observation entries of the env this policy was built for."""
-        return tuple(getattr(self.params, "obs_names", OBS_NAMES))
+        return obs_names(self.params)
 
     def predict(
         self,
@@ -145,10 +150,10 @@ class TextbookPolicy(ObservationPolicy):
     def __init__(
         self,
         params: TaskParams | Any,
-        beta_m_deg: float | None = 40.0,
-        wedge_deg: float = 20.0,
-        a0: float = 0.8,
-        kappa: float = 1.67,
+        beta_m_deg: float | None = PAPER.beta_m_deg,
+        wedge_deg: float = PAPER.gamma_w_deg,
+        a0: float = PAPER.a0,
+        kappa: float = PAPER.kappa,
         transition: str = "lookahead",
     ) -> None:
         if transition not in TRANSITIONS:
@@ -156,24 +161,11 @@ class TextbookPolicy(ObservationPolicy):
         self.params = env_task_params(params)
         self.track_amplitude = beta_m_deg is None
         self.control = ControlParams.from_deg(
-            40.0 if beta_m_deg is None else beta_m_deg, wedge_deg, kappa, a0
+            PAPER.beta_m_deg if beta_m_deg is None else beta_m_deg, wedge_deg, kappa, a0
         )
         self.transition = transition
         self.dt = self.params.dt
         self._check_expressible()
-
-    @classmethod
-    def from_env(
-        cls,
-        env: Any,
-        beta_m_deg: float | None = 40.0,
-        wedge_deg: float = 20.0,
-        a0: float = 0.8,
-        kappa: float = 1.67,
-        transition: str = "lookahead",
-    ) -> TextbookPolicy:
-        """Build from an env's public configuration (the paper's parameters by default)."""
-        return cls(env_task_params(env), beta_m_deg, wedge_deg, a0, kappa, transition)
 
     def _check_expressible(self) -> None:
         p, c = self.params, self.control
@@ -222,8 +214,8 @@ class TextbookPolicy(ObservationPolicy):
         :class:`ControlParams` (from :meth:`_group_control`).  Column 0 must be the slope α,
         column 1 is the target amplitude (0 when it is not tracked); subclasses may append
         columns."""
-        alpha = obs[:, _OBS["slope"]]
-        amp = obs[:, _OBS["target_amplitude"]] if self.track_amplitude else np.zeros(len(obs))
+        alpha = obs_entry(obs, "slope")
+        amp = obs_entry(obs, "target_amplitude") if self.track_amplitude else np.zeros(len(obs))
         return np.stack([alpha, amp], axis=1)
 
     def _group_control(self, key: np.ndarray) -> ControlParams:
@@ -236,13 +228,13 @@ class TextbookPolicy(ObservationPolicy):
         return replace(self.control, beta_m=min(max(amplitude, 1e-6), 0.5 * math.pi - 1e-6))
 
     def _controls(self, obs: np.ndarray, alpha: float, control: ControlParams) -> SkiControls:
-        beta = np.arctan2(obs[:, _OBS["sin_beta"]], obs[:, _OBS["cos_beta"]])
-        d = np.where(obs[:, _OBS["turn_direction"]] >= 0.0, 1.0, -1.0)
+        beta = np.arctan2(obs_entry(obs, "sin_beta"), obs_entry(obs, "cos_beta"))
+        d = np.where(obs_entry(obs, "turn_direction") >= 0.0, 1.0, -1.0)
         b_m = control.beta_m
         if self.transition == "naive":
             lim = TURN_END_FRACTION * b_m
             return control_functions(np.clip(beta, -lim, lim), d, control, alpha)
-        v = np.maximum(obs[:, _OBS["speed"]], self.params.stop_speed)
+        v = np.maximum(obs_entry(obs, "speed"), self.params.stop_speed)
         b = np.clip(beta / b_m, -1.0, 1.0)
         p = np.clip(np.arctan2(np.sqrt(1.0 - b * b), -d * b), PHASE_START, math.pi - PHASE_START)
         h = 0.5 * self.dt  # the midpoint of the coming control interval

@@ -247,15 +247,13 @@ def compare(policies: list[dict[str, Any]], args: Args) -> tuple[dict, dict[str,
 def task_of(policy: dict[str, Any]) -> dict[str, Any]:
     """The targets and validity limits of ``policy``'s env ([low, high]: drawn per episode)."""
     env = make_env(policy["env_id"], policy["env_kwargs"])
-    p, ranges = env.unwrapped.params, {n: [lo, hi] for n, lo, hi in env.unwrapped.params.randomize}
+    p = env.unwrapped.params
     task = {"policy": policy["name"], "env_id": policy["env_id"], "dt": p.dt,
             "max_episode_steps": env.spec.max_episode_steps}  # fmt: skip
     deg = 180 / math.pi
     for name, scale in (("slope", deg), ("target_speed", 1.0), ("target_amplitude", deg),
                         ("target_turn_length", 1.0)):  # fmt: skip
-        task[name] = (
-            [v * scale for v in ranges[name]] if name in ranges else getattr(p, name) * scale
-        )
+        task[name] = (np.asarray(p.setting(name)) * scale).tolist()  # a value or [low, high]
     return task | {"max_reversed_slip": p.max_reversed_slip, "ski_length": p.ski_length}
 
 

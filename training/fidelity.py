@@ -32,7 +32,7 @@ import numpy as np
 
 from wedge_env import ENV_ID
 from wedge_env.control_functions import control_functions
-from wedge_env.params import PaperSetup
+from wedge_env.params import PAPER, TURN_END_FRACTION, PaperSetup
 from wedge_env.physics import State, force_coefficients, rk4
 from wedge_env.task import TaskParams
 from wedge_env.training.config import run_cli
@@ -46,8 +46,12 @@ from wedge_env.training.report import (
 
 COMMAND = "python -m wedge_env.training.fidelity"
 #: The paper's set-up (Section 3) as reset options, β0 at the reference's turn start.
-PAPER_OPTIONS = dict(slope_deg=7.0, initial_speed=3.0, initial_beta_deg=-0.9999 * 40)
-PAPER_OPTIONS["target_speed"] = 3.0
+PAPER_OPTIONS = dict(
+    slope_deg=PAPER.slope_deg,
+    initial_speed=PAPER.v0,
+    initial_beta_deg=-TURN_END_FRACTION * PAPER.beta_m_deg,
+    target_speed=PAPER.v0,
+)
 #: Tolerances at the default dt, which the look-ahead policy meets in WedgeTurn-v0.
 TARGETS = {"x_err_pct": 2.0, "v_err_pct": 1.0, "beta_err_deg": 0.5}
 KEYS = ("transition", "action_mode", "dt", "turns", *TARGETS, "t_err_s")

@@ -88,15 +88,15 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       goes to γ = 0 only with Ψ = 0 (no force), so the floor barely changes it.
     - **Rate limits** ``max_load_rate`` = 2 /s, ``max_attack_rate_deg`` = 75 °/s,
       ``max_edge_rate_deg`` = 120 °/s: each control moves by at most rate·dt per step.
-      The paper's textbook at its set-up changes them at most 0.79 /s, 28 °/s and
-      47 °/s; the limits are ≈ 2.5× that (a full weight transfer in 0.5 s), so from the
-      paper's start the textbook runs unchanged (a test checks it; from a random
-      mid-turn start its first 0.14 s are rate limited).
+      They sit well above the rates of the paper's textbook at its set-up (a full
+      weight transfer takes 0.5 s), so from the paper's start the textbook runs
+      unchanged (a test checks it); from a random mid-turn start its first steps are
+      rate limited.
     - **Balance** ``max_lean_deg`` = 33.4°: the snow reaction per unit weight is
       cos α (k̂ + Σ A_N tanΨ n̂_s) (Eqs. 3, 7); across the direction of motion it tilts by
       atan|T| (T: the turning sum of Eq. 12), the lean the skier must hold.  The limit is
-      the paper's leg angle Ψ_m = κγ_w = 33.4° (Section 3); the paper's textbook leans at
-      most 26.6°.  Above it both skis release off their edges, tanΨ → s tanΨ with the s
+      the paper's leg angle Ψ_m = κγ_w = 33.4° (Section 3), above the paper's textbook's
+      lean.  Above it both skis release off their edges, tanΨ → s tanΨ with the s
       that puts |T| at the limit (``info["balance_scale"]``, ``info["lean"]``).
     - **Validity** (measured, and costed by the reward): the paper assumes that skis and
       centre of mass share one velocity (Section 2.1).  A ski of length L_s = ``ski_length``
@@ -105,7 +105,8 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       that part, weighted by each ski's cutting force A_N tanΨ; a step is valid
       (``info["valid"]``) where it is at most ``max_reversed_slip`` = 0.2 and the radius
       R = V/|ω| (Eq. 39, ``info["turn_radius"]``) is at least L_s.  The paper's textbook
-      peaks at about 0.09 and R ≈ 1.9 m; v0-trained PPO turned at a median R of 1.47 m.
+      stays valid; the validity of the baselines and the exploit rules is in
+      results/audit/comparison.md.
 
     ## Observation Space
 
@@ -132,8 +133,8 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ω_max = g max_α(sin α + T_max cos α) / stop_speed over α ∈ (0°, 45°], with T_max =
     min(tan Ψ_max, tan max_lean), bounds |dβ/dt| = g|F|/V (Eqs. 12, 20) while the episode
-    runs (38.4 rad/s at the defaults: the bound is set by the slowest running speed; the
-    textbook stays below 2 rad/s); w is ``corridor_half_width``; in paper mode
+    runs (the bound is set by the slowest running speed, so it is far above the rates
+    of real turns); w is ``corridor_half_width``; in paper mode
     γ_max = γ_w, Ψ_max = Ψ_m.
     Values beyond the bounds (at termination, or a turn advance over 100 m) are clipped.
 
@@ -245,7 +246,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     * v1: the default.  The task sets the turn size (``target_turn_length``, x-advance per
       turn, observed); progress is a per-turn potential capped by the x-advance and the
       turn terms are weighted by the turn's size, so the reward per metre of descent is
-      bounded and v0's optimum (≈ 42 sub-ski-length turns in 30 s at the 0.6 g cap) no
+      bounded and v0's optimum (many sub-ski-length turns at the 0.6 g cap) no
       longer pays.  Balance is a lean limit on the snow reaction (was: |F| ≤ 0.6 g, which
       includes gravity); every control is rate limited and held as state (observed);
       γ ≥ 3° removes Eq. 5's sgn γ jump; a model-validity measure is reported and costed.
@@ -255,7 +256,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       (``task_version="v0"``), bit for bit on its recorded trajectories, so that v0
       results can be re-run; only a terminating step that ends past a stop inside the RK4
       step now reports a physical V and β and pays at most one full swing of progress
-      (v0 paid −134 on such a step at dt = 0.1 s); dt > 0.1 s and n_substeps > 100 are
+      (v0 paid a large negative progress there at a coarse dt); dt > 0.1 s and n_substeps > 100 are
       refused.
     """
 

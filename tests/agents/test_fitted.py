@@ -15,7 +15,7 @@ from wedge_env.agents import FittedTextbookPolicy, fit_textbook
 from wedge_env.agents.fitted import zero_drift_kappa
 from wedge_env.params import TURN_END_FRACTION, PaperSetup
 from wedge_env.reference import solve_reference
-from wedge_env.task import OBS_NAMES
+from wedge_env.task import OBS_NAMES, obs_names
 
 # WedgeTurn-v0 is the legacy task; gymnasium warns when it is made.
 pytestmark = pytest.mark.filterwarnings("ignore:.*out of date:DeprecationWarning")
@@ -224,7 +224,7 @@ def test_speed_gain_zero_reproduces_the_untrimmed_actions(v1_policies):
     # Off the speed profile (the run from seed 3 starts ≈ 5 % slow) the trim acts...
     assert np.max(np.abs(trimmed.predict(rows)[0] - plain.predict(rows)[0])) > 0.01
     # ... and on it (V = V* u(dβ/β*)) the trimmed controls are the fitted ones.
-    names = params.obs_names
+    names = obs_names(params)
     col = {n: names.index(n) for n in ("speed", "speed_error", "sin_beta", "cos_beta")}
     v_star = rows[:, col["speed"]] - rows[:, col["speed_error"]]
     d = np.where(rows[:, names.index("turn_direction")] >= 0.0, 1.0, -1.0)
@@ -250,7 +250,7 @@ def test_trim_brakes_when_fast_and_stays_inside_the_limits(v1_policies):
     fit = fit_textbook(7.0, 3.0, 4.5)
     env = gym.make("WedgeTurn-v1")
     obs, _ = env.reset(seed=0)
-    names = params.obs_names
+    names = obs_names(params)
     i_v, i_e = names.index("speed"), names.index("speed_error")
     rows = np.repeat(obs[None, :].astype(np.float64), 5, axis=0)
     v_star = obs[i_v] - obs[i_e]
