@@ -13,12 +13,12 @@ from wedge_env.control_functions import (
     critical_wedge_angle,
     load_left,
 )
-from wedge_env.params import ControlParams, PaperSetup
+from wedge_env.params import PAPER, ControlParams, PaperSetup
 from wedge_env.physics import F, SkiControls, force_coefficients
 
 #: (slope°, β_m°, γ_w°, κ, A0): the paper's set-up, its two degenerate pairs and a spread.
 PARAMETER_SETS = [
-    (7.0, 40.0, 20.0, 1.67, 0.8),
+    (PAPER.slope_deg, PAPER.beta_m_deg, PAPER.gamma_w_deg, PAPER.kappa, PAPER.a0),
     (7.0, 40.0, 20.0, 1.78, 0.7),
     (7.0, 40.0, 20.0, 1.57, 0.9),
     (3.0, 60.0, 10.0, 1.2, 0.6),

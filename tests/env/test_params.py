@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from wedge_env.params import ControlParams, InitialState, PaperSetup, Slope, a_m
+from wedge_env.params import PAPER, ControlParams, InitialState, PaperSetup, Slope, a_m
 
 NAN = float("nan")
 
@@ -77,7 +77,7 @@ def test_numpy_scalars_are_accepted() -> None:
 
 def test_psi_m_and_a_m_of_the_paper_setup() -> None:
     setup = PaperSetup.paper()
-    assert setup.control.psi_m_deg == pytest.approx(1.67 * 20.0)  # Eq. 29
+    assert setup.control.psi_m_deg == pytest.approx(PAPER.kappa * PAPER.gamma_w_deg)  # Eq. 29
     # Eq. 31 by hand: tan 7° = 0.12278, sin 40° = 0.64279, cos 10° = 0.98481, tan 16.7° = 0.30001
     assert setup.a_m == pytest.approx(0.5 * (1 - 0.12278 * 0.64279 / (0.98481 * 0.30001)), 1e-4)
     assert a_m(setup.slope.alpha, setup.control) == setup.a_m
