@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -156,8 +157,7 @@ def solve_reference(
         raise ValueError(f"n_turns must be >= 1, got {n_turns}")
     if samples_per_turn < 2:
         raise ValueError(f"samples_per_turn must be >= 2, got {samples_per_turn}")
-    alpha, control = setup.slope.alpha, setup.control
-    b_end = TURN_END_FRACTION * control.beta_m
+    b_end = TURN_END_FRACTION * setup.control.beta_m
     beta0 = setup.initial.beta0
     if not abs(beta0) <= b_end:
         raise ValueError(
@@ -170,60 +170,83 @@ def solve_reference(
     start = beta0
     for k in range(n_turns):
         stop = direction * b_end
-        rhs, f_event, v_event, t_event = _turn_rhs(setup, direction, float(u[1]))
-        if f_event(start, u) < 0.0:
-            raise TurnFailedError(
-                k, start, "F has the wrong sign at the turn start: the skier turns the other way"
-            )
-        betas = np.linspace(start, stop, samples_per_turn)
-        sol = solve_ivp(
-            rhs,
-            (start, stop),
-            u,
-            method="DOP853",
-            t_eval=betas,
-            rtol=RTOL,
-            atol=ATOL,
-            events=(f_event, v_event, t_event),
-        )
-        if sol.status == 1:
-            if sol.t_events[1].size:
-                raise TurnFailedError(k, float(sol.t_events[1][0]), "the speed falls to zero")
-            if sol.t_events[2].size:
-                b_cap = float(sol.t_events[2][0])
-                raise TurnFailedError(
-                    k,
-                    _first_zero_of_f(setup, direction, b_cap, stop),
-                    f"the turn lasts longer than {T_TURN_MAX:g} s (at beta = "
-                    f"{math.degrees(b_cap):.4f}°): F -> 0 inside (-beta_m, beta_m), "
-                    "a stationary traverse is approached",
-                )
-            raise TurnFailedError(
-                k,
-                float(sol.t_events[0][0]),
-                "F = 0 inside (-beta_m, beta_m): a stationary traverse, beta_m is never reached",
-            )
-        if sol.status != 0 or not np.all(np.isfinite(sol.y)):
-            raise TurnFailedError(k, float(sol.t[-1]), f"integration failed: {sol.message}")
-        b = sol.t
-        v, t, x, y = sol.y
-        ctrl = control_functions(b, np.full_like(b, direction), control, alpha)
-        mu, turn = force_coefficients(ctrl)
-        beta_dot = GRAVITY * F(alpha, b, turn) / v  # Eq. (12)
-        cols["turn"].append(np.full(b.shape, k))
-        cols["beta"].append(b)
-        cols["t"].append(t)
-        cols["x"].append(x)
-        cols["y"].append(y)
-        cols["v"].append(v)
-        cols["load_left"].append(np.asarray(ctrl.load_left))
-        cols["gamma_left"].append(ctrl.gamma_left)
-        cols["gamma_right"].append(ctrl.gamma_right)
-        cols["psi_left"].append(ctrl.psi_left)
-        cols["psi_right"].append(ctrl.psi_right)
-        cols["mu_eff"].append(mu)
-        cols["r"].append(curvature_radius(v, beta_dot))
+        sol = _integrate_turn(setup, k, direction, start, stop, u, samples_per_turn)
+        for name, values in _turn_columns(setup, k, direction, sol).items():
+            cols[name].append(values)
         u = sol.y[:, -1].copy()
         start = stop
         direction = -direction
     return ReferenceSolution({c: np.concatenate(cols[c]) for c in COLUMNS}, setup)
+
+
+def _integrate_turn(
+    setup: PaperSetup,
+    k: int,
+    direction: int,
+    start: float,
+    stop: float,
+    u: np.ndarray,
+    samples: int,
+) -> Any:
+    """``solve_ivp``'s solution of turn ``k`` from β = start to stop, from (V, t, x, y) = u,
+    sampled at ``samples`` values of β; raises :class:`TurnFailedError` where it fails."""
+    rhs, f_event, v_event, t_event = _turn_rhs(setup, direction, float(u[1]))
+    if f_event(start, u) < 0.0:
+        raise TurnFailedError(
+            k, start, "F has the wrong sign at the turn start: the skier turns the other way"
+        )
+    sol = solve_ivp(
+        rhs,
+        (start, stop),
+        u,
+        method="DOP853",
+        t_eval=np.linspace(start, stop, samples),
+        rtol=RTOL,
+        atol=ATOL,
+        events=(f_event, v_event, t_event),
+    )
+    if sol.status == 1:
+        if sol.t_events[1].size:
+            raise TurnFailedError(k, float(sol.t_events[1][0]), "the speed falls to zero")
+        if sol.t_events[2].size:
+            b_cap = float(sol.t_events[2][0])
+            raise TurnFailedError(
+                k,
+                _first_zero_of_f(setup, direction, b_cap, stop),
+                f"the turn lasts longer than {T_TURN_MAX:g} s (at beta = "
+                f"{math.degrees(b_cap):.4f}°): F -> 0 inside (-beta_m, beta_m), "
+                "a stationary traverse is approached",
+            )
+        raise TurnFailedError(
+            k,
+            float(sol.t_events[0][0]),
+            "F = 0 inside (-beta_m, beta_m): a stationary traverse, beta_m is never reached",
+        )
+    if sol.status != 0 or not np.all(np.isfinite(sol.y)):
+        raise TurnFailedError(k, float(sol.t[-1]), f"integration failed: {sol.message}")
+    return sol
+
+
+def _turn_columns(setup: PaperSetup, k: int, direction: int, sol: Any) -> dict[str, np.ndarray]:
+    """The :data:`COLUMNS` of turn ``k`` at the samples of its solution ``sol``."""
+    b = sol.t
+    v, t, x, y = sol.y
+    alpha = setup.slope.alpha
+    ctrl = control_functions(b, np.full_like(b, direction), setup.control, alpha)
+    mu, turn_coef = force_coefficients(ctrl)
+    beta_dot = GRAVITY * F(alpha, b, turn_coef) / v  # Eq. (12)
+    return {
+        "turn": np.full(b.shape, k),
+        "beta": b,
+        "t": t,
+        "x": x,
+        "y": y,
+        "v": v,
+        "load_left": np.asarray(ctrl.load_left),
+        "gamma_left": ctrl.gamma_left,
+        "gamma_right": ctrl.gamma_right,
+        "psi_left": ctrl.psi_left,
+        "psi_right": ctrl.psi_right,
+        "mu_eff": mu,
+        "r": curvature_radius(v, beta_dot),
+    }

@@ -236,31 +236,11 @@ class WedgeTurnVectorEnv(VectorEnv):
         render_envs: int | None = None,
         **kwargs: Any,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs}")
-        if max_episode_steps is not None and (
-            not isinstance(max_episode_steps, int | np.integer) or max_episode_steps < 1
-        ):
-            raise ValueError(
-                f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}"
-            )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r} (the vector env renders RGB arrays only)"
-            )
-        mode = _autoreset_mode(autoreset_mode)
-        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
-            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
-        render_envs = num_envs if render_envs is None else render_envs
-        if not isinstance(render_envs, int) or not 1 <= render_envs <= num_envs:
-            raise ValueError(
-                f"render_envs must be an integer in [1, num_envs], got {render_envs!r}"
-            )
+        n, mode, render_envs = self._checked_args(
+            num_envs, max_episode_steps, render_mode, autoreset_mode, render_envs
+        )
         self.params = make_task_params(**kwargs)
-        self.num_envs = int(num_envs)
+        self.num_envs = n
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.render_mode = render_mode
         self.autoreset_mode = mode
@@ -272,16 +252,13 @@ class WedgeTurnVectorEnv(VectorEnv):
             "autoreset_mode": mode,
         }
         self.dt = self.params.dt
-        k = self.params.action_dim
         self.action_names = ACTION_NAMES[self.params.action_mode]
-        self.single_action_space = spaces.Box(-1.0, 1.0, (k,), np.float32)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (self.params.action_dim,), np.float32)
+        self.action_space = batch_space(self.single_action_space, n)
         low, high = observation_bounds(self.params)
         self._obs_low, self._obs_high = low, high
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-
-        n = self.num_envs
+        self.observation_space = batch_space(self.single_observation_space, n)
         self._state: TaskState | None = None
         self._last: StepOutput | None = None
         self._generators: list[np.random.Generator | None] = [None] * n
@@ -291,6 +268,45 @@ class WedgeTurnVectorEnv(VectorEnv):
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._renderers: list[Any] | None = None
         self._trails: list[list[tuple[float, float]]] = [[] for _ in range(render_envs)]
+
+    @classmethod
+    def _checked_args(
+        cls,
+        num_envs: Any,
+        max_episode_steps: Any,
+        render_mode: Any,
+        autoreset_mode: Any,
+        render_envs: Any,
+    ) -> tuple[int, AutoresetMode, int]:
+        """(num_envs, autoreset mode, render_envs) of valid constructor arguments."""
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs}")
+        if max_episode_steps is not None and (
+            not isinstance(max_episode_steps, int | np.integer) or max_episode_steps < 1
+        ):
+            raise ValueError(
+                f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}"
+            )
+        if render_mode is not None and render_mode not in cls.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {cls.metadata['render_modes']} or None, "
+                f"got {render_mode!r} (the vector env renders RGB arrays only)"
+            )
+        mode = _autoreset_mode(autoreset_mode)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
+        render_envs = num_envs if render_envs is None else render_envs
+        if (
+            isinstance(render_envs, bool)
+            or not isinstance(render_envs, int | np.integer)
+            or not 1 <= render_envs <= num_envs
+        ):
+            raise ValueError(
+                f"render_envs must be an integer in [1, num_envs], got {render_envs!r}"
+            )
+        return int(num_envs), mode, int(render_envs)
 
     # -- Gymnasium API -------------------------------------------------------------------
     def reset(
@@ -363,43 +379,12 @@ class WedgeTurnVectorEnv(VectorEnv):
             truncated = np.zeros(n, dtype=np.bool_)
         else:
             truncated = steps >= self.max_episode_steps
-        reward = out.reward
         info: dict[str, Any] = {}
         if next_step:
-            stepped = ~pending if pending.any() else None
-            self._state = out.state
-            if stepped is not None:
-                idx = np.flatnonzero(pending)
-                self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
-                reward = np.where(pending, 0.0, reward)
-                terminated &= stepped
-                truncated &= stepped
-                steps[idx] = 0
-            self._add_step_info(info, out, terminated, stepped)
-            if stepped is not None:
-                add_columns(info, self._reset_columns(self._state), pending, n)
-            self._autoreset = terminated | truncated
-            obs = self._observe()
+            reward = self._autoreset_next_step(out, pending, terminated, truncated, steps, info)
         else:
-            done = terminated | truncated
-            self._state = out.state
-            if done.any():
-                idx = np.flatnonzero(done)
-                final_obs = self._observe()
-                final = np.full(n, None, dtype=object)
-                for i in idx:
-                    final[i] = final_obs[i].copy()
-                final_info: dict[str, Any] = {}
-                self._add_step_info(final_info, out, terminated, done)
-                self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
-                steps[idx] = 0
-                self._add_step_info(info, out, terminated, ~done)
-                add_columns(info, self._reset_columns(self._state), done, n)
-                info["final_obs"], info["_final_obs"] = final, done.copy()
-                info["final_info"], info["_final_info"] = final_info, done.copy()
-            else:
-                self._add_step_info(info, out, terminated, None)
-            obs = self._observe()
+            reward = self._autoreset_same_step(out, terminated, truncated, steps, info)
+        obs = self._observe()
         self._steps = steps
         self._returns += reward
         self._returns[steps == 0] = 0.0
@@ -407,6 +392,65 @@ class WedgeTurnVectorEnv(VectorEnv):
         if self.render_mode is not None:
             self._record_trails()
         return obs, np.asarray(reward, dtype=np.float64), terminated, truncated, info
+
+    def _autoreset_next_step(
+        self,
+        out: StepOutput,
+        pending: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+        steps: np.ndarray,
+        info: dict[str, Any],
+    ) -> np.ndarray:
+        """NEXT_STEP: reset the ``pending`` envs (their step is discarded: reward 0, not
+        terminated or truncated, their reset info); the arrays are updated in place.
+        Returns the rewards."""
+        n, reward = self.num_envs, out.reward
+        stepped = ~pending if pending.any() else None
+        self._state = out.state
+        if stepped is not None:
+            idx = np.flatnonzero(pending)
+            self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
+            reward = np.where(pending, 0.0, reward)
+            terminated &= stepped
+            truncated &= stepped
+            steps[idx] = 0
+        self._add_step_info(info, out, terminated, stepped)
+        if stepped is not None:
+            add_columns(info, self._reset_columns(self._state), pending, n)
+        self._autoreset = terminated | truncated
+        return reward
+
+    def _autoreset_same_step(
+        self,
+        out: StepOutput,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+        steps: np.ndarray,
+        info: dict[str, Any],
+    ) -> np.ndarray:
+        """SAME_STEP: reset the envs that ended within the step, their last observation and
+        info in ``info["final_obs"]`` and ``info["final_info"]``.  Returns the rewards."""
+        n = self.num_envs
+        done = terminated | truncated
+        self._state = out.state
+        if not done.any():
+            self._add_step_info(info, out, terminated, None)
+            return out.reward
+        idx = np.flatnonzero(done)
+        final_obs = self._observe()
+        final = np.full(n, None, dtype=object)
+        for i in idx:
+            final[i] = final_obs[i].copy()
+        final_info: dict[str, Any] = {}
+        self._add_step_info(final_info, out, terminated, done)
+        self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
+        steps[idx] = 0
+        self._add_step_info(info, out, terminated, ~done)
+        add_columns(info, self._reset_columns(self._state), done, n)
+        info["final_obs"], info["_final_obs"] = final, done.copy()
+        info["final_info"], info["_final_info"] = final_info, done.copy()
+        return out.reward
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         if self.render_mode is None:

@@ -45,6 +45,33 @@ def info(out: StepOutput, params: TaskParams) -> list[tuple[dict[str, Any], Any]
     """The ``info`` of a step as (entries, where) groups: ``where`` is None (every step) or
     the mask of the skiers that report the entries (a bool for one skier).  The scalar env
     merges the groups that apply; the vector env batches them with their masks."""
+    every = _every_step(out, params)
+    t = out.completed
+    if t is None:  # a single skier on a step that completes no turn
+        return [(every, None)] + (
+            []
+            if not out.reason
+            else [({"termination_reason": TERMINATION_REASONS[out.reason]}, True)]
+        )
+    turn_entries = {
+        "turn_direction_done": t.direction,
+        "turn_beta_extreme": t.direction * t.amplitude,
+        "turn_duration": t.duration,
+        "turn_dx": t.dx,
+        "turn_lateral_span": t.span,
+        "turn_mean_speed": t.mean_speed,
+    }
+    if params.rules.validity:
+        turn_entries["turn_valid_fraction"] = t.valid_fraction
+    return [
+        (every, None),
+        (turn_entries, out.turn_done),
+        ({"termination_reason": _REASON_NAMES[out.reason]}, out.reason > 0),
+    ]
+
+
+def _every_step(out: StepOutput, params: TaskParams) -> dict[str, Any]:
+    """The entries of every step's ``info``."""
     s, c = out.state, out.controls
     p = s.phys
     # A terminating step may end past a stop or a turn uphill inside the RK4 step: the info
@@ -80,25 +107,4 @@ def info(out: StepOutput, params: TaskParams) -> list[tuple[dict[str, Any], Any]
     components = out.components
     for key, name in _REWARD_KEYS[params.version]:
         every[key] = components[name]
-    t = out.completed
-    if t is None:  # a single skier on a step that completes no turn
-        return [(every, None)] + (
-            []
-            if not out.reason
-            else [({"termination_reason": TERMINATION_REASONS[out.reason]}, True)]
-        )
-    turn_entries = {
-        "turn_direction_done": t.direction,
-        "turn_beta_extreme": t.direction * t.amplitude,
-        "turn_duration": t.duration,
-        "turn_dx": t.dx,
-        "turn_lateral_span": t.span,
-        "turn_mean_speed": t.mean_speed,
-    }
-    if rules.validity:
-        turn_entries["turn_valid_fraction"] = t.valid_fraction
-    return [
-        (every, None),
-        (turn_entries, out.turn_done),
-        ({"termination_reason": _REASON_NAMES[out.reason]}, out.reason > 0),
-    ]
+    return every
