@@ -254,9 +254,9 @@ class TextbookPolicy(ObservationPolicy):
         p ∈ [p₀, π − p₀]; dV/dt = g G (Eqs. 10, 19).
         """
         beta = -d * np.cos(p) * control.beta_m
-        mu_eff, turn = force_coefficients(control_functions(beta, d, control, alpha))
+        mu_eff, turn_coef = force_coefficients(control_functions(beta, d, control, alpha))
         sigma = d * np.sin(p)
-        rate = GRAVITY * F(alpha, beta, turn) / (v * control.beta_m * sigma)
+        rate = GRAVITY * F(alpha, beta, turn_coef) / (v * control.beta_m * sigma)
         return rate, GRAVITY * G(alpha, beta, mu_eff)
 
 

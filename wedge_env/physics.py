@@ -159,8 +159,8 @@ def _G(sin_a: float, cos_a: float, cos_b: Scalar, mu_eff: Scalar) -> Scalar:
     return sin_a * cos_b - cos_a * mu_eff  # Eq. (19)
 
 
-def _F(sin_a: float, cos_a: float, sin_b: Scalar, turn: Scalar) -> Scalar:
-    return cos_a * turn - sin_a * sin_b  # Eq. (20)
+def _F(sin_a: float, cos_a: float, sin_b: Scalar, turn_coef: Scalar) -> Scalar:
+    return cos_a * turn_coef - sin_a * sin_b  # Eq. (20)
 
 
 def slope_trig(alpha: Scalar, xp: object = None) -> tuple[Scalar, Scalar]:
@@ -178,7 +178,7 @@ def G(alpha: Scalar, beta: Scalar, mu_eff: Scalar) -> Scalar:
 def F(
     alpha: Scalar,
     beta: Scalar,
-    turn: Scalar,
+    turn_coef: Scalar,
     alpha_trig: tuple[Scalar, Scalar] | None = None,
     xp: object = None,
 ) -> Scalar:
@@ -188,7 +188,7 @@ def F(
     namespace of :func:`array_namespace`.
     """
     sin_a, cos_a = slope_trig(alpha) if alpha_trig is None else alpha_trig
-    return _F(sin_a, cos_a, (xp or array_namespace(beta)).sin(beta), turn)
+    return _F(sin_a, cos_a, (xp or array_namespace(beta)).sin(beta), turn_coef)
 
 
 def _rhs(
@@ -197,7 +197,7 @@ def _rhs(
     sin_a: float,
     cos_a: float,
     mu_eff: Scalar,
-    turn: Scalar,
+    turn_coef: Scalar,
     g: float,
     cos: Any,
     sin: Any,
@@ -211,18 +211,20 @@ def _rhs(
     cos_b, sin_b = cos(beta), sin(beta)
     return (
         g * _G(sin_a, cos_a, cos_b, mu_eff),  # Eq. (10)
-        g * _F(sin_a, cos_a, sin_b, turn) / maximum(v, V_FLOOR),  # Eq. (12)
+        g * _F(sin_a, cos_a, sin_b, turn_coef) / maximum(v, V_FLOOR),  # Eq. (12)
         v * cos_b,  # Eq. (13)
         v * sin_b,  # Eq. (14)
     )
 
 
-def rhs(state: State, alpha: Scalar, mu_eff: Scalar, turn: Scalar, g: float = GRAVITY) -> State:
+def rhs(
+    state: State, alpha: Scalar, mu_eff: Scalar, turn_coef: Scalar, g: float = GRAVITY
+) -> State:
     """Time derivatives (dV/dt, dβ/dt, dx/dt, dy/dt) of Eqs. 10, 12, 13, 14."""
     sin_a, cos_a = slope_trig(alpha)
     xp = array_namespace(*state[:2])
     return State(
-        *_rhs(state[0], state[1], sin_a, cos_a, mu_eff, turn, g, xp.cos, xp.sin, xp.maximum)
+        *_rhs(state[0], state[1], sin_a, cos_a, mu_eff, turn_coef, g, xp.cos, xp.sin, xp.maximum)
     )
 
 
@@ -248,7 +250,7 @@ def rk4(
     state: State,
     alpha: float,
     mu_eff: Scalar,
-    turn: Scalar,
+    turn_coef: Scalar,
     dt: float,
     n_sub: int = 1,
     g: float = GRAVITY,
@@ -272,13 +274,13 @@ def rk4(
     h2 = 0.5 * h
     h6 = h / 6.0
     for _ in range(n_sub):
-        k1v, k1b, k1x, k1y = _rhs(v, b, sin_a, cos_a, mu_eff, turn, g, cos, sin, maximum)
+        k1v, k1b, k1x, k1y = _rhs(v, b, sin_a, cos_a, mu_eff, turn_coef, g, cos, sin, maximum)
         v2, b2 = v + h2 * k1v, b + h2 * k1b
-        k2v, k2b, k2x, k2y = _rhs(v2, b2, sin_a, cos_a, mu_eff, turn, g, cos, sin, maximum)
+        k2v, k2b, k2x, k2y = _rhs(v2, b2, sin_a, cos_a, mu_eff, turn_coef, g, cos, sin, maximum)
         v3, b3 = v + h2 * k2v, b + h2 * k2b
-        k3v, k3b, k3x, k3y = _rhs(v3, b3, sin_a, cos_a, mu_eff, turn, g, cos, sin, maximum)
+        k3v, k3b, k3x, k3y = _rhs(v3, b3, sin_a, cos_a, mu_eff, turn_coef, g, cos, sin, maximum)
         v4, b4 = v + h * k3v, b + h * k3b
-        k4v, k4b, k4x, k4y = _rhs(v4, b4, sin_a, cos_a, mu_eff, turn, g, cos, sin, maximum)
+        k4v, k4b, k4x, k4y = _rhs(v4, b4, sin_a, cos_a, mu_eff, turn_coef, g, cos, sin, maximum)
         v = v + h6 * (k1v + 2.0 * (k2v + k3v) + k4v)
         b = b + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
         x = x + h6 * (k1x + 2.0 * (k2x + k3x) + k4x)

@@ -105,8 +105,8 @@ def _turn_rhs(setup: PaperSetup, direction: int, t_start: float = 0.0):
 
     def rhs(beta: float, u: np.ndarray) -> list[float]:
         v = u[0]
-        mu, turn = force_coefficients(control_functions(beta, direction, control, alpha))
-        f = F(alpha, beta, turn)
+        mu, turn_coef = force_coefficients(control_functions(beta, direction, control, alpha))
+        f = F(alpha, beta, turn_coef)
         return [
             v * G(alpha, beta, mu) / f,  # Eq. (15)
             v / GRAVITY / f,  # Eq. (16)
@@ -115,8 +115,8 @@ def _turn_rhs(setup: PaperSetup, direction: int, t_start: float = 0.0):
         ]
 
     def f_event(beta: float, u: np.ndarray) -> float:
-        _, turn = force_coefficients(control_functions(beta, direction, control, alpha))
-        return direction * F(alpha, beta, turn) - F_STATIONARY
+        _, turn_coef = force_coefficients(control_functions(beta, direction, control, alpha))
+        return direction * F(alpha, beta, turn_coef) - F_STATIONARY
 
     def v_event(beta: float, u: np.ndarray) -> float:
         return u[0] - V_STOP
@@ -135,10 +135,10 @@ def _first_zero_of_f(setup: PaperSetup, direction: int, start: float, stop: floa
     (``start`` itself when there is none): the traverse the turn creeps towards."""
     alpha = setup.slope.alpha
     betas = np.linspace(start, stop, 10001)
-    _, turn = force_coefficients(
+    _, turn_coef = force_coefficients(
         control_functions(betas, np.full_like(betas, direction), setup.control, alpha)
     )
-    hit = np.flatnonzero(direction * F(alpha, betas, turn) <= F_STATIONARY)
+    hit = np.flatnonzero(direction * F(alpha, betas, turn_coef) <= F_STATIONARY)
     return float(betas[hit[0]]) if hit.size else start
 
 

@@ -547,9 +547,8 @@ class WedgeTurnVectorEnv(VectorEnv):
             arr = np.asarray(raw) if isinstance(raw, np.ndarray | list | tuple) else None
             if arr is not None and arr.shape == (n,) and n != 2:
                 per_env[name] = arr
-        m = len(idx)
         # With 2 envs left, a (2,)-array reads as a (low, high) pair: go one env at a time.
-        chunks = [idx[j : j + 1] for j in range(m)] if per_env and m == 2 else [idx]
+        chunks = [idx[j : j + 1] for j in range(len(idx))] if per_env and len(idx) == 2 else [idx]
         parts = []
         for chunk in chunks:
             opts = {**options, **{k: v[chunk] for k, v in per_env.items()}}
