@@ -9,12 +9,11 @@ messages, the docstring's argument table and the reset options (:func:`parse_res
 
 from __future__ import annotations
 
-import functools
 import inspect
 import math
 import numbers
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -161,178 +160,68 @@ class TaskParams:
     per-episode defaults; :attr:`randomize` holds make-time ranges for them.
     """
 
+    # fmt: off
     version: str = param("v1", "task_version", choices=TASK_VERSIONS, doc="task version")
-    slope: float = param(
-        PAPER.slope_deg,
-        "slope_deg",
-        lo=0.0,
-        hi=45.0,
-        deg=True,
-        episode=True,
-        doc="slope inclination α (paper: 7°)",
-    )
-    target_speed: float = param(
-        PAPER.v0,
-        "target_speed",
-        lo=0.0,
-        hi="max_speed",
-        hi_open=True,
-        unit=" m/s",
-        episode=True,
-        doc="V* (paper: ≈ 3 m/s)",
-    )
-    initial_speed: float = param(
-        PAPER.v0,
-        "initial_speed",
-        lo="stop_speed",
-        hi="max_speed",
-        unit=" m/s",
-        episode=True,
-        doc="V0",
-    )
-    target_amplitude: float = param(
-        PAPER.beta_m_deg,
-        "target_amplitude_deg",
-        lo=1.0,
-        lo_open=False,
-        hi=85.0,
-        deg=True,
-        episode=True,
-        doc="β* (the paper's β_m = 40°)",
-    )
-    target_turn_length: float = param(
-        4.5,
-        "target_turn_length",
-        lo=1.0,
-        hi=30.0,
-        unit=" m",
-        episode=True,
-        doc="L*, x-advance per turn (paper: ≈ 4.5 m)",
-    )
-    initial_beta: float | None = param(
-        None,
-        "initial_beta_deg",
-        lo=-90.0,
-        hi=90.0,
-        hi_open=True,
-        deg=True,
-        episode=True,
-        optional=True,
-        doc="β0; None: uniform in ±0.9999 β*",
-    )
+    slope: float = param(PAPER.slope_deg, "slope_deg", lo=0.0, hi=45.0, deg=True, episode=True,
+                         doc="slope inclination α (paper: 7°)")
+    target_speed: float = param(PAPER.v0, "target_speed", lo=0.0, hi="max_speed", hi_open=True,
+                                unit=" m/s", episode=True, doc="V* (paper: ≈ 3 m/s)")
+    initial_speed: float = param(PAPER.v0, "initial_speed", lo="stop_speed", hi="max_speed",
+                                 unit=" m/s", episode=True, doc="V0")
+    target_amplitude: float = param(PAPER.beta_m_deg, "target_amplitude_deg", lo=1.0, lo_open=False,
+                                    hi=85.0, deg=True, episode=True,
+                                    doc="β* (the paper's β_m = 40°)")
+    target_turn_length: float = param(4.5, "target_turn_length", lo=1.0, hi=30.0, unit=" m",
+                                      episode=True, doc="L*, x-advance per turn (paper: ≈ 4.5 m)")
+    initial_beta: float | None = param(None, "initial_beta_deg", lo=-90.0, hi=90.0, hi_open=True,
+                                       deg=True, episode=True, optional=True,
+                                       doc="β0; None: uniform in ±0.9999 β*")
     dt: float = param(0.02, "dt", lo=1e-3, hi=0.1, lo_open=False, unit=" s", doc="control interval")
-    n_substeps: int = param(
-        1,
-        "n_substeps",
-        lo=1,
-        hi=100,
-        lo_open=False,
-        integer=True,
-        doc="RK4 sub-steps per control interval",
-    )
-    corridor_half_width: float = param(
-        6.0,
-        "corridor_half_width",
-        lo=0.0,
-        hi=1000.0,
-        unit=" m",
-        doc="w, |y| beyond it ends the episode",
-    )
-    stop_speed: float = param(
-        0.3, "stop_speed", lo=V_FLOOR, hi=10.0, unit=" m/s", doc="V below it ends the episode"
-    )
-    max_speed: float = param(
-        15.0, "max_speed", lo="stop_speed", hi=100.0, unit=" m/s", doc="V above it ends the episode"
-    )
-    max_lean: float = param(
-        PAPER.kappa * PAPER.gamma_w_deg,
-        "max_lean_deg",
-        lo=1.0,
-        hi=80.0,
-        deg=True,
-        doc="v1 balance: largest tilt atan|T| of the snow reaction",
-    )
-    max_lateral_acceleration: float = param(
-        0.6,
-        "max_lateral_accel_g",
-        lo=0.0,
-        hi=100.0,
-        unit=" g",
-        scale=GRAVITY,
-        doc="v0 balance: limit on g|F| (Eq. 20)",
-    )
-    max_load_rate: float = param(
-        2.0, "max_load_rate", lo=0.0, hi=1e6, unit=" /s", allow_inf=True, doc="largest |dA_N/dt|"
-    )
-    max_attack_rate: float = param(
-        75.0,
-        "max_attack_rate_deg",
-        lo=0.0,
-        hi=1e6,
-        deg=True,
-        allow_inf=True,
-        doc="largest |dγ/dt| per ski [°/s]",
-    )
-    max_edge_rate: float = param(
-        120.0,
-        "max_edge_rate_deg",
-        lo=0.0,
-        hi=1e6,
-        deg=True,
-        allow_inf=True,
-        doc="largest |dΨ/dt| per ski [°/s]",
-    )
-    min_attack: float = param(
-        3.0,
-        "min_attack_deg",
-        lo=0.0,
-        hi=10.0,
-        lo_open=False,
-        deg=True,
-        doc="smallest |γ| of each ski (side-slip)",
-    )
-    ski_length: float = param(
-        1.6, "ski_length", lo=0.5, hi=2.5, unit=" m", doc="L_s, for the validity measure"
-    )
-    max_reversed_slip: float = param(
-        0.2,
-        "max_reversed_slip",
-        lo=0.0,
-        hi=0.5,
-        lo_open=False,
-        doc="validity: largest reversed-slip share",
-    )
-    action_mode: str = param(
-        "physical", "action_mode", choices=ACTION_MODES, doc='"physical" (5 actions) or "paper" (3)'
-    )
-    max_attack: float = param(
-        30.0, "max_attack_deg", lo=0.0, hi=90.0, hi_open=True, deg=True, doc="γ_max, physical mode"
-    )
-    max_edge: float = param(
-        45.0, "max_edge_deg", lo=0.0, hi=80.0, deg=True, doc="Ψ_max, physical mode"
-    )
-    wedge: float = param(
-        PAPER.gamma_w_deg,
-        "wedge_deg",
-        lo=0.0,
-        hi=90.0,
-        hi_open=True,
-        deg=True,
-        doc="γ_w, paper mode (Eq. 22)",
-    )
-    leg_angle: float = param(
-        PAPER.kappa * PAPER.gamma_w_deg,
-        "leg_angle_deg",
-        lo=0.0,
-        hi=80.0,
-        deg=True,
-        doc="Ψ_m, paper mode (Eq. 29)",
-    )
+    n_substeps: int = param(1, "n_substeps", lo=1, hi=100, lo_open=False, integer=True,
+                            doc="RK4 sub-steps per control interval")
+    corridor_half_width: float = param(6.0, "corridor_half_width", lo=0.0, hi=1000.0, unit=" m",
+                                       doc="w, |y| beyond it ends the episode")
+    stop_speed: float = param(0.3, "stop_speed", lo=V_FLOOR, hi=10.0, unit=" m/s",
+                              doc="V below it ends the episode")
+    max_speed: float = param(15.0, "max_speed", lo="stop_speed", hi=100.0, unit=" m/s",
+                             doc="V above it ends the episode")
+    max_lean: float = param(PAPER.kappa * PAPER.gamma_w_deg, "max_lean_deg", lo=1.0, hi=80.0,
+                            deg=True, doc="v1 balance: largest tilt atan|T| of the snow reaction")
+    max_lateral_acceleration: float = param(0.6, "max_lateral_accel_g", lo=0.0, hi=100.0, unit=" g",
+                                            scale=GRAVITY, doc="v0 balance: limit on g|F| (Eq. 20)")
+    max_load_rate: float = param(2.0, "max_load_rate", lo=0.0, hi=1e6, unit=" /s", allow_inf=True,
+                                 doc="largest |dA_N/dt|")
+    max_attack_rate: float = param(75.0, "max_attack_rate_deg", lo=0.0, hi=1e6, deg=True,
+                                   allow_inf=True, doc="largest |dγ/dt| per ski [°/s]")
+    max_edge_rate: float = param(120.0, "max_edge_rate_deg", lo=0.0, hi=1e6, deg=True,
+                                 allow_inf=True, doc="largest |dΨ/dt| per ski [°/s]")
+    min_attack: float = param(3.0, "min_attack_deg", lo=0.0, hi=10.0, lo_open=False, deg=True,
+                              doc="smallest |γ| of each ski (side-slip)")
+    ski_length: float = param(1.6, "ski_length", lo=0.5, hi=2.5, unit=" m",
+                              doc="L_s, for the validity measure")
+    max_reversed_slip: float = param(0.2, "max_reversed_slip", lo=0.0, hi=0.5, lo_open=False,
+                                     doc="validity: largest reversed-slip share")
+    action_mode: str = param("physical", "action_mode", choices=ACTION_MODES,
+                             doc='"physical" (5 actions) or "paper" (3)')
+    max_attack: float = param(30.0, "max_attack_deg", lo=0.0, hi=90.0, hi_open=True, deg=True,
+                              doc="γ_max, physical mode")
+    max_edge: float = param(45.0, "max_edge_deg", lo=0.0, hi=80.0, deg=True,
+                            doc="Ψ_max, physical mode")
+    wedge: float = param(PAPER.gamma_w_deg, "wedge_deg", lo=0.0, hi=90.0, hi_open=True, deg=True,
+                         doc="γ_w, paper mode (Eq. 22)")
+    leg_angle: float = param(PAPER.kappa * PAPER.gamma_w_deg, "leg_angle_deg", lo=0.0, hi=80.0,
+                             deg=True, doc="Ψ_m, paper mode (Eq. 29)")
+    # fmt: on
     reward: RewardWeights = field(default_factory=RewardWeights)
     #: Make-time domain randomisation: field name -> (low, high) in SI units, drawn at
     #: every reset (and autoreset) for which no reset option is given; such a field holds
     #: None (:meth:`setting` gives the value or the range).
     randomize: tuple[tuple[str, float, float], ...] = ()
+
+    #: What this task version changes (:data:`VERSIONS`), set on construction.  Not a
+    #: field, and not cached through ``__dict__``: attribute reads stay on the hot path's
+    #: fast path.
+    rules: ClassVar[VersionRules]
 
     def __post_init__(self) -> None:
         drawn = {name for name, _, _ in self.randomize}
@@ -352,6 +241,7 @@ class TaskParams:
                 object.__setattr__(self, f.name, int(value))  # np.int64(2) -> 2
                 value = int(value)
             check_range(name, value, *self.bounds(f.name), **self._range_style(f.name))
+        object.__setattr__(self, "rules", VERSIONS[self.version])
         if not isinstance(self.reward, RewardWeights):
             raise ValueError(f"reward must be RewardWeights, got {type(self.reward).__name__}")
         ceiling, ceiling_name = (
@@ -409,11 +299,6 @@ class TaskParams:
         return getattr(self, name)
 
     # -- derived quantities ----------------------------------------------------------------
-    @functools.cached_property
-    def rules(self) -> VersionRules:
-        """What this task version changes (:data:`VERSIONS`)."""
-        return VERSIONS[self.version]
-
     @property
     def action_dim(self) -> int:
         return 5 if self.action_mode == "physical" else 3

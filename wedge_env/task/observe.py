@@ -16,20 +16,26 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from wedge_env.physics import Scalar, SkiControls, array_namespace
+from wedge_env.physics import Scalar, array_namespace
 from wedge_env.task.config import VERSIONS, TaskParams
-from wedge_env.task.state import Episode, Physical, TaskState, TurnTracker
+from wedge_env.task.state import TaskState
 
 #: Largest turn advance the observation reports [m] (longer straight runs are clipped).
 MAX_TURN_ADVANCE_OBS = 100.0
 
 
 class ObsEntry(NamedTuple):
-    """One observation entry: its name, its value in a state (given the array namespace),
-    its bounds for a task, and its row of the env docstring's table."""
+    """One observation entry: its name, its value in a state, its bounds for a task, and its
+    row of the env docstring's table.
+
+    ``value`` is an expression in ``ph`` (:class:`~wedge_env.task.state.Physical`), ``ep``
+    (:class:`~wedge_env.task.state.Episode`), ``tr`` (the
+    :class:`~wedge_env.task.state.TurnTracker`), ``c`` (the held
+    :class:`~wedge_env.physics.SkiControls`) and ``xp`` (the array namespace).
+    """
 
     name: str
-    value: Callable[[Physical, Episode, TurnTracker, SkiControls, Any], Scalar]
+    value: str
     low: Callable[[TaskParams], float]
     high: Callable[[TaskParams], float]
     label: str
@@ -61,45 +67,44 @@ def _minus_one(p: TaskParams) -> float:
 
 
 # fmt: off
-#: The observation of WedgeTurn-v1, in order (v0: the first 9 entries); each value is a
-#: function of (phys, episode, tracker, held controls, array namespace).
+#: The observation of WedgeTurn-v1, in order (v0: the first 9 entries).
 OBSERVATION = (
-    ObsEntry("speed", lambda ph, ep, tr, c, xp: ph.v,
+    ObsEntry("speed", "ph.v",
              _zero, lambda p: p.max_speed, "speed V", "0", "max_speed", "m/s"),
-    ObsEntry("speed_error", lambda ph, ep, tr, c, xp: ph.v - ep.target_speed,
+    ObsEntry("speed_error", "ph.v - ep.target_speed",
              lambda p: -p.max_speed, lambda p: p.max_speed,
              "speed error V − V*", "−max_speed", "max_speed", "m/s"),
-    ObsEntry("sin_beta", lambda ph, ep, tr, c, xp: xp.sin(ph.beta),
+    ObsEntry("sin_beta", "xp.sin(ph.beta)",
              _minus_one, _one, "sin β", "−1", "1", "–"),
-    ObsEntry("cos_beta", lambda ph, ep, tr, c, xp: xp.cos(ph.beta),
+    ObsEntry("cos_beta", "xp.cos(ph.beta)",
              _minus_one, _one, "cos β", "−1", "1", "–"),
-    ObsEntry("beta_dot", lambda ph, ep, tr, c, xp: ph.beta_dot,
+    ObsEntry("beta_dot", "ph.beta_dot",
              lambda p: -p.max_beta_rate, lambda p: p.max_beta_rate,
              "dβ/dt (Eq. 12, at the new state under the last controls)", "−ω_max", "ω_max",
              "rad/s"),
-    ObsEntry("lateral_position", lambda ph, ep, tr, c, xp: ph.y,
+    ObsEntry("lateral_position", "ph.y",
              lambda p: -p.corridor_half_width, lambda p: p.corridor_half_width,
              "lateral position y", "−w", "w", "m"),
-    ObsEntry("turn_direction", lambda ph, ep, tr, c, xp: tr.direction,
+    ObsEntry("turn_direction", "tr.direction",
              _minus_one, _one, "turn direction (+1 left, −1 right)", "−1", "1", "–"),
-    ObsEntry("target_amplitude", lambda ph, ep, tr, c, xp: ep.target_amplitude,
+    ObsEntry("target_amplitude", "ep.target_amplitude",
              _zero, _amplitude_high, "target amplitude β*", "0", "85°", "rad"),
-    ObsEntry("slope", lambda ph, ep, tr, c, xp: ep.slope,
+    ObsEntry("slope", "ep.slope",
              _zero, _limits("slope")[1], "slope angle α", "0", "π/4", "rad"),
-    ObsEntry("target_turn_length", lambda ph, ep, tr, c, xp: ep.target_turn_length,
+    ObsEntry("target_turn_length", "ep.target_turn_length",
              *_limits("target_turn_length"), "target turn length L*", "1", "30", "m"),
-    ObsEntry("turn_advance", lambda ph, ep, tr, c, xp: ph.x - tr.x0,
+    ObsEntry("turn_advance", "ph.x - tr.x0",
              _zero, lambda p: MAX_TURN_ADVANCE_OBS,
              "turn advance x − x_turn start", "0", "100", "m"),
-    ObsEntry("load_left", lambda ph, ep, tr, c, xp: c.load_left,
+    ObsEntry("load_left", "c.load_left",
              _zero, _one, "held load A_N^(l)", "0", "1", "–"),
-    ObsEntry("attack_left", lambda ph, ep, tr, c, xp: c.gamma_left,
+    ObsEntry("attack_left", "c.gamma_left",
              lambda p: -p.control_limits.gamma_left, _zero, "held γ^(l)", "−γ_max", "0", "rad"),
-    ObsEntry("attack_right", lambda ph, ep, tr, c, xp: c.gamma_right,
+    ObsEntry("attack_right", "c.gamma_right",
              _zero, lambda p: p.control_limits.gamma_right, "held γ^(r)", "0", "γ_max", "rad"),
-    ObsEntry("edge_left", lambda ph, ep, tr, c, xp: c.psi_left,
+    ObsEntry("edge_left", "c.psi_left",
              _zero, lambda p: p.control_limits.psi_left, "held Ψ^(l)", "0", "Ψ_max", "rad"),
-    ObsEntry("edge_right", lambda ph, ep, tr, c, xp: c.psi_right,
+    ObsEntry("edge_right", "c.psi_right",
              _zero, lambda p: p.control_limits.psi_right, "held Ψ^(r)", "0", "Ψ_max", "rad"),
 )
 # fmt: on
@@ -139,23 +144,33 @@ def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
     return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
 
 
-def _values(state: TaskState, xp: Any, size: int) -> list[Scalar]:
-    """The observation entries of ``state`` in table order (one definition for both)."""
-    ph, ep, tr, c = state.phys, state.episode, state.tracker, state.controls
-    return [e.value(ph, ep, tr, c, xp) for e in OBSERVATION[:size]]
+def _values_function(size: int) -> Callable[..., list[Scalar]]:
+    """``f(ph, ep, tr, c, xp)``: the first ``size`` entries' values, the table's expressions
+    compiled into one function (one call per entry would cost as much as the rest of
+    :func:`observe`).  The expressions are this module's own constants."""
+    body = ", ".join(e.value for e in OBSERVATION[:size])
+    return eval(f"lambda ph, ep, tr, c, xp: [{body}]", {"__builtins__": {}})
+
+
+#: Task version -> the function of its observation's values.
+_VALUES = {v: _values_function(rules.obs_size) for v, rules in VERSIONS.items()}
+
+
+def _values(state: TaskState, xp: Any, version: str) -> list[Scalar]:
+    """The observation entries of ``state`` in table order (floats or (N,) arrays)."""
+    return _VALUES[version](state.phys, state.episode, state.tracker, state.controls, xp)
 
 
 def observe(state: TaskState, low: np.ndarray, high: np.ndarray, version: str) -> np.ndarray:
     """Observation (float32, clipped to [low, high]); shape (n,) or (N, n)."""
     xp = array_namespace(state.phys.v)
-    size = VERSIONS[version].obs_size
     if xp is np:
         # Component-first (n, N) with in-place bounds is faster than np.clip of an (N, n)
         # stack; clipping in float64 then casting equals casting then clipping.
-        obs = np.stack(_values(state, xp, size))
+        obs = np.stack(_values(state, xp, version))
         np.maximum(obs, low[:, None], out=obs)
         np.minimum(obs, high[:, None], out=obs)
         return obs.T.astype(np.float32, order="C")
-    obs = np.array(_values(state, xp, size), dtype=np.float32)
+    obs = np.array(_values(state, xp, version), dtype=np.float32)
     np.maximum(obs, low, out=obs)
     return np.minimum(obs, high, out=obs)
