@@ -23,6 +23,7 @@ from wedge_env.task import (
     env_signature,
     info,
     make_task_params,
+    numeric_array,
     obs_names,
     observation_bounds,
     observe,
@@ -407,11 +408,8 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _validated_action(self, action: Any) -> list[float]:
         k = self.params.action_dim
-        try:
-            a = action if isinstance(action, np.ndarray) else np.asarray(action)
-        except (TypeError, ValueError, OverflowError):
-            a = None
-        if a is None or a.dtype.kind not in "iuf":
+        a = numeric_array(action)
+        if a is None:
             raise ValueError(f"action must be a real numeric array of shape ({k},), got {action!r}")
         if a.shape != (k,):
             raise ValueError(f"action must have shape ({k},), got shape {a.shape}")

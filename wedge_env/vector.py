@@ -33,8 +33,10 @@ from wedge_env.task import (
     env_signature,
     info,
     make_task_params,
+    numeric_array,
     observation_bounds,
     observe,
+    parse_reset_options,
     reset_info,
     reset_state,
     task_step,
@@ -245,6 +247,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         self.render_mode = render_mode
         self.autoreset_mode = mode
         self.reset_options = None if reset_options is None else dict(reset_options)
+        parse_reset_options(self.params, self.reset_options, n)  # refused here, not at autoreset
         self.render_envs = render_envs
         self.metadata = {
             **type(self).metadata,
@@ -355,9 +358,8 @@ class WedgeTurnVectorEnv(VectorEnv):
         for j in range(self.render_envs):
             if reset_mask is None or reset_mask[j]:
                 self._trails[j] = [(0.0, 0.0)]
-        mask = None if reset_mask is None else reset_mask
         info: dict[str, Any] = {}
-        add_columns(info, self._reset_columns(self._state), mask, n)
+        add_columns(info, self._reset_columns(self._state), reset_mask, n)
         return self._observe(), info
 
     def step(
@@ -578,11 +580,8 @@ class WedgeTurnVectorEnv(VectorEnv):
         ``SyncVectorEnv`` does), so only the other envs' actions must be finite.
         """
         n, k = self.num_envs, self.params.action_dim
-        try:
-            a = actions if isinstance(actions, np.ndarray) else np.asarray(actions)
-        except (TypeError, ValueError, OverflowError):
-            a = None
-        if a is None or a.dtype.kind not in "iuf":  # no strings, bools or complex values
+        a = numeric_array(actions)
+        if a is None:  # no strings, bools, complex values or masked entries
             raise ValueError(
                 f"actions must be a real numeric array of shape ({n}, {k}), got {actions!r}"
             )

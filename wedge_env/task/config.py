@@ -366,7 +366,7 @@ def kwarg_defaults() -> dict[str, Any]:
 
 
 def _number(name: str, value: Any) -> float:
-    if isinstance(value, bool | str | complex) or value is None:
+    if isinstance(value, bool | np.bool_ | str | bytes | complex) or value is None:
         raise ValueError(f"{name} must be a number, got {value!r}")
     try:
         out = float(value)

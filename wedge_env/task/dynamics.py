@@ -50,6 +50,21 @@ MIN_TURN_FRACTION = 0.5
 
 
 # -- actions ---------------------------------------------------------------------------------
+def numeric_array(value: Any) -> np.ndarray | None:
+    """``value`` (an action or a batch of actions) as a real numeric array, or None where it
+    is not one: strings, bools, complex values, or a masked array with masked entries (a
+    masked array without any gives its data)."""
+    if isinstance(value, np.ma.MaskedArray):
+        if np.ma.getmaskarray(value).any():
+            return None
+        value = np.ma.getdata(value)
+    try:
+        a = value if isinstance(value, np.ndarray) else np.asarray(value)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return a if a.dtype.kind in "iuf" else None
+
+
 def action_to_controls(action: Any, params: TaskParams) -> SkiControls:
     """Map a clipped action in [−1, 1]^k to the commanded controls (env docstring).
 
@@ -441,5 +456,7 @@ def reset_state(
 ) -> TaskState:
     """The initial :class:`TaskState` for ``options``, drawn with ``rng``."""
     values = draw_reset_values(params, options, rng, n, parsed)
+    if n is not None:  # n skiers: (n,) arrays, also where every value is fixed
+        values = {name: value + np.zeros(n) for name, value in values.items()}
     episode = Episode(*(values[name] for name in Episode._fields))
     return initial_state(params, episode, values["initial_speed"], values["initial_beta"])
