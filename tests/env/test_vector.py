@@ -51,6 +51,7 @@ def test_make_vec_returns_native_env():
     assert isinstance(env, WedgeTurnVectorEnv)
     assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert env.max_episode_steps == wedge_env.MAX_EPISODE_STEPS
+    assert WedgeTurnVectorEnv(num_envs=1).max_episode_steps == wedge_env.MAX_EPISODE_STEPS
     assert env.observation_space.shape == (3, 16) and env.action_space.shape == (3, 5)
     env2 = gym.make_vec("WedgeTurn-v1", num_envs=2, max_episode_steps=7, action_mode="paper")
     assert env2.max_episode_steps == 7 and env2.single_action_space.shape == (3,)

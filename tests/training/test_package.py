@@ -49,7 +49,13 @@ def test_sdist_carries_the_sources(dist):
     (sdist,) = dist.glob("*.tar.gz")
     with tarfile.open(sdist) as tf:
         names = tf.getnames()
-    for part in ("pyproject.toml", "README.md", "LICENSE", "wedge_env/task.py", "agents/fitted.py"):
+    for part in (
+        "pyproject.toml",
+        "README.md",
+        "LICENSE",
+        "wedge_env/task/dynamics.py",
+        "agents/fitted.py",
+    ):
         assert any(n.endswith(part) for n in names), part
 
 
