@@ -53,16 +53,26 @@ class VersionRules(NamedTuple):
     settings: dict[str, Any]
 
 
+#: Task version -> what it changes.  v0 starts with the rate limits off and no side-slip
+#: floor (which may still be set) at dt = 0.02 s.
 VERSIONS = {
-    "v1": VersionRules(16, True, True, True, True, False, {}),
+    "v1": VersionRules(
+        obs_size=16,
+        lean_limit=True,
+        validity=True,
+        turn_potential=True,
+        stance_action=True,
+        legacy_bounds=False,
+        settings={},
+    ),
     "v0": VersionRules(
-        9,
-        False,
-        False,
-        False,
-        False,
-        True,
-        {
+        obs_size=9,
+        lean_limit=False,
+        validity=False,
+        turn_potential=False,
+        stance_action=False,
+        legacy_bounds=True,
+        settings={
             "task_version": "v0",
             "max_load_rate": math.inf,
             "max_attack_rate_deg": math.inf,
