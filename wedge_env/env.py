@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import inspect
 import math
-from dataclasses import replace
 from typing import Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
@@ -13,144 +12,26 @@ from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
 from wedge_env.control_functions import critical_wedge_angle
-from wedge_env.params import TURN_END_FRACTION
+from wedge_env.params import PAPER
 from wedge_env.physics import SkiControls
 from wedge_env.task import (
-    KWARGS,
-    RESET_OPTIONS,
+    ACTION_NAMES,
     TERMINATION_REASONS,
-    Episode,
     StepOutput,
-    TaskParams,
     TaskState,
     controls_to_action,
+    env_signature,
     info,
-    initial_state,
-    kwarg_defaults,
     make_task_params,
+    numeric_array,
+    obs_names,
     observation_bounds,
     observe,
+    parse_reset_options,
     reset_info,
+    reset_state,
     task_step,
 )
-
-ACTION_NAMES = {
-    "physical": ("load_left", "attack_left", "attack_right", "edge_left", "edge_right"),
-    "paper": ("load_left", "attack_share_left", "edge_share_left"),
-}
-
-
-def _option_array(name: str, raw: Any) -> np.ndarray:
-    """A reset option as a float64 array; strings, bools and complex values are refused."""
-    try:
-        arr = np.asarray(raw)
-        if arr.dtype.kind not in "iuf":
-            raise TypeError
-        out = arr.astype(np.float64)
-    except (TypeError, ValueError, OverflowError):
-        raise ValueError(
-            f"reset option {name!r} must be a number or a (low, high) pair, got {raw!r}"
-        ) from None
-    if not np.isfinite(out).all():
-        raise ValueError(f"reset option {name!r} must be finite, got {raw!r}")
-    return out
-
-
-def parse_reset_options(
-    params: TaskParams, options: dict[str, Any] | None, n: int | None
-) -> dict[str, tuple[str, Any]]:
-    """Validated reset ``options``: field -> ("value", v) or ("range", (low, high)), SI.
-
-    Each option is a number, a ``(low, high)`` pair to draw uniformly from, or (for the
-    vector env, n given) an array of n values, checked with the constructor's ranges; a
-    bad one raises ValueError naming it.  Quantities without an option take the make-time
-    range (``params.randomize``) if any.
-    """
-    options = dict(options or {})
-    unknown = set(options) - set(RESET_OPTIONS)
-    if unknown:
-        raise ValueError(
-            f"unknown reset option(s) {sorted(unknown)}; known options: {list(RESET_OPTIONS)}"
-        )
-    # field -> ("value", v) or ("range", (lo, hi)), SI units
-    parsed: dict[str, tuple[str, Any]] = {
-        n_: ("range", (lo, hi)) for n_, lo, hi in params.randomize
-    }
-    for kwarg in RESET_OPTIONS:
-        name = KWARGS[kwarg]
-        if options.get(kwarg) is None:
-            continue
-        scale = TaskParams.field_meta(name)["scale"]
-        raw = options[kwarg]
-        arr = _option_array(kwarg, raw) * scale
-        if arr.ndim == 0:
-            parsed[name] = ("value", float(arr))
-        elif arr.shape == (2,):
-            if not arr[0] <= arr[1]:
-                raise ValueError(f"reset option {kwarg!r} range must have low <= high, got {raw!r}")
-            parsed[name] = ("range", (float(arr[0]), float(arr[1])))
-        elif n is not None and arr.shape == (n,):
-            parsed[name] = ("value", arr)
-        else:
-            raise ValueError(
-                f"reset option {kwarg!r} must be a number or a (low, high) pair"
-                + (f" or an array of {n} values" if n is not None else "")
-                + f", got shape {arr.shape}"
-            )
-        for c in np.atleast_1d(arr).tolist():
-            try:
-                replace(params, **{name: c})
-            except ValueError as err:
-                raise ValueError(f"reset option {kwarg!r}: {err}") from None
-    return parsed
-
-
-def draw_reset_values(
-    params: TaskParams,
-    options: dict[str, Any] | None,
-    rng: Any,
-    n: int | None,
-    parsed: dict[str, tuple[str, Any]] | None = None,
-) -> dict[str, Any]:
-    """The episode's values (floats, or arrays of n) for ``options`` (or their ``parsed``
-    form), drawn with ``rng``; every option is checked before anything is drawn, so a bad
-    one leaves ``rng`` where it was."""
-    if parsed is None:
-        parsed = parse_reset_options(params, options, n)
-    values: dict[str, Any] = {}
-    for kwarg in RESET_OPTIONS:
-        name = KWARGS[kwarg]
-        kind, value = parsed.get(name, ("default", getattr(params, name)))
-        if kind == "range":
-            draw = rng.uniform(value[0], value[1], size=n)
-            value = float(draw) if n is None else draw
-        values[name] = value
-    if values["initial_beta"] is None:
-        bound = TURN_END_FRACTION * values["target_amplitude"]
-        draw = rng.uniform(-1.0, 1.0, size=n) * bound
-        values["initial_beta"] = float(draw) if n is None else draw
-    return values
-
-
-def reset_state(
-    params: TaskParams,
-    options: dict[str, Any] | None,
-    rng: Any,
-    n: int | None = None,
-    parsed: dict[str, tuple[str, Any]] | None = None,
-) -> TaskState:
-    """The initial :class:`TaskState` for ``options``, drawn with ``rng``."""
-    values = draw_reset_values(params, options, rng, n, parsed)
-    episode = Episode(*(values[name] for name in Episode._fields))
-    return initial_state(params, episode, values["initial_speed"], values["initial_beta"])
-
-
-def env_signature(*leading: inspect.Parameter) -> inspect.Signature:
-    """An env constructor's signature from the parameter metadata, after ``leading``."""
-    kw = inspect.Parameter.KEYWORD_ONLY
-    params = [inspect.Parameter(k, kw, default=v) for k, v in kwarg_defaults().items()]
-    params.append(inspect.Parameter("reward_weights", kw, default=None))
-    return inspect.Signature([*leading, *params])
 
 
 class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -208,15 +89,15 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       goes to γ = 0 only with Ψ = 0 (no force), so the floor barely changes it.
     - **Rate limits** ``max_load_rate`` = 2 /s, ``max_attack_rate_deg`` = 75 °/s,
       ``max_edge_rate_deg`` = 120 °/s: each control moves by at most rate·dt per step.
-      The paper's textbook at its set-up changes them at most 0.79 /s, 28 °/s and
-      47 °/s; the limits are ≈ 2.5× that (a full weight transfer in 0.5 s), so from the
-      paper's start the textbook runs unchanged (a test checks it; from a random
-      mid-turn start its first 0.14 s are rate limited).
+      They sit well above the rates of the paper's textbook at its set-up (a full
+      weight transfer takes 0.5 s), so from the paper's start the textbook runs
+      unchanged (a test checks it); from a random mid-turn start its first steps are
+      rate limited.
     - **Balance** ``max_lean_deg`` = 33.4°: the snow reaction per unit weight is
       cos α (k̂ + Σ A_N tanΨ n̂_s) (Eqs. 3, 7); across the direction of motion it tilts by
       atan|T| (T: the turning sum of Eq. 12), the lean the skier must hold.  The limit is
-      the paper's leg angle Ψ_m = κγ_w = 33.4° (Section 3); the paper's textbook leans at
-      most 26.6°.  Above it both skis release off their edges, tanΨ → s tanΨ with the s
+      the paper's leg angle Ψ_m = κγ_w = 33.4° (Section 3), above the paper's textbook's
+      lean.  Above it both skis release off their edges, tanΨ → s tanΨ with the s
       that puts |T| at the limit (``info["balance_scale"]``, ``info["lean"]``).
     - **Validity** (measured, and costed by the reward): the paper assumes that skis and
       centre of mass share one velocity (Section 2.1).  A ski of length L_s = ``ski_length``
@@ -225,7 +106,8 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       that part, weighted by each ski's cutting force A_N tanΨ; a step is valid
       (``info["valid"]``) where it is at most ``max_reversed_slip`` = 0.2 and the radius
       R = V/|ω| (Eq. 39, ``info["turn_radius"]``) is at least L_s.  The paper's textbook
-      peaks at about 0.09 and R ≈ 1.9 m; v0-trained PPO turned at a median R of 1.47 m.
+      stays valid; the validity of the baselines and the exploit rules is in
+      results/audit/comparison.md.
 
     ## Observation Space
 
@@ -252,8 +134,8 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ω_max = g max_α(sin α + T_max cos α) / stop_speed over α ∈ (0°, 45°], with T_max =
     min(tan Ψ_max, tan max_lean), bounds |dβ/dt| = g|F|/V (Eqs. 12, 20) while the episode
-    runs (38.4 rad/s at the defaults: the bound is set by the slowest running speed; the
-    textbook stays below 2 rad/s); w is ``corridor_half_width``; in paper mode
+    runs (the bound is set by the slowest running speed, so it is far above the rates
+    of real turns); w is ``corridor_half_width``; in paper mode
     γ_max = γ_w, Ψ_max = Ψ_m.
     Values beyond the bounds (at termination, or a turn advance over 100 m) are clipped.
 
@@ -365,7 +247,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     * v1: the default.  The task sets the turn size (``target_turn_length``, x-advance per
       turn, observed); progress is a per-turn potential capped by the x-advance and the
       turn terms are weighted by the turn's size, so the reward per metre of descent is
-      bounded and v0's optimum (≈ 42 sub-ski-length turns in 30 s at the 0.6 g cap) no
+      bounded and v0's optimum (many sub-ski-length turns at the 0.6 g cap) no
       longer pays.  Balance is a lean limit on the snow reaction (was: |F| ≤ 0.6 g, which
       includes gravity); every control is rate limited and held as state (observed);
       γ ≥ 3° removes Eq. 5's sgn γ jump; a model-validity measure is reported and costed.
@@ -375,7 +257,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       (``task_version="v0"``), bit for bit on its recorded trajectories, so that v0
       results can be re-run; only a terminating step that ends past a stop inside the RK4
       step now reports a physical V and β and pays at most one full swing of progress
-      (v0 paid −134 on such a step at dt = 0.1 s); dt > 0.1 s and n_substeps > 100 are
+      (v0 paid a large negative progress there at a coarse dt); dt > 0.1 s and n_substeps > 100 are
       refused.
     """
 
@@ -393,7 +275,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         self.dt = self.params.dt
         k = self.params.action_dim
         self.action_names = ACTION_NAMES[self.params.action_mode]
-        self.obs_names = self.params.obs_names
+        self.obs_names = obs_names(self.params)
         self.action_space = spaces.Box(-1.0, 1.0, (k,), np.float32)
         low, high = observation_bounds(self.params)
         self._obs_low, self._obs_high = low, high
@@ -483,9 +365,15 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         return {keys: action for keys, action in self._key_actions().items() if keys}
 
     def _key_actions(self) -> dict[tuple[str, ...], np.ndarray]:
-        p = self.params
+        p, kappa = self.params, PAPER.kappa
         deg = math.radians
-        hold = critical_wedge_angle(p.slope, 1.67) / 2.0  # Eq. 41: constant speed down
+        # The current episode's slope; before the first reset, the configured slope (the
+        # middle of its range where each episode draws it).
+        if self._state is not None:
+            slope = float(self._state.episode.slope)
+        else:
+            slope = float(np.mean(p.setting("slope")))
+        hold = critical_wedge_angle(slope, kappa) / 2.0  # Eq. 41: constant speed down
 
         def act(load_l, g_l, g_r, psi_l, psi_r):
             controls = SkiControls(load_l, -deg(g_l), deg(g_r), deg(psi_l), deg(psi_r))
@@ -494,7 +382,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         h = math.degrees(hold)
         left, right = act(0.3, 4, 15, 3, 22), act(0.7, 15, 4, 22, 3)
         return {
-            (): act(0.5, h, h, 1.67 * h, 1.67 * h),
+            (): act(0.5, h, h, kappa * h, kappa * h),
             ("a",): left,
             ("d",): right,
             ("s",): act(0.5, 1.6 * h, 1.6 * h, 2.2 * h, 2.2 * h),
@@ -520,11 +408,8 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _validated_action(self, action: Any) -> list[float]:
         k = self.params.action_dim
-        try:
-            a = action if isinstance(action, np.ndarray) else np.asarray(action)
-        except (TypeError, ValueError, OverflowError):
-            a = None
-        if a is None or a.dtype.kind not in "iuf":
+        a = numeric_array(action)
+        if a is None:
             raise ValueError(f"action must be a real numeric array of shape ({k},), got {action!r}")
         if a.shape != (k,):
             raise ValueError(f"action must have shape ({k},), got shape {a.shape}")
@@ -545,11 +430,4 @@ WedgeTurnEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-define
     inspect.Parameter("render_mode", inspect.Parameter.POSITIONAL_OR_KEYWORD, default=None),
 )
 
-__all__ = [
-    "ACTION_NAMES",
-    "WedgeTurnEnv",
-    "draw_reset_values",
-    "make_task_params",
-    "parse_reset_options",
-    "reset_state",
-]
+__all__ = ["WedgeTurnEnv"]

@@ -25,21 +25,23 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from wedge_env.env import ACTION_NAMES, env_signature, make_task_params, reset_state
 from wedge_env.task import (
+    ACTION_NAMES,
+    MAX_EPISODE_STEPS,
     StepOutput,
     TaskState,
+    env_signature,
     info,
+    make_task_params,
+    numeric_array,
     observation_bounds,
     observe,
+    parse_reset_options,
     reset_info,
+    reset_state,
     task_step,
     tree_map,
 )
-
-#: The registration's time limit (30 s at dt = 0.02 s); kept equal to
-#: ``wedge_env.MAX_EPISODE_STEPS`` (a test checks it) without importing the package here.
-DEFAULT_MAX_EPISODE_STEPS = 1500
 
 
 class _DrawBuffer:
@@ -169,7 +171,8 @@ class WedgeTurnVectorEnv(VectorEnv):
     ## Spaces
 
     ``single_observation_space`` and ``single_action_space`` are the scalar env's;
-    ``observation_space`` is ``(N, 9)`` float32 and ``action_space`` ``(N, k)`` float32.
+    ``observation_space`` is ``(N, 16)`` float32 (v0: ``(N, 9)``) and ``action_space``
+    ``(N, k)`` float32.
     Finite actions are clipped to [−1, 1]; NaN/inf or a wrong shape raise ``ValueError``
     naming the env index and action component, and leave every env's state unchanged.
 
@@ -228,13 +231,57 @@ class WedgeTurnVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
+        max_episode_steps: int | None = MAX_EPISODE_STEPS,
         render_mode: str | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         reset_options: dict[str, Any] | None = None,
         render_envs: int | None = None,
         **kwargs: Any,
     ) -> None:
+        n, mode, render_envs = self._checked_args(
+            num_envs, max_episode_steps, render_mode, autoreset_mode, render_envs
+        )
+        self.params = make_task_params(**kwargs)
+        self.num_envs = n
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.render_mode = render_mode
+        self.autoreset_mode = mode
+        self.reset_options = None if reset_options is None else dict(reset_options)
+        parse_reset_options(self.params, self.reset_options, n)  # refused here, not at autoreset
+        self.render_envs = render_envs
+        self.metadata = {
+            **type(self).metadata,
+            "render_fps": round(1.0 / self.params.dt),
+            "autoreset_mode": mode,
+        }
+        self.dt = self.params.dt
+        self.action_names = ACTION_NAMES[self.params.action_mode]
+        self.single_action_space = spaces.Box(-1.0, 1.0, (self.params.action_dim,), np.float32)
+        self.action_space = batch_space(self.single_action_space, n)
+        low, high = observation_bounds(self.params)
+        self._obs_low, self._obs_high = low, high
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self._state: TaskState | None = None
+        self._last: StepOutput | None = None
+        self._generators: list[np.random.Generator | None] = [None] * n
+        self._draws = _DrawBuffer(n)
+        self._steps = np.zeros(n, dtype=np.int64)
+        self._returns = np.zeros(n)
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._renderers: list[Any] | None = None
+        self._trails: list[list[tuple[float, float]]] = [[] for _ in range(render_envs)]
+
+    @classmethod
+    def _checked_args(
+        cls,
+        num_envs: Any,
+        max_episode_steps: Any,
+        render_mode: Any,
+        autoreset_mode: Any,
+        render_envs: Any,
+    ) -> tuple[int, AutoresetMode, int]:
+        """(num_envs, autoreset mode, render_envs) of valid constructor arguments."""
         if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         if num_envs < 1:
@@ -245,51 +292,24 @@ class WedgeTurnVectorEnv(VectorEnv):
             raise ValueError(
                 f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}"
             )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+        if render_mode is not None and render_mode not in cls.metadata["render_modes"]:
             raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"render_mode must be one of {cls.metadata['render_modes']} or None, "
                 f"got {render_mode!r} (the vector env renders RGB arrays only)"
             )
         mode = _autoreset_mode(autoreset_mode)
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
             raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
         render_envs = num_envs if render_envs is None else render_envs
-        if not isinstance(render_envs, int) or not 1 <= render_envs <= num_envs:
+        if (
+            isinstance(render_envs, bool)
+            or not isinstance(render_envs, int | np.integer)
+            or not 1 <= render_envs <= num_envs
+        ):
             raise ValueError(
                 f"render_envs must be an integer in [1, num_envs], got {render_envs!r}"
             )
-        self.params = make_task_params(**kwargs)
-        self.num_envs = int(num_envs)
-        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
-        self.render_mode = render_mode
-        self.autoreset_mode = mode
-        self.reset_options = None if reset_options is None else dict(reset_options)
-        self.render_envs = render_envs
-        self.metadata = {
-            **type(self).metadata,
-            "render_fps": round(1.0 / self.params.dt),
-            "autoreset_mode": mode,
-        }
-        self.dt = self.params.dt
-        k = self.params.action_dim
-        self.action_names = ACTION_NAMES[self.params.action_mode]
-        self.single_action_space = spaces.Box(-1.0, 1.0, (k,), np.float32)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
-        low, high = observation_bounds(self.params)
-        self._obs_low, self._obs_high = low, high
-        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
-        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-
-        n = self.num_envs
-        self._state: TaskState | None = None
-        self._last: StepOutput | None = None
-        self._generators: list[np.random.Generator | None] = [None] * n
-        self._draws = _DrawBuffer(n)
-        self._steps = np.zeros(n, dtype=np.int64)
-        self._returns = np.zeros(n)
-        self._autoreset = np.zeros(n, dtype=np.bool_)
-        self._renderers: list[Any] | None = None
-        self._trails: list[list[tuple[float, float]]] = [[] for _ in range(render_envs)]
+        return int(num_envs), mode, int(render_envs)
 
     # -- Gymnasium API -------------------------------------------------------------------
     def reset(
@@ -338,9 +358,8 @@ class WedgeTurnVectorEnv(VectorEnv):
         for j in range(self.render_envs):
             if reset_mask is None or reset_mask[j]:
                 self._trails[j] = [(0.0, 0.0)]
-        mask = None if reset_mask is None else reset_mask
         info: dict[str, Any] = {}
-        add_columns(info, self._reset_columns(self._state), mask, n)
+        add_columns(info, self._reset_columns(self._state), reset_mask, n)
         return self._observe(), info
 
     def step(
@@ -362,43 +381,12 @@ class WedgeTurnVectorEnv(VectorEnv):
             truncated = np.zeros(n, dtype=np.bool_)
         else:
             truncated = steps >= self.max_episode_steps
-        reward = out.reward
         info: dict[str, Any] = {}
         if next_step:
-            stepped = ~pending if pending.any() else None
-            self._state = out.state
-            if stepped is not None:
-                idx = np.flatnonzero(pending)
-                self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
-                reward = np.where(pending, 0.0, reward)
-                terminated &= stepped
-                truncated &= stepped
-                steps[idx] = 0
-            self._add_step_info(info, out, terminated, stepped)
-            if stepped is not None:
-                add_columns(info, self._reset_columns(self._state), pending, n)
-            self._autoreset = terminated | truncated
-            obs = self._observe()
+            reward = self._autoreset_next_step(out, pending, terminated, truncated, steps, info)
         else:
-            done = terminated | truncated
-            self._state = out.state
-            if done.any():
-                idx = np.flatnonzero(done)
-                final_obs = self._observe()
-                final = np.full(n, None, dtype=object)
-                for i in idx:
-                    final[i] = final_obs[i].copy()
-                final_info: dict[str, Any] = {}
-                self._add_step_info(final_info, out, terminated, done)
-                self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
-                steps[idx] = 0
-                self._add_step_info(info, out, terminated, ~done)
-                add_columns(info, self._reset_columns(self._state), done, n)
-                info["final_obs"], info["_final_obs"] = final, done.copy()
-                info["final_info"], info["_final_info"] = final_info, done.copy()
-            else:
-                self._add_step_info(info, out, terminated, None)
-            obs = self._observe()
+            reward = self._autoreset_same_step(out, terminated, truncated, steps, info)
+        obs = self._observe()
         self._steps = steps
         self._returns += reward
         self._returns[steps == 0] = 0.0
@@ -406,6 +394,65 @@ class WedgeTurnVectorEnv(VectorEnv):
         if self.render_mode is not None:
             self._record_trails()
         return obs, np.asarray(reward, dtype=np.float64), terminated, truncated, info
+
+    def _autoreset_next_step(
+        self,
+        out: StepOutput,
+        pending: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+        steps: np.ndarray,
+        info: dict[str, Any],
+    ) -> np.ndarray:
+        """NEXT_STEP: reset the ``pending`` envs (their step is discarded: reward 0, not
+        terminated or truncated, their reset info); the arrays are updated in place.
+        Returns the rewards."""
+        n, reward = self.num_envs, out.reward
+        stepped = ~pending if pending.any() else None
+        self._state = out.state
+        if stepped is not None:
+            idx = np.flatnonzero(pending)
+            self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
+            reward = np.where(pending, 0.0, reward)
+            terminated &= stepped
+            truncated &= stepped
+            steps[idx] = 0
+        self._add_step_info(info, out, terminated, stepped)
+        if stepped is not None:
+            add_columns(info, self._reset_columns(self._state), pending, n)
+        self._autoreset = terminated | truncated
+        return reward
+
+    def _autoreset_same_step(
+        self,
+        out: StepOutput,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+        steps: np.ndarray,
+        info: dict[str, Any],
+    ) -> np.ndarray:
+        """SAME_STEP: reset the envs that ended within the step, their last observation and
+        info in ``info["final_obs"]`` and ``info["final_info"]``.  Returns the rewards."""
+        n = self.num_envs
+        done = terminated | truncated
+        self._state = out.state
+        if not done.any():
+            self._add_step_info(info, out, terminated, None)
+            return out.reward
+        idx = np.flatnonzero(done)
+        final_obs = self._observe()
+        final = np.full(n, None, dtype=object)
+        for i in idx:
+            final[i] = final_obs[i].copy()
+        final_info: dict[str, Any] = {}
+        self._add_step_info(final_info, out, terminated, done)
+        self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
+        steps[idx] = 0
+        self._add_step_info(info, out, terminated, ~done)
+        add_columns(info, self._reset_columns(self._state), done, n)
+        info["final_obs"], info["_final_obs"] = final, done.copy()
+        info["final_info"], info["_final_info"] = final_info, done.copy()
+        return out.reward
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         if self.render_mode is None:
@@ -502,9 +549,8 @@ class WedgeTurnVectorEnv(VectorEnv):
             arr = np.asarray(raw) if isinstance(raw, np.ndarray | list | tuple) else None
             if arr is not None and arr.shape == (n,) and n != 2:
                 per_env[name] = arr
-        m = len(idx)
         # With 2 envs left, a (2,)-array reads as a (low, high) pair: go one env at a time.
-        chunks = [idx[j : j + 1] for j in range(m)] if per_env and m == 2 else [idx]
+        chunks = [idx[j : j + 1] for j in range(len(idx))] if per_env and len(idx) == 2 else [idx]
         parts = []
         for chunk in chunks:
             opts = {**options, **{k: v[chunk] for k, v in per_env.items()}}
@@ -534,11 +580,8 @@ class WedgeTurnVectorEnv(VectorEnv):
         ``SyncVectorEnv`` does), so only the other envs' actions must be finite.
         """
         n, k = self.num_envs, self.params.action_dim
-        try:
-            a = actions if isinstance(actions, np.ndarray) else np.asarray(actions)
-        except (TypeError, ValueError, OverflowError):
-            a = None
-        if a is None or a.dtype.kind not in "iuf":  # no strings, bools or complex values
+        a = numeric_array(actions)
+        if a is None:  # no strings, bools, complex values or masked entries
             raise ValueError(
                 f"actions must be a real numeric array of shape ({n}, {k}), got {actions!r}"
             )
@@ -598,7 +641,7 @@ _P = inspect.Parameter
 WedgeTurnVectorEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-defined]
     _P("self", _P.POSITIONAL_OR_KEYWORD),
     _P("num_envs", _P.POSITIONAL_OR_KEYWORD, default=1),
-    _P("max_episode_steps", _P.POSITIONAL_OR_KEYWORD, default=DEFAULT_MAX_EPISODE_STEPS),
+    _P("max_episode_steps", _P.POSITIONAL_OR_KEYWORD, default=MAX_EPISODE_STEPS),
     _P("render_mode", _P.POSITIONAL_OR_KEYWORD, default=None),
     _P("autoreset_mode", _P.POSITIONAL_OR_KEYWORD, default=AutoresetMode.NEXT_STEP),
     _P("reset_options", _P.POSITIONAL_OR_KEYWORD, default=None),
@@ -606,4 +649,4 @@ WedgeTurnVectorEnv.__init__.__signature__ = env_signature(  # type: ignore[attr-
 )
 
 
-__all__ = ["DEFAULT_MAX_EPISODE_STEPS", "WedgeTurnVectorEnv", "add_columns"]
+__all__ = ["WedgeTurnVectorEnv", "add_columns"]
