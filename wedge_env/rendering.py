@@ -36,7 +36,8 @@ INVALID = (200, 40, 40)
 VALID = (30, 140, 60)
 
 
-def _import_pygame():
+def import_pygame() -> Any:
+    """pygame, or DependencyNotInstalled naming the extra that installs it."""
     try:
         import pygame
     except ImportError as err:
@@ -44,6 +45,18 @@ def _import_pygame():
             "pygame is not installed, run `pip install wedge-env[render]` (or `pip install pygame`)"
         ) from err
     return pygame
+
+
+def _number(value: float, spec: str) -> str:
+    """``value`` formatted by ``spec``, with no "−0.0": a value that rounds to zero has no sign."""
+    text = format(value, spec)
+    return format(0.0, spec) if float(text) == 0.0 else text
+
+
+def _scale_bar_m(px_per_m: float, longest_px: float = 120.0) -> float:
+    """The longest of 1, 2, 5, 10, 20, 50 m that fits in ``longest_px``."""
+    return max((m for m in (1.0, 2.0, 5.0, 10.0, 20.0, 50.0) if m * px_per_m <= longest_px),
+               default=1.0)  # fmt: skip
 
 
 def _edge_colour(edge_share: float) -> tuple[int, int, int]:
@@ -55,7 +68,7 @@ class Renderer:
     """Draws a :class:`TaskState` into a window ("human") or an RGB array ("rgb_array")."""
 
     def __init__(self, params: TaskParams, render_mode: str, fps: int):
-        self.pygame = _import_pygame()
+        self.pygame = import_pygame()
         self.params = params
         self.render_mode = render_mode
         self.fps = fps
@@ -115,6 +128,7 @@ class Renderer:
         if len(trail) > 1:
             pts = [self._to_screen(px, py, x_cam) for px, py in trail[-3000:]]
             pg.draw.lines(surf, TRAIL, False, pts, 2)
+        self._draw_scale(surf)
         if state is not None:
             self._draw_skis(surf, state, last, x_cam)
         self._draw_hud(surf, state, last, episode_return)
@@ -125,6 +139,17 @@ class Renderer:
             pg.display.flip()
             return None
         return np.transpose(np.array(pg.surfarray.pixels3d(surf)), axes=(1, 0, 2)).copy()
+
+    def _draw_scale(self, surf: Any) -> None:
+        """A metre scale in the slope view's lower left corner."""
+        pg = self.pygame
+        metres = _scale_bar_m(self.px_per_m)
+        length = round(metres * self.px_per_m)
+        x0, y0 = 12, HEIGHT - LEGEND_HEIGHT - 14
+        pg.draw.line(surf, TEXT, (x0, y0), (x0 + length, y0), 2)
+        for x in (x0, x0 + length):
+            pg.draw.line(surf, TEXT, (x, y0 - 4), (x, y0 + 4), 2)
+        surf.blit(self.small.render(f"{metres:g} m", True, TEXT), (x0 + length + 6, y0 - 6))
 
     def _draw_skis(self, surf: Any, state: TaskState, last: StepOutput | None, x_cam: float):
         pg = self.pygame
@@ -165,29 +190,33 @@ class Renderer:
         beta, amp = math.degrees(float(p.beta)), math.degrees(float(ep.target_amplitude))
         line1 = (
             f"t {float(p.t):5.1f} s   V {v:4.2f} m/s (target {vt:.1f})   "
-            f"beta {beta:+5.1f}° (±{amp:.0f})"
+            f"beta {_number(beta, '+5.1f')}° (±{amp:.0f})"
         )
         turns = int(state.tracker.count)
         size = f", last {float(state.tracker.prev_dx):.1f} m" if turns else ""
         line2 = (
             f"turns {turns} (target {float(ep.target_turn_length):.1f} m each{size})   "
-            f"return {episode_return:6.1f}   slope {math.degrees(float(ep.slope)):.0f}°"
+            f"return {_number(episode_return, '6.1f')}   slope {math.degrees(float(ep.slope)):.0f}°"
         )
         surf.blit(self.font.render(line1, True, TEXT), (10, 8))
         surf.blit(self.font.render(line2, True, TEXT), (10, 28))
         # speed bar: full at twice the target, the target marked
+        surf.blit(self.small.render("speed", True, TEXT), (10, 48))
+        x0, length = 52, 160
         frac = min(max(v / (2.0 * vt), 0.0), 1.0)
-        pg.draw.rect(surf, (205, 205, 205), (10, 50, 200, 8))
-        pg.draw.rect(surf, (40, 160, 60), (10, 50, int(200 * frac), 8))
-        pg.draw.line(surf, TEXT, (110, 47), (110, 61), 2)
+        pg.draw.rect(surf, (205, 205, 205), (x0, 50, length, 8))
+        pg.draw.rect(surf, (40, 160, 60), (x0, 50, int(length * frac), 8))
+        pg.draw.line(surf, TEXT, (x0 + length // 2, 47), (x0 + length // 2, 61), 2)
+        surf.blit(self.small.render("target", True, TEXT), (x0 + length + 6, 48))
         if last is not None and self.params.rules.validity:
             valid = bool(last.validity.valid)
-            text = "valid" if valid else "outside model validity"
+            text = "model validity: " + ("valid" if valid else "outside")
             colour = VALID if valid else INVALID
-            surf.blit(self.small.render(text, True, colour), (225, 48))
+            surf.blit(self.small.render(text, True, colour), (275, 48))
         if last is not None and int(last.reason) > 0:
             msg = f"episode ended: {TERMINATION_REASONS[int(last.reason)]}"
-            surf.blit(self.font.render(msg, True, INVALID), (WIDTH - 250, 46))
+            image = self.font.render(msg, True, INVALID)
+            surf.blit(image, (WIDTH - image.get_width() - 10, HUD_HEIGHT + 8))
 
     def _draw_legend(self, surf: Any) -> None:
         pg = self.pygame
@@ -214,6 +243,34 @@ class Renderer:
                 self.pygame.display.quit()
             self.pygame.font.quit()
             self.screen = None
+
+
+def overlay_text(frame: np.ndarray, rows: list[tuple[str, ...]]) -> np.ndarray:
+    """``frame`` (H × W × 3) with a table of ``rows`` (columns aligned) in a pale box at the
+    slope view's top left corner (keyboard play's key map); a new array, ``frame`` unchanged."""
+    pg = import_pygame()
+    pg.font.init()
+    font = pg.font.Font(None, 18)
+    images = [[font.render(cell, True, TEXT) for cell in row] for row in rows]
+    widths = [max(row[c].get_width() for row in images) + 10 for c in range(len(rows[0]))]
+    surf = pg.surfarray.make_surface(np.ascontiguousarray(np.transpose(frame, (1, 0, 2))))
+    box = pg.Surface((sum(widths) + 8, 15 * len(images) + 8), pg.SRCALPHA)
+    box.fill((*BAND, 215))
+    surf.blit(box, (6, HUD_HEIGHT + 6))
+    for i, row in enumerate(images):
+        x = 12
+        for image, width in zip(row, widths, strict=True):
+            surf.blit(image, (x, HUD_HEIGHT + 10 + 15 * i))
+            x += width
+    return np.transpose(pg.surfarray.array3d(surf), (1, 0, 2))
+
+
+def set_window_title(title: str) -> None:
+    """Name the open pygame window ``title`` (a no-op without one)."""
+    pg = import_pygame()
+    if pg.display.get_init() and pg.display.get_surface() is not None:
+        if pg.display.get_caption()[0] != title:
+            pg.display.set_caption(title)
 
 
 def tile(frames: tuple[np.ndarray, ...] | list[np.ndarray]) -> np.ndarray:
