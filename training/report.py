@@ -17,6 +17,7 @@ import math
 import os
 import secrets
 import tempfile
+import textwrap
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -136,8 +137,8 @@ def new_figure(
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(nrows, ncols, figsize=(width, row_height * nrows), sharex=sharex,
                                  squeeze=False, layout="constrained")  # fmt: skip
-        if title:
-            fig.suptitle(title)
+        if title:  # wrapped to the figure's width: about 11 characters an inch at 11 pt
+            fig.suptitle(textwrap.fill(title, width=int(11 * width)))
         for ax in axes.flat:
             ax.grid(True, alpha=STYLE["grid.alpha"])
     return fig, axes
