@@ -1,14 +1,19 @@
 """CLI plumbing shared by every ``wedge_env.training`` command: tyro parsing with one-line
-errors (:func:`run_cli`), :class:`UserError`, and the one ``--env-kwargs`` parser."""
+errors (:func:`run_cli`), :class:`UserError`, the one ``--env-kwargs`` parser, the missing
+extra in one line, ``--gym-packages`` and progress bars."""
 
 from __future__ import annotations
 
 import contextlib
+import importlib
 import io
 import json
 import sys
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
+
+T = TypeVar("T")
 
 
 class UserError(Exception):
@@ -84,3 +89,70 @@ def env_kwargs_arg(value: str | dict[str, Any]) -> dict[str, Any]:
             f"got {value!r}{why}"
         )
     return dict(kwargs)
+
+
+#: Top-level modules that an extra installs (``pip install "wedge-env[EXTRA]"``): a missing
+#: one is the user's install, named in one line; any other missing module is a bug.
+EXTRA_MODULES = frozenset({"tyro", "yaml", "stable_baselines3", "torch", "tqdm", "rich",
+                           "tensorboard", "matplotlib", "rliable", "arch", "pandas", "optuna",
+                           "pygame", "moviepy", "PIL", "sb3_contrib", "rl_zoo3"})  # fmt: skip
+
+
+def is_missing_extra(exc: BaseException) -> bool:
+    """Whether ``exc`` says that a module of an extra is not installed."""
+    name = getattr(exc, "name", None) or ""
+    return isinstance(exc, ModuleNotFoundError) and name.split(".")[0] in EXTRA_MODULES
+
+
+def needs_extra(extra: str, exc: BaseException) -> str:
+    """The one-line reason for a missing extra, e.g. 'this command needs the [train] extra:
+    pip install "wedge-env[train]" (No module named 'tyro')'."""
+    return f'this command needs the [{extra}] extra: pip install "wedge-env[{extra}]" ({exc})'
+
+
+def import_gym_packages(names: Sequence[str]) -> None:
+    """rl-zoo3's ``--gym-packages``: import these modules before making an env, so that the
+    env ids they register can be made. The user names them; importing runs their code."""
+    for name in names:
+        try:
+            importlib.import_module(name)
+        except Exception as exc:  # the user's module: any failure to import it is theirs
+            raise UserError(
+                f"--gym-packages {name}: {type(exc).__name__}: {one_line(exc)}"
+            ) from None
+
+
+def progress(iterable: Iterable[T] | None = None, *, enabled: bool = True, **kwargs: Any) -> Any:
+    """A tqdm progress bar on stderr (``tqdm(iterable, **kwargs)``), off unless ``enabled``
+    and stderr is a terminal; tqdm is imported only when the bar shows."""
+    if enabled and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        return tqdm(iterable, **kwargs)
+    return _NoBar(iterable)
+
+
+class _NoBar:
+    """What :func:`progress` returns when the bar is off: the iterable, ``update`` and ``close``
+    doing nothing."""
+
+    def __init__(self, iterable: Iterable[Any] | None) -> None:
+        self.iterable = iterable
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self.iterable or ())
+
+    def __enter__(self) -> _NoBar:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def update(self, n: float = 1) -> None:
+        return None
+
+    def set_postfix_str(self, s: str = "") -> None:
+        return None
+
+    def close(self) -> None:
+        return None

@@ -1,17 +1,33 @@
-"""Compare policies on the same fixed episodes: built-in policies and the training runs you name.
+"""Compare policies on the same fixed episodes: built-in policies, the training runs and the
+controllers you name.
 
     python -m wedge_env.training.evaluate --run ppo_s0=runs/a --run ppo_s1=runs/b --which best
+    python -m wedge_env.training.evaluate --policy my_module:Controller --policy mine=my_module:act
+
+or from Python, on the official protocol (the committed comparison's seeds 1000..1019)::
+
+    from wedge_env.training.evaluate import score
+    result = score(my_controller)  # returns, IQM [CI], P(> textbook), textbook-normalised IQM
 
 Episodes are reset with seeds ``--seed0`` + i; built-in policies run on ``--env-id``, runs on their
 config.yaml's env, all with ``--env-kwargs`` (JSON) on top.  Only runs named with ``--run`` are
-loaded, and loading one executes code from its files (pickles).  Statistics (rliable): the IQM of
-the returns, 95 % bootstrap CI over the episodes; a row "GROUP (N seeds)" pools the runs GROUP_sN,
-its CI resampling the seeds within each episode (stratified); P(> reference) on the same episode.
+loaded, and loading one executes code from its files (pickles); likewise only the modules
+named with ``--policy`` are imported (importing runs their code).  A controller (``--policy
+MODULE:ATTR``, or :func:`score`) is an object with SB3's ``predict(obs)`` (returning
+``(action, state)`` or the action), a class (instantiated as ``cls(env)`` when its constructor
+takes a required positional argument, the policy's scalar env, else as ``cls()``), or a plain
+callable ``obs -> action``; see :class:`Controller` for how batches reach it.
+
+Statistics (rliable): the IQM of the returns, 95 % bootstrap CI over the episodes; a row
+"GROUP (N seeds)" pools the runs GROUP_sN, its CI resampling the seeds within each episode
+(stratified); P(> reference) on the same episode.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import inspect
 import json
 import math
 import re
@@ -27,7 +43,14 @@ import tyro
 
 import wedge_env
 from wedge_env.agents import BUILTIN, builtin_policy
-from wedge_env.training.cli import UserError, env_kwargs_arg, invoked, run_cli
+from wedge_env.training.cli import (
+    UserError,
+    env_kwargs_arg,
+    import_gym_packages,
+    invoked,
+    progress,
+    run_cli,
+)
 from wedge_env.training.report import (
     fmt,
     markdown_table,
@@ -56,6 +79,13 @@ class Args:
     (the task audit: every exploit rule beside the textbooks)"""
     run: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = ()
     """a run directory as NAME=PATH or PATH (named after its folder); GROUP_sN names are pooled"""
+    policy: Annotated[tuple[str, ...], tyro.conf.UseAppendAction] = ()
+    """your controller as NAME=MODULE:ATTR or MODULE:ATTR (named after ATTR): an object with
+    predict(obs), a class (cls(env) if it takes an argument, else cls()) or a callable
+    obs -> action; the module is imported (its code runs): name only modules you trust"""
+    gym_packages: tuple[str, ...] = ()
+    """modules to import before making any env (rl-zoo3's convention), e.g. ones that register
+    the env id you give"""
     which: Literal["final", "best"] = "final"
     """each run's final model or the best of its periodic evaluations"""
     episodes: int = 20
@@ -82,6 +112,8 @@ class Args:
     sweep_episodes: int = 5
     notes: Path | None = None
     """a Markdown file whose text comparison.md quotes under 'What the agents learned'"""
+    progress: bool = True
+    """progress bars on a terminal (never when stderr is not one)"""
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
@@ -99,11 +131,11 @@ class Policy:
     """A policy of the comparison and the env it runs on."""
 
     name: str
-    kind: Literal["builtin", "run"]
+    kind: Literal["builtin", "run", "custom"]
     agent: Any  # anything with SB3's ``predict``
     env_id: str
     env_kwargs: dict[str, Any]
-    path: str | None = None  # a run's folder
+    path: str | None = None  # a run's folder, or a controller's MODULE:ATTR
 
     @property
     def decision_interval(self) -> int:
@@ -155,18 +187,133 @@ def run_policy(text: str, args: Args, kwargs: dict[str, Any]) -> Policy:
     return Policy(name, "run", agent, env_id, {**run_kwargs, **kwargs}, path)
 
 
+class Controller:
+    """A user's controller as the SB3-style batched ``predict`` that :func:`rollout` calls.
+
+    ``target`` is the user's ``predict`` (``sb3=True``: called with the keyword arguments
+    ``state``, ``episode_start`` and ``deterministic`` that its signature accepts; it returns
+    ``(action, state)`` or the action) or a plain callable ``obs -> action`` (``sb3=False``).
+    Batches: a ``predict`` is first given the whole batch (N, n), SB3's convention; if that
+    fails or does not return N actions of the action's shape, it and a plain callable get one
+    observation (n,) at a time (each env keeping its own ``state``)."""
+
+    def __init__(self, target: Any, action_shape: tuple[int, ...], sb3: bool) -> None:
+        self.target, self.action_shape, self.sb3 = target, tuple(action_shape), sb3
+        self.batched: bool | None = None if sb3 else False
+        try:
+            parameters = inspect.signature(target).parameters.values()
+        except (TypeError, ValueError):  # a builtin without a signature: the observation only
+            parameters = []
+        self.accepts = {p.name for p in parameters} | (
+            {"state", "episode_start", "deterministic"}
+            if any(p.kind is p.VAR_KEYWORD for p in parameters)
+            else set()
+        )
+        self.state: Any = None
+        self.states: dict[int, Any] = {}
+
+    def call(self, obs: np.ndarray, state: Any, start: Any) -> tuple[np.ndarray, Any]:
+        if not self.sb3:
+            return np.asarray(self.target(obs), dtype=np.float32), None
+        given = {"state": state, "episode_start": start, "deterministic": True}
+        out = self.target(obs, **{k: v for k, v in given.items() if k in self.accepts})
+        action, state = out if isinstance(out, tuple) and len(out) == 2 else (out, None)
+        return np.asarray(action, dtype=np.float32), state
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
+        obs = np.asarray(observation)
+        batch, starts = np.atleast_2d(obs), episode_start
+        if self.batched is None:  # decided on the first batch of two or more observations
+            try:
+                actions, state = self.call(batch, self.state, starts)
+                whole = actions.shape == (len(batch), *self.action_shape)
+            except Exception:  # a controller of one observation at a time
+                whole = False
+            if len(batch) > 1:
+                self.batched = whole
+            if whole:
+                self.state = state
+                return (actions[0] if obs.ndim == 1 else actions), None
+        if self.batched:
+            actions, self.state = self.call(batch, self.state, starts)
+        else:
+            rows = []
+            for i, row in enumerate(batch):
+                start = None if starts is None else np.asarray(starts)[i : i + 1]
+                action, self.states[i] = self.call(row, self.states.get(i), start)
+                rows.append(np.reshape(action, self.action_shape))
+            actions = np.stack(rows)
+        return (actions[0] if obs.ndim == 1 else actions), None
+
+
+def controller(obj: Any, env: gym.Env) -> Controller:
+    """The user's controller ``obj`` (an object with ``predict``, a class or a callable) for
+    ``env``: a class is instantiated as ``cls(env)`` when its constructor takes a required
+    positional argument, else as ``cls()``."""
+    if isinstance(obj, type):
+        try:
+            takes = [p for p in inspect.signature(obj).parameters.values()
+                     if p.default is p.empty
+                     and p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]  # fmt: skip
+        except (TypeError, ValueError):
+            takes = []
+        obj = obj(env) if takes else obj()
+    shape = env.action_space.shape or ()
+    if callable(getattr(obj, "predict", None)):
+        return Controller(obj.predict, shape, sb3=True)
+    if callable(obj):
+        return Controller(obj, shape, sb3=False)
+    raise UserError(f"{obj!r} has no predict(obs) and is not callable")
+
+
+def custom_policy(text: str, args: Args, kwargs: dict[str, Any]) -> Policy:
+    """The controller that ``--policy TEXT`` (NAME=MODULE:ATTR or MODULE:ATTR) names, on
+    ``--env-id`` (default: the default task) with ``--env-kwargs``; imports only MODULE."""
+    name, sep, target = text.partition("=") if "=" in text else ("", "", text)
+    module, colon, attr = target.partition(":")
+    name = name if sep else attr.rpartition(".")[2]
+    if not (colon and module and attr and re.fullmatch(r"[A-Za-z0-9][\w.-]*", name)):
+        raise UserError(f"--policy {text}: give MODULE:ATTR or NAME=MODULE:ATTR")
+    try:
+        obj = importlib.import_module(module)
+        for part in attr.split("."):
+            obj = getattr(obj, part)
+    except Exception as exc:  # the user's module: any failure to import it is theirs
+        raise UserError(f"--policy {text}: {type(exc).__name__}: {exc}") from None
+    env_id = args.env_id or wedge_env.ENV_ID
+    try:
+        agent = controller(obj, make_env(env_id, kwargs))
+    except UserError as exc:
+        raise UserError(f"--policy {text}: {exc}") from None
+    except Exception as exc:  # the user's constructor
+        raise UserError(f"--policy {text}: {type(exc).__name__}: {exc}") from None
+    return Policy(name, "custom", agent, env_id, kwargs, target)
+
+
 def load_policies(args: Args, kwargs: dict[str, Any]) -> list[Policy]:
     """Every policy with the env it runs on; every error comes before the first rollout."""
     policies = builtin_policies(args, kwargs) + [run_policy(t, args, kwargs) for t in args.run]
+    policies += [custom_policy(t, args, kwargs) for t in args.policy]
+    dry_step(policies, args.seed0)
+    return policies
+
+
+def dry_step(policies: list[Policy], seed: int) -> None:
+    """Distinct names, and one action of each policy, so that a model or controller for other
+    spaces fails before the first rollout."""
     if len({p.name for p in policies}) < len(policies) or not policies:
         raise UserError(f"give distinct policy names, got {[p.name for p in policies]}")
-    for p in policies:  # one dry step, so that a model for other spaces fails here
-        obs = make_env(p.env_id, p.env_kwargs).reset(seed=args.seed0)[0]
+    for p in policies:
+        env = make_env(p.env_id, p.env_kwargs)
+        obs = env.reset(seed=seed)[0]
         try:
-            p.agent.predict(obs[None])
+            action = np.asarray(p.agent.predict(obs[None])[0])
+            if action.shape[1:] != env.action_space.shape:
+                raise ValueError(f"its action has shape {action.shape[1:]}, not "
+                                 f"{env.action_space.shape}")  # fmt: skip
         except Exception as exc:
             raise UserError(f"{p.name} cannot act in {p.env_id}: {exc}") from None
-    return policies
 
 
 def rollout(agent: Any, env_id: str, kwargs: dict[str, Any], seeds: Sequence[int]) -> list[dict]:
@@ -255,7 +402,9 @@ def compare(policies: list[Policy], args: Args) -> tuple[dict, dict[str, list[di
     reference = args.reference or "textbook"  # the default may be absent: then no P(> ...)
     if args.reference and reference not in [*(p.name for p in policies), *labels]:
         raise UserError(f"--reference {reference!r} is none of the policies or groups")
-    for p in policies:
+    bar = progress(policies, enabled=args.progress, desc="evaluate", unit="policy")
+    for p in bar:
+        bar.set_postfix_str(p.name)
         episodes[p.name] = rollout(p.agent, p.env_id, p.env_kwargs, seeds)
         rows[p.name] = p.row()
     for label, members in labels.items():
@@ -301,13 +450,17 @@ def sweep(policies: list[Policy], args: Args, rows: dict[str, Any]) -> dict[str,
     """Return and speed RMSE of every policy (and group) at each of ``args.sweep_slopes``."""
     seeds = [args.seed0 + i for i in range(args.sweep_episodes)]
     out: dict[str, Any] = {"slopes_deg": list(args.sweep_slopes), "seeds": seeds, "policies": {}}
+    bar = progress(total=len(policies) * len(args.sweep_slopes), enabled=args.progress,
+                   desc="slope sweep", unit="cell")  # fmt: skip
     for p in policies:
         cells = []
         for slope in args.sweep_slopes:
+            bar.update()
             kwargs = {**p.env_kwargs, "slope_deg": float(slope)}
             s = summarize(rollout(p.agent, p.env_id, kwargs, seeds))
             cells.append({k: s[k] for k in ("return_mean", "speed_rmse", "valid_share")})
         out["policies"][p.name] = cells
+    bar.close()
     for name, row in rows.items():  # a group: the mean over its seeds, and their range
         if row["kind"] == "group":
             members = [out["policies"][m] for m in row["members"]]
@@ -475,6 +628,7 @@ def check(args: Args) -> tuple[dict[str, Any], str]:
     """Refuse bad arguments before any work (``demo`` calls it before training); returns the
     env kwargs and the notes' text."""
     kwargs = env_kwargs_arg(args.env_kwargs)
+    import_gym_packages(args.gym_packages)
     for name, low in (("episodes", 1), ("reps", 1), ("sweep_episodes", 1), ("seed0", 0)):
         if getattr(args, name) < low:
             raise UserError(
@@ -510,7 +664,68 @@ def main(args: Args, command: str | None = None) -> dict[str, Any]:
 
         written += figures.write_figures(doc, episodes, args.out / "figures")
     print("\n".join(f"wrote {path}" for path in written))
+    print(summary(doc))
     return rounded(doc)
+
+
+def summary(doc: dict[str, Any]) -> str:
+    """The short table printed at the end: policy, mean return, IQM [95 % CI]."""
+    rows = [[name, fmt(r["return_mean"]), f"{fmt(r['iqm'][0])} [{fmt(r['iqm'][1])}, "
+             f"{fmt(r['iqm'][2])}]"] for name, r in doc["policies"].items()]  # fmt: skip
+    return markdown_table(["policy", "mean return", "IQM [95 % CI]"], rows, "lrr")
+
+
+#: The references that :func:`score` runs beside the controller
+REFERENCES = ("textbook", "fitted", "random")
+
+
+def score(policy: Any, *, name: str | None = None, episodes: int = 20, seed0: int = 1000,
+          env_id: str | None = None, env_kwargs: dict[str, Any] | None = None,
+          reps: int = 2000, progress: bool = False) -> dict[str, Any]:  # fmt: skip
+    """Score a controller on the official protocol: the committed comparison's episodes
+    (seeds ``seed0`` + i, i < ``episodes``; the default task unless ``env_id``/``env_kwargs``)
+    beside the textbook, the fitted textbook and random on the same episodes.
+
+    ``policy`` is "MODULE:ATTR" (as ``--policy``), an object with ``predict(obs)``, a class
+    (``cls(env)`` or ``cls()``) or a callable ``obs -> action`` (see :class:`Controller`).
+    Returns ``name``, ``seeds``, ``returns`` (per episode), ``return_mean``, ``iqm`` and each
+    reference's ``iqm`` ([point, 95 % CI low, high], rliable), ``p_improvement`` (P(> textbook)
+    on the same episode, with its CI), ``normalized`` ((IQM − random's) / (textbook's −
+    random's): 0 is random, 1 the textbook), ``row`` (every metric of the comparison)."""
+    args = Args(policies=REFERENCES, episodes=episodes, seed0=seed0, env_id=env_id,
+                env_kwargs=json.dumps(env_kwargs or {}), reps=reps, figures=False,
+                progress=progress)  # fmt: skip
+    kwargs = env_kwargs_arg(args.env_kwargs)
+    for flag, value, low in (("episodes", episodes, 1), ("reps", reps, 1), ("seed0", seed0, 0)):
+        if value < low:
+            raise UserError(f"{flag} must be >= {low}, got {value}")
+    if isinstance(policy, str):
+        mine = custom_policy(policy if name is None else f"{name}={policy}", args, kwargs)
+    else:
+        env_id = env_id or wedge_env.ENV_ID
+        label = name or getattr(policy, "__name__", type(policy).__name__)
+        agent = controller(policy, make_env(env_id, kwargs))
+        source = getattr(policy, "__qualname__", type(policy).__qualname__)
+        source = f"{getattr(policy, '__module__', type(policy).__module__)}:{source}"
+        mine = Policy(label, "custom", agent, env_id, kwargs, source)
+    policies = [*builtin_policies(args, kwargs), mine]
+    dry_step(policies, seed0)
+    doc = compare(policies, args)[0]
+    rows = doc["policies"]
+    row, ref, low = rows[mine.name], rows["textbook"]["iqm"][0], rows["random"]["iqm"][0]
+    return {
+        "name": mine.name,
+        "seeds": doc["seeds"],
+        "returns": row["returns"],
+        "return_mean": row["return_mean"],
+        "iqm": row["iqm"],
+        "p_improvement": row["p_improvement"],
+        "normalized": (row["iqm"][0] - low) / (ref - low),
+        "references": {
+            n: {"return_mean": rows[n]["return_mean"], "iqm": rows[n]["iqm"]} for n in REFERENCES
+        },
+        "row": row,
+    }
 
 
 def cli() -> None:
