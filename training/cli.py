@@ -91,23 +91,28 @@ def env_kwargs_arg(value: str | dict[str, Any]) -> dict[str, Any]:
     return dict(kwargs)
 
 
-#: Top-level modules that an extra installs (``pip install "wedge-env[EXTRA]"``): a missing
-#: one is the user's install, named in one line; any other missing module is a bug.
-EXTRA_MODULES = frozenset({"tyro", "yaml", "stable_baselines3", "torch", "tqdm", "rich",
-                           "tensorboard", "matplotlib", "rliable", "arch", "pandas", "optuna",
-                           "pygame", "moviepy", "PIL", "sb3_contrib", "rl_zoo3"})  # fmt: skip
+#: Top-level modules that an extra installs: the extra a missing one names, None where that is
+#: the command's own (tyro, PyYAML and pygame are in several); any other missing module is a bug.
+EXTRA_MODULES: dict[str, str | None] = {
+    **dict.fromkeys(("tyro", "yaml", "pygame", "matplotlib")),
+    **dict.fromkeys(
+        ("stable_baselines3", "torch", "tqdm", "rich", "tensorboard", "rliable", "arch", "pandas"),
+        "train",
+    ),
+    **dict.fromkeys(("moviepy", "PIL"), "record"),
+    "optuna": "tune",
+}
 
 
-def is_missing_extra(exc: BaseException) -> bool:
-    """Whether ``exc`` says that a module of an extra is not installed."""
-    name = getattr(exc, "name", None) or ""
-    return isinstance(exc, ModuleNotFoundError) and name.split(".")[0] in EXTRA_MODULES
-
-
-def needs_extra(extra: str, exc: BaseException) -> str:
-    """The one-line reason for a missing extra, e.g. 'this command needs the [train] extra:
-    pip install "wedge-env[train]" (No module named 'tyro')'."""
-    return f'this command needs the [{extra}] extra: pip install "wedge-env[{extra}]" ({exc})'
+def missing_extra(exc: BaseException, extra: str, what: str = "this command") -> str | None:
+    """The one line for a module of an extra that is not installed, e.g. 'this command needs
+    the [train] extra: pip install "wedge-env[train]" (No module named 'tyro')' (``extra``: the
+    command's own, for a module in several); None when ``exc`` is something else."""
+    name = (getattr(exc, "name", None) or "").split(".")[0]
+    if not isinstance(exc, ModuleNotFoundError) or name not in EXTRA_MODULES:
+        return None
+    extra = EXTRA_MODULES[name] or extra
+    return f'{what} needs the [{extra}] extra: pip install "wedge-env[{extra}]" ({exc})'
 
 
 def import_gym_packages(names: Sequence[str]) -> None:

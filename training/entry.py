@@ -1,11 +1,16 @@
-"""Console scripts (``wedge-train``, ``wedge-evaluate``, ``wedge-watch``): name the missing
-extra instead of failing with a traceback when wedge-env was installed without it."""
+"""Console scripts (``wedge-train``, ``wedge-evaluate``, ``wedge-watch``) and ``python -m
+wedge_env.training.MODULE``: a missing extra is named in one line, "PROG: error: this command
+needs the [EXTRA] extra: pip install ..." (exit 2), instead of a traceback, when wedge-env was
+installed without it."""
 
 from __future__ import annotations
 
 import importlib
 import importlib.util
 import sys
+from typing import Any
+
+from wedge_env.training.cli import missing_extra
 
 #: script: (module, the extra that installs its needs, the modules it needs)
 NEEDS = {
@@ -13,16 +18,47 @@ NEEDS = {
     "wedge-evaluate": ("evaluate", "train", ("tyro", "yaml", "rliable", "matplotlib")),
     "wedge-watch": ("watch", "record", ("tyro", "yaml", "pygame")),
 }
+#: python -m wedge_env.training.MODULE: the extra of the commands not in [train]
+EXTRA = {"watch": "record", "tune": "tune"}
+
+
+def fail(prog: str, message: str) -> None:
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    raise SystemExit(2)
 
 
 def run(script: str) -> None:
     module, extra, needs = NEEDS[script]
-    missing = [name for name in needs if importlib.util.find_spec(name) is None]
-    if missing:
-        hint = f'pip install "wedge-env[{extra}]"'
-        print(f"{script}: needs {', '.join(missing)}: {hint}", file=sys.stderr)
-        sys.exit(2)
-    importlib.import_module(f"wedge_env.training.{module}").cli()
+    for name in needs:  # before the command's work: rliable is only imported after rollouts
+        try:
+            if importlib.util.find_spec(name) is None:
+                raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        except ModuleNotFoundError as exc:
+            fail(script, missing_extra(exc, extra) or str(exc))
+    try:
+        importlib.import_module(f"wedge_env.training.{module}").cli()
+    except ModuleNotFoundError as exc:
+        if (message := missing_extra(exc, extra)) is None:
+            raise
+        fail(script, message)
+
+
+def explain_missing_extras() -> None:
+    """While ``python -m wedge_env.training.MODULE`` is located (``wedge_env/training/
+    __init__.py`` calls this then): a missing extra that ends the process is one line, exit 2.
+    Any other uncaught exception is printed as before."""
+    argv = list(getattr(sys, "orig_argv", ()))
+    target = argv[argv.index("-m") + 1] if "-m" in argv[:-1] else "wedge_env.training"
+    prog, extra = f"python -m {target}", EXTRA.get(target.rpartition(".")[2], "train")
+    previous = sys.excepthook
+
+    def hook(kind: type[BaseException], exc: BaseException, tb: Any) -> None:
+        if (message := missing_extra(exc, extra)) is None:
+            previous(kind, exc, tb)
+        else:
+            fail(prog, message)
+
+    sys.excepthook = hook
 
 
 def train() -> None:

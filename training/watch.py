@@ -5,15 +5,18 @@
     python -m wedge_env.training.watch results/models/ppo_s1 --record videos --episodes 2
 
 POLICY is a built-in name (``textbook``, ``fitted``, ``straight``, ``neutral``, ``random``,
-``exploit:NAME``) or a run directory (``config.yaml`` + ``model.zip``).  Loading a run
-executes code from its files (SB3 zips and VecNormalize statistics are pickles): watch only
-runs you trust.  ``--record`` needs ``pip install "wedge-env[record]"`` (moviepy for the
-mp4, Pillow for the GIF).
+``exploit:NAME``) or a run directory (``config.yaml`` + ``model.zip``) given as a path, with a
+slash (``./textbook``, ``runs/ppo``): a bare word is never a folder, so ``textbook`` is the
+built-in even where a folder of that name exists.  Watching a run needs the [train] extra.
+Loading a run executes code from its files (SB3 zips and VecNormalize statistics are
+pickles): watch only runs you trust.  ``--record`` needs ``pip install "wedge-env[record]"``
+(moviepy for the mp4, Pillow for the GIF).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -22,7 +25,14 @@ import numpy as np
 import tyro
 
 import wedge_env
-from wedge_env.training.cli import UserError, env_kwargs_arg, run_cli
+from wedge_env.training.cli import (
+    UserError,
+    env_kwargs_arg,
+    import_gym_packages,
+    missing_extra,
+    progress,
+    run_cli,
+)
 from wedge_env.training.report import atomic_write_bytes, writable_folder
 
 
@@ -45,6 +55,21 @@ class Args:
     """stop an episode after this many steps (None: the registered time limit)"""
     gif_every: int = 3
     """keep every n-th frame in the GIF (the mp4 keeps all)"""
+    gym_packages: tuple[str, ...] = ()
+    """modules to import before making the env (rl-zoo3's convention), e.g. the one that
+    registers a run's env id"""
+    progress: bool = True
+    """a progress bar over each episode's steps on a terminal (never when stderr is not one)"""
+
+
+def run_folder(policy: str) -> Path | None:
+    """The run folder that POLICY names, or None for a built-in name: only a path with a slash
+    (``./textbook``, ``runs/ppo``) is a folder, so a built-in name never resolves to one."""
+    if "/" not in policy and os.sep not in policy:
+        return None
+    if not Path(policy, "config.yaml").is_file():
+        raise UserError(f"{policy}: not a run directory (no config.yaml)")
+    return Path(policy)
 
 
 def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
@@ -58,14 +83,16 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
         if not existed:  # RecordVideo warns about a folder that exists
             args.record.rmdir()
     kwargs = env_kwargs_arg(args.env_kwargs)
-    env_id = wedge_env.ENV_ID
-    if Path(args.policy, "config.yaml").is_file():
-        from wedge_env.agents.run import load_run
+    import_gym_packages(args.gym_packages)
+    env_id, folder = wedge_env.ENV_ID, run_folder(args.policy)
+    if folder is not None:
+        from wedge_env.agents.run import load_run  # SB3 and torch, on first use: [train]
 
         try:
-            policy = load_run(Path(args.policy), which=args.which)
+            policy = load_run(folder, which=args.which)
         except Exception as exc:  # a run the user named: any failure to load it is theirs
-            raise UserError(f"{args.policy}: {type(exc).__name__}: {exc}") from None
+            message = missing_extra(exc, "train", "watching a run")
+            raise UserError(message or f"{args.policy}: {type(exc).__name__}: {exc}") from None
         env_id, kwargs = policy.env_id, {**policy.env_kwargs, **kwargs}
     if args.max_steps is not None:
         kwargs["max_episode_steps"] = args.max_steps
@@ -73,13 +100,15 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
         env = gym.make(env_id, render_mode=render_mode, **kwargs)
     except (gym.error.Error, TypeError, ValueError) as exc:
         raise UserError(f"cannot make {env_id} with {kwargs}: {exc}") from None
-    if not Path(args.policy, "config.yaml").is_file():
+    if folder is None:
         from wedge_env.agents import builtin_policy
 
         try:
             policy = builtin_policy(args.policy, env.unwrapped.params, args.seed)
         except ValueError as exc:
-            raise UserError(str(exc)) from None
+            raise UserError(
+                f"{exc}; a run directory is given as a path (./{args.policy})"
+            ) from None
     return env, policy
 
 
@@ -106,15 +135,19 @@ def main(args: Args) -> list[dict]:
     for i in range(args.episodes):
         obs, _ = env.reset(seed=args.seed + i)
         frames, ret, steps, start = [], 0.0, 0, True
+        limit = env.spec.max_episode_steps if env.spec else None
+        bar = progress(total=limit, enabled=args.progress, desc=f"episode {i}", leave=False)
         while True:
             action, _ = policy.predict(obs, episode_start=np.array([start]))
             start = False
             obs, reward, terminated, truncated, _ = env.step(action)
             ret, steps = ret + float(reward), steps + 1
+            bar.update()
             if args.record is not None and (steps - 1) % args.gif_every == 0:
                 frames.append(env.unwrapped.render())
             if terminated or truncated:
                 break
+        bar.close()
         record = {"episode": i, "return": ret, "steps": steps}
         if args.record is not None:
             gif = args.record / f"{name}-episode-{i}.gif"
