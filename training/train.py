@@ -56,7 +56,7 @@ import tyro
 import yaml
 
 import wedge_env
-from wedge_env.training.cli import UserError, env_kwargs_arg, one_line, run_cli
+from wedge_env.training.cli import UserError, env_kwargs_arg, import_gym_packages, one_line, run_cli
 from wedge_env.training.hyperparams import (
     HYPERPARAMS_DIR,
     model_kwargs,
@@ -80,6 +80,9 @@ class TrainArgs:
     """Stable-Baselines3 algorithm."""
     env_id: str = wedge_env.ENV_ID
     """Gymnasium env id; its entry of the hyper-parameter file is used."""
+    gym_packages: tuple[str, ...] = ()
+    """Modules to import before making the env (rl-zoo3's convention), e.g. the one that
+    registers --env-id; importing runs their code."""
     seed: int = 0
     """Seed of the model and the envs (env i: seed + i; evaluation env i: seed + 500000 + i)."""
     n_timesteps: int | None = None
@@ -124,6 +127,7 @@ def check_args(args: TrainArgs) -> dict[str, Any]:
     """Refuse impossible arguments before any work; returns the parsed env kwargs."""
     if importlib.util.find_spec("stable_baselines3") is None:
         raise UserError("Stable-Baselines3 is not installed: pip install 'wedge-env[train]'")
+    import_gym_packages(args.gym_packages)
     if args.algo not in get_args(Algo) or args.vec not in (None, *get_args(Vec)):
         raise UserError(f"unknown --algo {args.algo!r} or --vec {args.vec!r}: see --help")
     if not 0 <= args.seed < 2**32:

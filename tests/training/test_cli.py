@@ -5,12 +5,17 @@ command, not a test)."""
 
 from __future__ import annotations
 
+import io
+import json
+import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from wedge_env.training.cli import progress
 
 CLIS = ["train", "tune", "evaluate", "demo", "collect", "watch", "fit_map", "fidelity",
         "reproduce_paper", "benchmark"]  # fmt: skip
@@ -64,6 +69,11 @@ def test_a_bad_flag_is_one_line_and_exit_2(name):
         ("watch", ["textbook", "--seed", "-1"], "--seed"),
         ("watch", [MODEL, "--which", "best"], "no such model"),
         ("fidelity", ["--env-ids", "Pendulum-v1", "--out", "{tmp}"], "not a WedgeTurn env"),
+        ("train", ["--gym-packages", "no_such_pkg_x", "--out", "{tmp}/runs"], "--gym-packages"),
+        ("evaluate", ["--gym-packages", "no_such_pkg_x", "--out", "{tmp}"], "--gym-packages"),
+        ("watch", ["textbook", "--gym-packages", "no_such_pkg_x"], "--gym-packages"),
+        ("watch", ["{tmp}/nothing"], "not a run directory"),
+        ("watch", ["ppo_s0"], "a run directory is given as a path (./ppo_s0)"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2_before_any_work(name, argv, says, tmp_path):
@@ -86,3 +96,88 @@ def test_help_prints_and_imports_no_heavy_library(name):
             f"print('HEAVY', [n for n in {HEAVY!r} if n in sys.modules])")  # fmt: skip
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert "usage" in res.stdout and "HEAVY []" in res.stdout, res.stdout[-300:]
+
+
+#: A user's package that registers a WedgeTurn variant (50 steps) under its own id.
+MY_ENVS = """
+import gymnasium as gym
+
+base = gym.spec("WedgeTurn-v1")
+gym.register("MyWedge-v0", entry_point=base.entry_point, kwargs=base.kwargs,
+             vector_entry_point=base.vector_entry_point, max_episode_steps=50)
+"""
+TINY_PPO = """
+MyWedge-v0:
+  policy: MlpPolicy
+  n_envs: 2
+  n_steps: 64
+  batch_size: 64
+  n_epochs: 1
+  policy_kwargs: {net_arch: [8]}
+"""
+
+
+def test_gym_packages_register_the_env_of_train_evaluate_and_watch(tmp_path):
+    """rl-zoo3's --gym-packages: a module imported before any env is made, so that an id it
+    registers trains, evaluates and plays; without it the id is unknown (one line)."""
+    (tmp_path / "my_envs.py").write_text(MY_ENVS)
+    (tmp_path / "ppo.yml").write_text(TINY_PPO)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path), "SDL_VIDEODRIVER": "dummy"}
+
+    def cli(name, *argv):
+        cmd = [sys.executable, "-m", f"wedge_env.training.{name}", *argv]
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env,
+                              cwd=tmp_path)  # fmt: skip
+
+    train = ["--env-id", "MyWedge-v0", "--hyperparams", "ppo.yml", "--n-timesteps", "128",
+             "--eval-freq", "0", "--no-tensorboard", "--no-progress-bar", "--out", "runs",
+             "--name", "mine"]  # fmt: skip
+    assert "MyWedge-v0" in one_error_line(cli("train", *train))
+    res = cli("train", *train, "--gym-packages", "my_envs")
+    assert res.returncode == 0, res.stderr
+    evaluate = ["--policies", "textbook", "--episodes", "1", "--reps", "5", "--no-figures"]
+    res = cli("evaluate", *evaluate, "--run", "runs/mine", "--gym-packages", "my_envs")
+    assert res.returncode == 0, res.stderr
+    rows = json.loads((tmp_path / "evaluation" / "comparison.json").read_text())["policies"]
+    assert rows["mine"]["env_id"] == "MyWedge-v0" and rows["textbook"]["env_id"] == "WedgeTurn-v1"
+    res = cli("evaluate", *evaluate, "--env-id", "MyWedge-v0", "--gym-packages", "my_envs")
+    assert res.returncode == 0, res.stderr
+    rows = json.loads((tmp_path / "evaluation" / "comparison.json").read_text())["policies"]
+    assert rows["textbook"]["env_id"] == "MyWedge-v0"
+    assert "MyWedge-v0" in one_error_line(cli("watch", "runs/mine", "--record", "v"))
+    res = cli("watch", "runs/mine", "--record", "v", "--gym-packages", "my_envs")
+    assert res.returncode == 0 and "in 50 steps" in res.stdout, res.stderr
+
+
+def test_a_builtin_name_never_resolves_to_a_folder(tmp_path):
+    """``watch textbook`` beside a folder textbook/ that holds a (broken) run is the built-in;
+    ``./textbook`` is the folder."""
+    (tmp_path / "textbook").mkdir()
+    (tmp_path / "textbook" / "config.yaml").write_text("not: a run\n")
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy"}
+    cmd = [sys.executable, "-m", "wedge_env.training.watch", "--record", "v", "--max-steps", "5"]
+    res = subprocess.run([*cmd, "textbook"], capture_output=True, text=True, timeout=120,
+                         cwd=tmp_path, env=env)  # fmt: skip
+    assert res.returncode == 0 and "in 5 steps" in res.stdout, res.stderr
+    assert (tmp_path / "v" / "textbook-episode-0.gif").is_file()
+    res = subprocess.run([*cmd, "./textbook"], capture_output=True, text=True, timeout=120,
+                         cwd=tmp_path, env=env)  # fmt: skip
+    assert "./textbook: " in one_error_line(res)
+
+
+class Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.mark.parametrize(("tty", "enabled", "shows"), [(True, True, True), (False, True, False),
+                                                        (True, False, False)])  # fmt: skip
+def test_progress_bars_show_only_on_a_terminal_and_when_asked(tty, enabled, shows, monkeypatch):
+    err = Terminal() if tty else io.StringIO()
+    monkeypatch.setattr(sys, "stderr", err)
+    assert list(progress(range(3), enabled=enabled, desc="work")) == [0, 1, 2]
+    with progress(total=2, enabled=enabled, desc="steps") as bar:
+        bar.update()
+        bar.update()
+    assert ("work" in err.getvalue() and "2/2" in err.getvalue()) is shows
+    assert bool(err.getvalue()) is shows
