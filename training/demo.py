@@ -5,7 +5,7 @@ results/demo/ (the committed multi-seed comparison in results/ stays as it is).
    ``--eval-freq`` env steps (default: 20 evaluations, at least one rollout apart);
 2. evaluate its best model as ``ppo_demo`` beside textbook, fitted, straight and random with
    :mod:`wedge_env.training.evaluate`, writing OUT/comparison.md, OUT/comparison.json and
-   OUT/figures/.
+   OUT/figures/, and printing the summary table (policy, mean return, IQM [95 % CI]).
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def eval_freq(args: Args, hp: dict) -> int:
 def main(args: Args, command: str = PROG) -> dict:
     from wedge_env.training import train  # SB3 and torch: not for --help
 
-    compare = evaluate.Args(episodes=args.episodes, out=args.out)
+    compare = evaluate.Args(episodes=args.episodes, out=args.out, progress=args.progress_bar)
     evaluate.check(compare)  # before minutes of training
     if args.eval_freq is not None and args.eval_freq < 1:
         raise UserError(f"--eval-freq must be >= 1, got {args.eval_freq}")

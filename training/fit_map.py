@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from wedge_env.params import PAPER, Slope
-from wedge_env.training.cli import run_cli
+from wedge_env.training.cli import progress, run_cli
 from wedge_env.training.report import (
     markdown_table,
     new_figure,
@@ -63,10 +63,11 @@ def compute(
     """Fits of every (slope, length), the table length included, slope-major."""
     lengths = tuple(sorted(set(lengths) | {TABLE_LENGTH}))
     if jobs <= 1:
-        per_slope = [_fits_for_slope(s, lengths) for s in slopes]
+        per_slope = [_fits_for_slope(s, lengths) for s in progress(slopes, desc="fit_map")]
     else:
         with ProcessPoolExecutor(max_workers=min(jobs, len(slopes))) as pool:
-            per_slope = list(pool.map(_fits_for_slope, slopes, [lengths] * len(slopes)))
+            fits = pool.map(_fits_for_slope, slopes, [lengths] * len(slopes))
+            per_slope = list(progress(fits, total=len(slopes), desc="fit_map"))
     return [fit for fits in per_slope for fit in fits]
 
 

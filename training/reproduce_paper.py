@@ -21,7 +21,7 @@ import numpy as np
 
 from wedge_env.control_functions import attack_share_left, critical_wedge_angle, load_left
 from wedge_env.params import PAPER, PaperSetup
-from wedge_env.training.cli import run_cli
+from wedge_env.training.cli import progress, run_cli
 from wedge_env.training.report import (
     LEFT_TURN_COLOR,
     RIGHT_TURN_COLOR,
@@ -328,7 +328,8 @@ def compute(n_turns: int = 6) -> Reproduction:
     crit = np.degrees(critical_wedge_angle(slopes, 1.0))
     rep = Reproduction(
         setup, solve_reference(setup, n_turns),
-        {pair: solve_reference(setup_for(*pair), n_turns) for pair in DEGENERATE_PAIRS},
+        {pair: solve_reference(setup_for(*pair), n_turns)
+         for pair in progress(DEGENERATE_PAIRS, desc="reference solutions")},
         rounded({str(a): float(g) for a, g in zip(CRITICAL_SLOPES_DEG, crit, strict=True)}, DIGITS),
         n_turns,
     )  # fmt: skip
@@ -577,7 +578,7 @@ def main(args: Args) -> dict[str, Any]:
     result = to_json(rep)
     write_json(args.out / "reproduction.json", result)
     write_text(args.out / "REPRODUCTION.md", claims_markdown(rep))
-    for name, draw in FIGURES.items() if args.figures else ():
+    for name, draw in progress(FIGURES.items() if args.figures else (), desc="figures"):
         draw(rep, args.out / name)
     print(f"wrote {args.out}/")
     return result

@@ -123,3 +123,7 @@ def test_demo_trains_and_compares(workdir: Path) -> None:
     result = run(command, workdir, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
     assert "ppo_demo" in (workdir / "demo" / "comparison.md").read_text()
+    summary = result.stdout[result.stdout.index("| policy | mean return | IQM [95 % CI] |") :]
+    names = [line.split("|")[1].strip() for line in summary.strip().splitlines()[2:]]
+    assert names == ["textbook", "fitted", "straight", "random", "ppo_demo"]
+    assert "it/s" not in result.stderr  # no progress bar off a terminal
