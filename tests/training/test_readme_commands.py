@@ -4,6 +4,7 @@ HOW fails the test, so the README cannot grow a command that no test runs."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shlex
@@ -45,7 +46,23 @@ HOW: dict[str, str | tuple[None, str]] = {
     "python -m wedge_env.training.collect results/models/ppo_s0 --which final --zoo logs": "",
     "python -m rl_zoo3.enjoy --algo ppo --env WedgeTurn-v1 --gym-packages wedge_env -f logs "
     "--exp-id 1": "--no-render -n 100",
+    "python -m wedge_env.training.evaluate --policy my_controller:act":
+    "--policies textbook --episodes 1 --reps 20 --no-figures --out {tmp}/mine "
+    "--env-kwargs '{\"max_episode_steps\": 50}'",
+    "python -c \"import runpy, sys, wedge_env; sys.argv[0] = 'record_video'; "
+    "runpy.run_module('rl_zoo3.record_video', run_name='__main__')\" --algo ppo --env "
+    "WedgeTurn-v1 -f logs --exp-id 1 --deterministic -o videos/zoo": "-n 50",
 }  # fmt: skip
+
+
+#: The README's "my_controller.py": brake on both skis, whatever it sees.
+MY_CONTROLLER = """
+import numpy as np
+
+
+def act(obs):
+    return np.array([0.0, 1.0, 1.0, 1.0, 1.0], dtype=np.float32)
+"""
 
 
 def readme_commands() -> list[str]:
@@ -78,6 +95,7 @@ def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     space = {"fixed": {**ppo, "n_timesteps": 256}, "search": {"n_epochs": {"low": 1, "high": 2}},
              "trial": {"eval_freq": 128, "eval_episodes": 1, "startup_trials": 1}}  # fmt: skip
     (tmp / "space.yml").write_text(yaml.safe_dump({"WedgeTurn-v1": space}))
+    (tmp / "my_controller.py").write_text(MY_CONTROLLER)
     return tmp
 
 
@@ -107,6 +125,9 @@ def test_every_readme_command_runs(workdir: Path) -> None:
         assert result.returncode == 0, f"{shrunk}\n{result.stderr[-3000:]}"
     assert {p.suffix for p in (workdir / "videos").iterdir()} >= {".mp4", ".gif"}
     assert (workdir / "evaluation" / "comparison.md").is_file()
+    mine = json.loads((workdir / "mine" / "comparison.json").read_text())["policies"]
+    assert list(mine) == ["textbook", "act"] and mine["act"]["path"] == "my_controller:act"
+    assert list((workdir / "videos" / "zoo").glob("*.mp4"))  # rl_zoo3.record_video's
     assert (workdir / "logs" / "ppo" / "WedgeTurn-v1_1" / "WedgeTurn-v1.zip").is_file()
 
 
