@@ -1,5 +1,6 @@
 """``make demo``: train the tuned PPO, then compare it with the textbooks and baselines in
-results/demo/ (the committed multi-seed comparison in results/ stays as it is).
+runs/demo/comparison/ (git-ignored; ``--out results/demo`` regenerates the committed demo, and
+the committed multi-seed comparison in results/ stays as it is).
 
 1. Train PPO with training/hyperparams/ppo.yml into RUNS/demo_ppo_sSEED_TIME/, evaluating every
    ``--eval-freq`` env steps (default: 20 evaluations, at least one rollout apart);
@@ -38,8 +39,9 @@ class Args:
     """evaluation episodes per policy"""
     runs: Path = Path("runs/demo")
     """where the training run goes (relative to the working directory)"""
-    out: Path = Path("results/demo")
-    """output folder of the comparison (relative to the working directory)"""
+    out: Path = Path("runs/demo/comparison")
+    """output folder of the comparison (relative to the working directory; the committed demo:
+    results/demo)"""
     progress_bar: bool = True
 
 

@@ -100,9 +100,10 @@ class Args:
     where it is evaluated"""
     reps: int = 2000
     """bootstrap resamples of the CIs (a quarter of them for the probability of improvement)"""
-    out: Path = Path("evaluation")
-    """output folder (relative to the working directory); comparison.* and figures/ are replaced
-    (the repo's committed comparison is regenerated with --out results)"""
+    out: Path = Path("runs/evaluation")
+    """output folder (relative to the working directory; runs/ is git-ignored); comparison.*
+    and figures/ are replaced (the repo's committed comparison is regenerated with --out
+    results)"""
     figures: bool = True
     default_task: bool = False
     """runs trained with a longer control interval (dt = k × the default, n_substeps = k) act

@@ -138,11 +138,11 @@ def test_gym_packages_register_the_env_of_train_evaluate_and_watch(tmp_path):
     evaluate = ["--policies", "textbook", "--episodes", "1", "--reps", "5", "--no-figures"]
     res = cli("evaluate", *evaluate, "--run", "runs/mine", "--gym-packages", "my_envs")
     assert res.returncode == 0, res.stderr
-    rows = json.loads((tmp_path / "evaluation" / "comparison.json").read_text())["policies"]
+    rows = json.loads((tmp_path / "runs/evaluation/comparison.json").read_text())["policies"]
     assert rows["mine"]["env_id"] == "MyWedge-v0" and rows["textbook"]["env_id"] == "WedgeTurn-v1"
     res = cli("evaluate", *evaluate, "--env-id", "MyWedge-v0", "--gym-packages", "my_envs")
     assert res.returncode == 0, res.stderr
-    rows = json.loads((tmp_path / "evaluation" / "comparison.json").read_text())["policies"]
+    rows = json.loads((tmp_path / "runs/evaluation/comparison.json").read_text())["policies"]
     assert rows["textbook"]["env_id"] == "MyWedge-v0"
     assert "MyWedge-v0" in one_error_line(cli("watch", "runs/mine", "--record", "v"))
     res = cli("watch", "runs/mine", "--record", "v", "--gym-packages", "my_envs")

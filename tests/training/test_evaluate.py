@@ -296,3 +296,14 @@ def test_rl_zoo3_enjoy_plays_a_committed_model_after_export(model: Path, tmp_pat
     result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-3000:]
     assert "Loading running average" in result.stdout  # the frozen VecNormalize statistics
+
+
+def test_outputs_go_under_the_ignored_runs_folder_by_default() -> None:
+    """wedge-evaluate and the demo write nothing into the committed tree unless asked."""
+    defaults = [evaluate.Args().out, demo.Args().out, demo.Args().runs]
+    assert all(out.parts[0] == "runs" for out in defaults), defaults
+    if not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    for out in defaults:
+        res = subprocess.run(["git", "check-ignore", "-q", str(out / "comparison.md")], cwd=ROOT)
+        assert res.returncode == 0, f"{out} is not git-ignored"

@@ -36,7 +36,7 @@ HOW: dict[str, str | tuple[None, str]] = {
     "wedge-train --algo ppo --env-kwargs '{\"slope_deg\": [5, 9]}' --out runs --name ppo_random":
     f"{TINY_PPO} --out {{tmp}}/runs --name RUN_B",
     "wedge-train --algo ppo --resume runs/RUN --n-timesteps 500000": f"{TINY_PPO} --out {{tmp}}",
-    "wedge-evaluate --run ppo_s0=runs/RUN_A --run ppo_s1=runs/RUN_B --out evaluation":
+    "wedge-evaluate --run ppo_s0=runs/RUN_A --run ppo_s1=runs/RUN_B --out runs/evaluation":
     "--episodes 1 --reps 20 --no-figures --env-kwargs '{\"max_episode_steps\": 50}'",
     "python -m wedge_env.training.tune --algo ppo --n-trials 20":
     "--space {tmp}/space.yml --n-trials 1 --out {tmp}/tune",
@@ -124,7 +124,7 @@ def test_every_readme_command_runs(workdir: Path) -> None:
         result = run(shrunk, workdir)
         assert result.returncode == 0, f"{shrunk}\n{result.stderr[-3000:]}"
     assert {p.suffix for p in (workdir / "videos").iterdir()} >= {".mp4", ".gif"}
-    assert (workdir / "evaluation" / "comparison.md").is_file()
+    assert (workdir / "runs" / "evaluation" / "comparison.md").is_file()
     mine = json.loads((workdir / "mine" / "comparison.json").read_text())["policies"]
     assert list(mine) == ["textbook", "act"] and mine["act"]["path"] == "my_controller:act"
     assert list((workdir / "videos" / "zoo").glob("*.mp4"))  # rl_zoo3.record_video's
