@@ -1,11 +1,12 @@
 """``make demo``: train the tuned PPO, then compare it with the textbooks and baselines in
-results/demo/ (the committed multi-seed comparison in results/ stays as it is).
+runs/demo/comparison/ (git-ignored; ``--out results/demo`` regenerates the committed demo, and
+the committed multi-seed comparison in results/ stays as it is).
 
 1. Train PPO with training/hyperparams/ppo.yml into RUNS/demo_ppo_sSEED_TIME/, evaluating every
    ``--eval-freq`` env steps (default: 20 evaluations, at least one rollout apart);
 2. evaluate its best model as ``ppo_demo`` beside textbook, fitted, straight and random with
    :mod:`wedge_env.training.evaluate`, writing OUT/comparison.md, OUT/comparison.json and
-   OUT/figures/.
+   OUT/figures/, and printing the summary table (policy, mean return, IQM [95 % CI]).
 """
 
 from __future__ import annotations
@@ -38,8 +39,9 @@ class Args:
     """evaluation episodes per policy"""
     runs: Path = Path("runs/demo")
     """where the training run goes (relative to the working directory)"""
-    out: Path = Path("results/demo")
-    """output folder of the comparison (relative to the working directory)"""
+    out: Path = Path("runs/demo/comparison")
+    """output folder of the comparison (relative to the working directory; the committed demo:
+    results/demo)"""
     progress_bar: bool = True
 
 
@@ -53,7 +55,7 @@ def eval_freq(args: Args, hp: dict) -> int:
 def main(args: Args, command: str = PROG) -> dict:
     from wedge_env.training import train  # SB3 and torch: not for --help
 
-    compare = evaluate.Args(episodes=args.episodes, out=args.out)
+    compare = evaluate.Args(episodes=args.episodes, out=args.out, progress=args.progress_bar)
     evaluate.check(compare)  # before minutes of training
     if args.eval_freq is not None and args.eval_freq < 1:
         raise UserError(f"--eval-freq must be >= 1, got {args.eval_freq}")

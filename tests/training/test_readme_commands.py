@@ -4,6 +4,7 @@ HOW fails the test, so the README cannot grow a command that no test runs."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shlex
@@ -37,7 +38,7 @@ HOW: dict[str, str | tuple[None, str]] = {
     f"{TINY_PPO} --out {{tmp}}/runs --name RUN_B",
     "wedge-train --algo ppo --resume runs/RUN --n-timesteps 500000":
     f"{TINY_PPO} --out {{tmp}}/runs",
-    "wedge-evaluate --run ppo_s0=runs/RUN_A --run ppo_s1=runs/RUN_B --out evaluation":
+    "wedge-evaluate --run ppo_s0=runs/RUN_A --run ppo_s1=runs/RUN_B --out runs/evaluation":
     "--episodes 1 --reps 20 --no-figures --env-kwargs '{\"max_episode_steps\": 50}'",
     "python -m wedge_env.training.tune --algo ppo --n-trials 20":
     "--space {tmp}/space.yml --n-trials 1 --out {tmp}/tune",
@@ -47,7 +48,23 @@ HOW: dict[str, str | tuple[None, str]] = {
     "python -m wedge_env.training.collect results/models/ppo_s0 --which final --zoo logs": "",
     "python -m rl_zoo3.enjoy --algo ppo --env WedgeTurn-v1 --gym-packages wedge_env -f logs "
     "--exp-id 1": "--no-render -n 100",
+    "python -m wedge_env.training.evaluate --policy my_controller:act":
+    "--policies textbook --episodes 1 --reps 20 --no-figures --out {tmp}/mine "
+    "--env-kwargs '{\"max_episode_steps\": 50}'",
+    "python -c \"import runpy, sys, wedge_env; sys.argv[0] = 'record_video'; "
+    "runpy.run_module('rl_zoo3.record_video', run_name='__main__')\" --algo ppo --env "
+    "WedgeTurn-v1 -f logs --exp-id 1 --deterministic -o videos/zoo": "-n 50",
 }  # fmt: skip
+
+
+#: The README's "my_controller.py": brake on both skis, whatever it sees.
+MY_CONTROLLER = """
+import numpy as np
+
+
+def act(obs):
+    return np.array([0.0, 1.0, 1.0, 1.0, 1.0], dtype=np.float32)
+"""
 
 
 def readme_commands() -> list[str]:
@@ -111,6 +128,7 @@ def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     space = {"fixed": {**ppo, "n_timesteps": 256}, "search": {"n_epochs": {"low": 1, "high": 2}},
              "trial": {"eval_freq": 128, "eval_episodes": 1, "startup_trials": 1}}  # fmt: skip
     (tmp / "space.yml").write_text(yaml.safe_dump({"WedgeTurn-v1": space}))
+    (tmp / "my_controller.py").write_text(MY_CONTROLLER)
     return tmp
 
 
@@ -139,7 +157,10 @@ def test_every_readme_command_runs(workdir: Path) -> None:
         result = run(shrunk, workdir)
         assert result.returncode == 0, f"{shrunk}\n{result.stderr[-3000:]}"
     assert {p.suffix for p in (workdir / "videos").iterdir()} >= {".mp4", ".gif"}
-    assert (workdir / "evaluation" / "comparison.md").is_file()
+    assert (workdir / "runs" / "evaluation" / "comparison.md").is_file()
+    mine = json.loads((workdir / "mine" / "comparison.json").read_text())["policies"]
+    assert list(mine) == ["textbook", "act"] and mine["act"]["path"] == "my_controller:act"
+    assert list((workdir / "videos" / "zoo").glob("*.mp4"))  # rl_zoo3.record_video's
     assert (workdir / "logs" / "ppo" / "WedgeTurn-v1_1" / "WedgeTurn-v1.zip").is_file()
     # What the commands wrote where they ran (but for this test's own files and redirections)
     # is ignored by git, so that running them in the checkout leaves `git status` clean.
@@ -165,3 +186,7 @@ def test_demo_trains_and_compares(workdir: Path) -> None:
     result = run(command, workdir, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
     assert "ppo_demo" in (workdir / "demo" / "comparison.md").read_text()
+    summary = result.stdout[result.stdout.index("| policy | mean return | IQM [95 % CI] |") :]
+    names = [line.split("|")[1].strip() for line in summary.strip().splitlines()[2:]]
+    assert names == ["textbook", "fitted", "straight", "random", "ppo_demo"]
+    assert "it/s" not in result.stderr  # no progress bar off a terminal
