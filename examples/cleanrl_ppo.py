@@ -205,7 +205,7 @@ def main(args: Args) -> dict:
     from score import score  # examples/score.py: wedge_env.training.evaluate's protocol
 
     policy = TrainedPolicy(agent, normalizer.obs_rms)
-    return score({"cleanrl_ppo": policy}, episodes=args.episodes, env_kwargs=env_kwargs(args))
+    return score("cleanrl_ppo", policy, episodes=args.episodes, env_kwargs=env_kwargs(args))
 
 
 if __name__ == "__main__":

@@ -61,7 +61,7 @@ def main(episodes: int = 20, max_episode_steps: int | None = None) -> dict:
 
     from score import score  # examples/score.py: wedge_env.training.evaluate's protocol
 
-    return score({"mine": controller}, episodes=episodes, env_kwargs=kwargs)
+    return score("mine", controller, episodes=episodes, env_kwargs=kwargs)
 
 
 if __name__ == "__main__":

@@ -60,7 +60,7 @@ def main(n_timesteps: int = 500_000, episodes: int = 20, max_episode_steps: int 
 
     from score import score  # examples/score.py: wedge_env.training.evaluate's protocol
 
-    return score({"ppo": trained}, episodes=episodes, env_kwargs=kwargs)
+    return score("ppo", trained, episodes=episodes, env_kwargs=kwargs)
 
 
 if __name__ == "__main__":

@@ -46,6 +46,6 @@ def test_the_readme_controller_beats_the_paper_textbook(monkeypatch) -> None:
     spec = importlib.util.spec_from_file_location("own_controller", EXAMPLES / "own_controller.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    rows = module.main(episodes=3)["policies"]
-    assert rows["mine"]["iqm"][0] > rows["textbook"]["iqm"][0]
-    assert rows["mine"]["valid_share"] > 0.99 and rows["mine"]["turns_mean"] > 10
+    result = module.main(episodes=3)
+    assert result["iqm"][0] > result["references"]["textbook"]["iqm"][0]
+    assert result["row"]["valid_share"] > 0.99 and result["row"]["turns_mean"] > 10
