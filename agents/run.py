@@ -1,21 +1,28 @@
 """A saved training run as a policy: :func:`load_run`.
 
-**Trust.** Loading a run executes code from its files: an SB3 ``model.zip`` holds
-cloudpickled objects and ``vecnormalize.pkl`` is a pickle, and unpickling either can run
-anything.  Load only runs that you, or someone you trust, made.  Nothing here scans a
-folder: :func:`load_run` reads the run folder it is given and only the files named below.
-If that folder holds a ``SHA256SUMS`` file (``sha256sum`` format, paths relative to the
-folder, e.g. ``sha256sum config.yaml model.zip vecnormalize.pkl > SHA256SUMS``), every
-file it lists is checked before anything is unpickled.  The checksums protect against
-corruption and swapped files, not against whoever wrote the checksum file.
+**Trust.** Loading a run unpickles nothing.  SB3's ``model.zip`` keeps some of its entries
+(spaces, schedules, the policy class, ...) as cloudpickles in its ``data`` JSON: each of them
+is rebuilt from the run's config.yaml and its env and handed to SB3 as ``custom_objects``,
+so that SB3 never unpickles one, and the weights are read with torch's ``weights_only``.  The
+VecNormalize statistics and the replay buffer are plain arrays (``vecnormalize.npz``,
+``replay_buffer.npz``, read with ``allow_pickle=False``).  config.yaml is safe YAML; its
+``algo`` is one of :data:`ALGOS` and its ``env_id`` a Gymnasium id (never ``module:Name``,
+which would import a module).  Every file read is first checked against the folder's
+``SHA256SUMS`` (``sha256sum`` format); a missing SUMS, a file it does not list and a
+mismatch are errors naming the file.  The sums prove a folder complete and unchanged since
+it was written, not who wrote it.  ``trust_pickle=True`` is for runs made elsewhere in the
+old format: it loads model.zip with SB3's own unpickling, reads ``vecnormalize.pkl`` and
+``replay_buffer.pkl``, and lets a folder without SHA256SUMS load (a present one is still
+checked); it runs whatever those pickles hold.
 
 Run layout (written by ``python -m wedge_env.training.train``)::
 
     RUN/config.yaml           algo, env_id, env_kwargs, normalize, ... (plain YAML)
     RUN/model.zip             the final model
-    RUN/vecnormalize.pkl      its VecNormalize statistics (runs that normalise)
-    RUN/best/model.zip        the best model of the periodic evaluations (+ vecnormalize.pkl)
-    RUN/checkpoints/STEPS/    a checkpoint; it holds its own config.yaml, so it is a run folder
+    RUN/vecnormalize.npz      its VecNormalize statistics (runs that normalise)
+    RUN/SHA256SUMS            the SHA-256 of every file above (and of the others train wrote)
+    RUN/best/                 the best model of the periodic evaluations: a run folder
+    RUN/checkpoints/STEPS/    a checkpoint: a run folder
 
 SB3 is imported only when a run is loaded.
 """
@@ -24,7 +31,11 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import pickle
+import io
+import json
+import re
+import zipfile
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -36,10 +47,20 @@ import wedge_env  # noqa: F401  (registers the WedgeTurn ids that config.yaml na
 
 CONFIG = "config.yaml"
 MODEL = "model.zip"
-STATS = "vecnormalize.pkl"
-REPLAY_BUFFER = "replay_buffer.pkl"
+STATS = "vecnormalize.npz"
+REPLAY_BUFFER = "replay_buffer.npz"
+PICKLED_STATS = "vecnormalize.pkl"  # the old formats: read only with trust_pickle
+PICKLED_REPLAY_BUFFER = "replay_buffer.pkl"
 CHECKSUMS = "SHA256SUMS"
 ALGOS = ("ppo", "sac", "td3")
+#: A Gymnasium env id, [namespace/]name[-vN]; no ":" (gym.make would import "module:").
+ENV_ID = re.compile(r"(?:[A-Za-z0-9_-]+/)?[A-Za-z0-9][A-Za-z0-9_.-]*")
+#: ``policy_kwargs.activation_fn`` names and their torch.nn classes.
+ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
+NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+#: rl-zoo3's entry keys that are not the algorithm's constructor arguments.
+RUN_KEYS = ("n_timesteps", "n_envs", "normalize", "env_kwargs", "noise_type", "noise_std")
+TRUST_HINT = "pass --trust-pickle (trust_pickle=True) only for a run you trust"
 
 
 def algorithm(name: str) -> Any:
@@ -52,6 +73,13 @@ def algorithm(name: str) -> Any:
     return classes[name]
 
 
+def check_env_id(env_id: Any) -> str:
+    """``env_id`` if it is a Gymnasium id that is safe in a path and imports nothing."""
+    if not isinstance(env_id, str) or not ENV_ID.fullmatch(env_id) or ".." in env_id:
+        raise ValueError(f"env_id must be a Gymnasium id such as WedgeTurn-v1, got {env_id!r}")
+    return env_id
+
+
 def read_yaml(path: str | Path, what: str) -> Any:
     """The content of the YAML file ``path`` (safe: it runs no code); ValueError naming
     ``what`` the file is when it cannot be read or parsed.  The one YAML reader of the
@@ -61,37 +89,266 @@ def read_yaml(path: str | Path, what: str) -> Any:
         return yaml.safe_load(path.read_text())
     except OSError as exc:
         raise ValueError(f"{path}: cannot read the {what} ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: not valid YAML ({' '.join(str(exc).split())})") from None
 
 
 def read_config(folder: str | Path) -> dict[str, Any]:
-    """The ``config.yaml`` of a run folder (safe YAML: it runs no code)."""
+    """The ``config.yaml`` of a run folder (safe YAML: it runs no code), with its ``algo`` one
+    of :data:`ALGOS` and its ``env_id`` a Gymnasium id (:func:`check_env_id`)."""
     path = Path(folder) / CONFIG
     config = read_yaml(path, "run's config")
     if not isinstance(config, dict) or not {"algo", "env_id"} <= set(config):
         raise ValueError(f"{path}: not a run config (needs at least 'algo' and 'env_id')")
+    if config["algo"] not in ALGOS:
+        raise ValueError(f"{path}: algo must be one of {', '.join(ALGOS)}, got {config['algo']!r}")
+    try:
+        check_env_id(config["env_id"])
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    if not isinstance(config.get("env_kwargs") or {}, dict):
+        raise ValueError(f"{path}: env_kwargs must be a mapping, got {config['env_kwargs']!r}")
     return config
 
 
-def verify_checksums(folder: str | Path) -> None:
-    """Check every file that ``FOLDER/SHA256SUMS`` lists, if that file exists (ValueError)."""
-    folder = Path(folder)
+def sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def checksums_text(folder: Path, names: Iterable[str]) -> str:
+    """The SHA256SUMS text (``sha256sum`` format) of the files ``names`` in ``folder``."""
+    return "".join(f"{sha256(folder / name)}  {name}\n" for name in sorted(set(names)))
+
+
+def read_checksums(folder: Path) -> dict[str, str] | None:
+    """``FOLDER/SHA256SUMS`` as {relative path: digest}; None if the folder has none."""
     sums = folder / CHECKSUMS
     if not sums.is_file():
-        return
-    for n, line in enumerate(sums.read_text().splitlines(), start=1):
+        return None
+    listed = {}
+    for n, line in enumerate(sums.read_bytes().decode("utf-8", "replace").splitlines(), 1):
         if not line.strip():
             continue
         digest, _, name = line.strip().partition(" ")
         name = name.strip().removeprefix("*")  # sha256sum's binary-mode marker
-        if len(digest) != 64 or not name or Path(name).is_absolute() or ".." in Path(name).parts:
+        bad = not re.fullmatch(r"[0-9a-fA-F]{64}", digest) or not name
+        if bad or Path(name).is_absolute() or ".." in Path(name).parts:
             raise ValueError(f"{sums}:{n}: expected '<sha256>  <relative path>', got {line!r}")
+        listed[name] = digest.lower()
+    return listed
+
+
+def verify_files(folder: str | Path, names: Iterable[str], trust_pickle: bool = False) -> None:
+    """Check each file ``names`` of ``folder`` against ``FOLDER/SHA256SUMS`` before it is read:
+    a missing SUMS (allowed with ``trust_pickle``), a file it does not list, a listed file
+    that is missing and a mismatch are ValueErrors naming the file."""
+    folder = Path(folder)
+    listed = read_checksums(folder)
+    names = list(names)
+    if listed is None:
+        if trust_pickle:
+            return
+        raise ValueError(
+            f"{folder / CHECKSUMS} is missing, so {', '.join(names)} cannot be verified "
+            f"(a run folder made by hand: {TRUST_HINT})"
+        )
+    for name in names:
         path = folder / name
+        if name not in listed:
+            raise ValueError(f"{path}: not listed in {folder / CHECKSUMS}; refusing to read it")
         if not path.is_file():
             raise ValueError(f"{path}: listed in {CHECKSUMS} but missing")
-        if hashlib.sha256(path.read_bytes()).hexdigest() != digest.lower():
-            raise ValueError(f"{path}: SHA-256 differs from {sums}; refusing to load it")
+        if sha256(path) != listed[name]:
+            raise ValueError(
+                f"{path}: SHA-256 differs from {folder / CHECKSUMS}; refusing to read it"
+            )
+
+
+def verify_checksums(folder: str | Path) -> None:
+    """Check every file that ``FOLDER/SHA256SUMS`` lists (ValueError; the SUMS must exist)."""
+    verify_files(folder, read_checksums(Path(folder)) or [CHECKSUMS])
+
+
+# ----------------------------------------------------------------- SB3 objects without pickles
+
+
+def constructor_kwargs(hp: dict[str, Any], n_actions: int) -> dict[str, Any]:
+    """The algorithm's constructor arguments of an rl-zoo3 entry, resolved as rl-zoo3 does
+    (``lin_X`` schedules, an activation name, the action noise); ValueError for a bad one."""
+    import copy
+
+    import torch
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+    from stable_baselines3.common.utils import LinearSchedule
+
+    # A copy: SB3 adds keys to policy_kwargs, and the entry is saved as written.
+    kwargs = copy.deepcopy({key: value for key, value in hp.items() if key not in RUN_KEYS})
+    for key in ("learning_rate", "clip_range", "clip_range_vf"):
+        value = kwargs.get(key)
+        if isinstance(value, str):
+            start = value.removeprefix("lin_")
+            if start == value or not NUMBER.fullmatch(start):
+                raise ValueError(f"{key}: {value!r} is neither a number nor lin_X")
+            kwargs[key] = LinearSchedule(float(start), 0.0, 1.0)  # rl-zoo3's lin_: X → 0
+    if isinstance(kwargs.get("train_freq"), list):
+        kwargs["train_freq"] = tuple(kwargs["train_freq"])
+    policy_kwargs = kwargs.get("policy_kwargs") or {}
+    if "activation_fn" in policy_kwargs:
+        name = policy_kwargs["activation_fn"]
+        if name not in ACTIVATIONS:
+            raise ValueError(f"activation_fn must be one of {', '.join(ACTIVATIONS)}")
+        policy_kwargs["activation_fn"] = getattr(torch.nn, ACTIVATIONS[name])
+    noises = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}
+    if "noise_type" in hp:
+        if hp["noise_type"] not in noises or not isinstance(hp.get("noise_std"), int | float):
+            raise ValueError(f"noise_type must be {' or '.join(noises)}, with noise_std")
+        sigma = float(hp["noise_std"]) * np.ones(n_actions)
+        kwargs["action_noise"] = noises[hp["noise_type"]](mean=np.zeros(n_actions), sigma=sigma)
+    return kwargs
+
+
+#: Entries that SB3's load or learn sets again: rebuilt as None.
+RESET_ON_LOAD = ("lr_schedule", "_last_obs", "_last_episode_starts", "_last_original_obs",
+                 "ep_info_buffer", "ep_success_buffer")  # fmt: skip
+
+
+def serialized_entries(path: Path) -> tuple[dict[str, Any], list[str]]:
+    """The plain JSON of ``path``'s ``data`` and the names of its cloudpickled entries."""
+    with zipfile.ZipFile(path) as archive:
+        data = json.loads(archive.read("data"))
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: its data is not a JSON object")
+    return data, [k for k, v in data.items() if isinstance(v, dict) and ":serialized:" in v]
+
+
+def load_model(
+    path: str | Path,
+    config: dict[str, Any],
+    spaces: tuple[Any, Any],
+    env: Any = None,
+    device: str = "cpu",
+    trust_pickle: bool = False,
+) -> Any:
+    """The SB3 model of ``path`` with every cloudpickled entry of its ``data`` rebuilt from
+    ``config`` (its ``algo`` and ``hyperparams``) and ``spaces`` (the env's observation and
+    action space), so that nothing is unpickled; ``trust_pickle``: SB3's own load."""
+    path = Path(path)
+    cls = algorithm(config["algo"])
+    if trust_pickle:
+        return cls.load(path, env=env, device=device)
+    try:
+        _, serialized = serialized_entries(path)
+    except (OSError, KeyError, zipfile.BadZipFile, UnicodeDecodeError, ValueError) as exc:
+        raise ValueError(f"{path}: not an SB3 model zip ({exc})") from None
+    hp = dict(config.get("hyperparams") or {})
+    policy = hp.pop("policy", "MlpPolicy")
+    if not isinstance(policy, str) or policy not in cls.policy_aliases:
+        raise ValueError(f"{path}: policy must be one of {', '.join(cls.policy_aliases)}")
+    obs_space, action_space = spaces
+    kwargs = constructor_kwargs(hp, int(np.prod(action_space.shape)))
+    try:  # no env: nothing is built, only the constructor's attributes set
+        fresh = cls(policy, None, device=device, _init_setup_model=False, **kwargs)
+    except (TypeError, ValueError, AssertionError) as exc:
+        why = f"its config's hyperparams do not build {config['algo']}: {exc}"
+        raise ValueError(f"{path}: {why}") from None
+    rebuilt = {"observation_space": obs_space, "action_space": action_space}
+    for key in ("policy_class", *serialized):
+        if key in RESET_ON_LOAD:
+            rebuilt[key] = None
+        elif key not in rebuilt:
+            if not hasattr(fresh, key):
+                raise ValueError(
+                    f"{path}: entry {key!r} is a pickle that config.yaml cannot rebuild; "
+                    f"{TRUST_HINT}"
+                )
+            rebuilt[key] = getattr(fresh, key)
+    return cls.load(path, env=env, device=device, custom_objects=rebuilt)
+
+
+def stats_to_npz(stats: Any) -> bytes:
+    """VecNormalize's statistics and settings as an npz (plain arrays)."""
+    fields: dict[str, Any] = {"format": np.array("vecnormalize-1")}
+    for key in ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon"):
+        fields[key] = np.array(getattr(stats, key))
+    rms = getattr(stats, "obs_rms", None)
+    keys = list(rms) if isinstance(rms, dict) else []
+    if keys:
+        fields["norm_obs_keys"] = np.array(keys)
+    parts = [(f"obs.{k}", rms[k]) for k in keys] or ([("obs", rms)] if rms is not None else [])
+    for prefix, r in [*parts, ("ret", stats.ret_rms)]:
+        fields |= {f"{prefix}.mean": r.mean, f"{prefix}.var": r.var, f"{prefix}.count": r.count}
+    buffer = io.BytesIO()
+    np.savez(buffer, **fields)
+    return buffer.getvalue()
+
+
+def stats_from_npz(data: bytes, venv: Any, where: Path) -> Any:
+    """A VecNormalize of ``venv`` with the statistics of :func:`stats_to_npz`'s ``data``
+    (``training`` off; ValueError naming ``where`` for a file that does not fit)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+            f = {key: npz[key] for key in npz.files}
+        keys = [str(k) for k in f["norm_obs_keys"]] if "norm_obs_keys" in f else None
+        stats = VecNormalize(
+            venv, training=False, norm_obs=bool(f["norm_obs"]),
+            norm_reward=bool(f["norm_reward"]), clip_obs=float(f["clip_obs"]),
+            clip_reward=float(f["clip_reward"]), gamma=float(f["gamma"]),
+            epsilon=float(f["epsilon"]), norm_obs_keys=keys,
+        )  # fmt: skip
+        rms = getattr(stats, "obs_rms", None)
+        parts = [(f"obs.{k}", rms[k]) for k in keys or []] or ([("obs", rms)] if rms else [])
+        for prefix, r in [*parts, ("ret", stats.ret_rms)]:
+            mean, var = f[f"{prefix}.mean"], f[f"{prefix}.var"]
+            if mean.shape != r.mean.shape or var.shape != r.var.shape:
+                raise ValueError(f"{prefix} statistics of shape {mean.shape}, not {r.mean.shape}")
+            r.mean, r.var = mean.astype(np.float64), var.astype(np.float64)
+            r.count = float(f[f"{prefix}.count"])
+    except (OSError, KeyError, ValueError, TypeError, zipfile.BadZipFile, AssertionError) as exc:
+        raise ValueError(f"{where}: not VecNormalize statistics for this env ({exc})") from None
+    return stats
+
+
+BUFFER_FIELDS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
+
+
+def _buffer_arrays(buffer: Any) -> dict[str, np.ndarray]:
+    arrays = {}
+    for field in BUFFER_FIELDS:
+        value = getattr(buffer, field, None)
+        items = value.items() if isinstance(value, dict) else [("", value)]
+        arrays |= {f"{field}.{k}".rstrip("."): v for k, v in items if isinstance(v, np.ndarray)}
+    return arrays
+
+
+def buffer_to_npz(buffer: Any) -> bytes:
+    """An SB3 replay buffer's filled rows, ``pos`` and ``full`` as an npz (plain arrays)."""
+    n = buffer.buffer_size if buffer.full else buffer.pos
+    fields = {key: value[:n] for key, value in _buffer_arrays(buffer).items()}
+    out = io.BytesIO()
+    np.savez(out, pos=np.array(buffer.pos), full=np.array(buffer.full), **fields)
+    return out.getvalue()
+
+
+def buffer_from_npz(data: bytes, buffer: Any, where: Path) -> None:
+    """Fill ``buffer`` (built for the same spaces, size and n_envs) from :func:`buffer_to_npz`."""
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+            f = {key: npz[key] for key in npz.files}
+        pos, full = int(f.pop("pos")), bool(f.pop("full"))
+        targets = _buffer_arrays(buffer)
+        if set(f) != set(targets) or not 0 <= pos < buffer.buffer_size:
+            raise ValueError(f"fields {sorted(f)}, pos {pos}: not this buffer's")
+        for key, value in f.items():
+            target = targets[key]
+            n = buffer.buffer_size if full else pos
+            if value.shape != (n, *target.shape[1:]) or value.dtype != target.dtype:
+                raise ValueError(f"{key} of shape {value.shape}, not {(n, *target.shape[1:])}")
+            target[:n] = value
+        buffer.pos, buffer.full = pos, full
+    except (OSError, KeyError, ValueError, TypeError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{where}: not a replay buffer for this model ({exc})") from None
 
 
 class RunPolicy:
@@ -205,33 +462,60 @@ def interval_of(env_id: str, env_kwargs: dict[str, Any]) -> tuple[int, dict[str,
     return k, {key: v for key, v in env_kwargs.items() if k == 1 or key not in INTERVAL_KWARGS}
 
 
-def load_run(path: str | Path, which: str = "final", device: str = "cpu") -> RunPolicy:
-    """Load the ``final`` (RUN/model.zip) or ``best`` (RUN/best/model.zip) model of a run.
+def load_run(path: str | Path, which: str = "final", device: str = "cpu",
+             trust_pickle: bool = False) -> RunPolicy:  # fmt: skip
+    """Load the ``final`` (RUN/) or ``best`` (RUN/best/) model of a run folder.
 
-    The algorithm comes from RUN/config.yaml.  This unpickles model.zip and vecnormalize.pkl:
-    it runs code from those files (see the module docstring).  Raises ValueError (or
-    FileNotFoundError) naming the file for a missing, inconsistent or tampered run.
-    """
-    folder = Path(path)
+    Its config.yaml, model.zip and (runs that normalise) vecnormalize.npz are checked against
+    the folder's SHA256SUMS, then read without unpickling anything (see the module
+    docstring; ``trust_pickle`` for runs made elsewhere in the old format).  Raises
+    ValueError (or FileNotFoundError) naming the file for a missing, inconsistent or
+    tampered run."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
     if which not in ("final", "best"):
         raise ValueError(f"which must be 'final' or 'best', got {which!r}")
+    folder = Path(path) if which == "final" else Path(path) / "best"
+    if not (folder / MODEL).is_file():
+        raise FileNotFoundError(f"{folder / MODEL}: no such model")
+    verify_files(folder, [CONFIG], trust_pickle)
     config = read_config(folder)
-    verify_checksums(folder)
-    files = folder if which == "final" else folder / "best"
-    if not (files / MODEL).is_file():
-        raise FileNotFoundError(f"{files / MODEL}: no such model")
     normalized = bool(config.get("normalize"))
-    if normalized and not (files / STATS).is_file():
-        raise ValueError(f"{files}: the run normalises observations but {STATS} is missing")
-    model = algorithm(config["algo"]).load(files / MODEL, device=device)
+    stats_file = STATS
+    if normalized and not (folder / STATS).is_file():
+        if not (trust_pickle and (folder / PICKLED_STATS).is_file()):
+            hint = f" ({PICKLED_STATS}, the old format: {TRUST_HINT})"
+            old = hint if (folder / PICKLED_STATS).is_file() else ""
+            raise ValueError(
+                f"{folder}: the run normalises observations but {STATS} is missing{old}"
+            )
+        stats_file = PICKLED_STATS
+    verify_files(folder, [MODEL, *[stats_file] * normalized], trust_pickle)
+    run = RunPolicy(None, None, config)
+    env = run.make_env()
+    try:
+        model = load_model(folder / MODEL, config, (env.observation_space, env.action_space),
+                           device=device, trust_pickle=trust_pickle)  # fmt: skip
+    except Exception:
+        env.close()
+        raise
     stats = None
-    if normalized:
-        stats = pickle.loads((files / STATS).read_bytes())
+    if normalized and stats_file == STATS:
+        venv = DummyVecEnv([lambda: env])
+        stats = stats_from_npz((folder / STATS).read_bytes(), venv, folder / STATS)
+    elif normalized:
+        import pickle
+
+        stats = pickle.loads((folder / PICKLED_STATS).read_bytes())  # trusted by the caller
         if not hasattr(stats, "normalize_obs"):
-            raise ValueError(f"{files / STATS}: not VecNormalize statistics")
-        stats.training = False
-        stats.norm_reward = False
-    return RunPolicy(model, stats, config)
+            raise ValueError(f"{folder / PICKLED_STATS}: not VecNormalize statistics")
+        env.close()
+    else:
+        env.close()
+    if stats is not None:
+        stats.training, stats.norm_reward = False, False
+    run.model, run.obs_stats = model, stats
+    return run
 
 
 __all__ = [
@@ -239,9 +523,12 @@ __all__ = [
     "DecisionInterval",
     "RunPolicy",
     "algorithm",
+    "check_env_id",
+    "constructor_kwargs",
     "interval_of",
+    "load_model",
     "load_run",
     "read_config",
     "read_yaml",
-    "verify_checksums",
+    "verify_files",
 ]

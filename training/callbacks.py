@@ -3,23 +3,25 @@ atomic save of
 a model folder.
 
 Every file goes through :func:`wedge_env.training.report.atomic_write_bytes` (temporary
-sibling, fsync,
-``os.replace``, the umask's mode).  A model folder is written statistics first, then the
-replay buffer, then ``model.zip``: a kill at any moment leaves each file either complete
-(the previous or the new version) or absent, and a folder with a model.zip is complete.
-Importing this module imports SB3 and torch.
+sibling, fsync, ``os.replace``, the umask's mode).  A model folder (:func:`save_model`) is
+a run folder: config.yaml, the statistics (vecnormalize.npz), the replay buffer
+(replay_buffer.npz), ``model.zip``, then the SHA256SUMS of them all, written last: a folder
+whose SUMS hold is complete.  ``best/`` and each checkpoint are written into a staging
+sibling and renamed into place (:func:`save_staged`), so that their files always belong
+together.  No file is a pickle.  Importing this module imports SB3 and torch.
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
-import pickle
+import os
+import shutil
 import signal
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +29,17 @@ import numpy as np
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-from wedge_env.agents.run import CONFIG, MODEL, REPLAY_BUFFER, STATS, DecisionInterval
+from wedge_env.agents.run import (
+    CHECKSUMS,
+    CONFIG,
+    MODEL,
+    REPLAY_BUFFER,
+    STATS,
+    DecisionInterval,
+    buffer_to_npz,
+    checksums_text,
+    stats_to_npz,
+)
 from wedge_env.task import TERMINATION_REASONS
 from wedge_env.training.cli import UserError
 from wedge_env.training.report import atomic_write_bytes, write_text
@@ -39,14 +51,38 @@ def _saved(save: Callable[[io.BytesIO], None]) -> bytes:
     return buffer.getvalue()
 
 
-def save_model(model: BaseAlgorithm, folder: Path, replay_buffer: bool = False) -> None:
-    """Save ``model`` into ``folder``: vecnormalize.pkl, replay_buffer.pkl, then model.zip."""
+def save_model(model: BaseAlgorithm, folder: Path, config_text: str,
+               replay_buffer: bool = False, extra: Iterable[str] = ()) -> None:  # fmt: skip
+    """Write ``model`` into the run folder ``folder``: config.yaml, vecnormalize.npz,
+    replay_buffer.npz (``replay_buffer``), model.zip, then SHA256SUMS over them and the
+    ``extra`` files of the folder that exist."""
+    names = [CONFIG, MODEL]
+    write_text(folder / CONFIG, config_text)
     stats = model.get_vec_normalize_env()
-    if stats is not None:  # what VecNormalize.save writes: the pickle without its venv
-        atomic_write_bytes(folder / STATS, pickle.dumps(stats))
+    if stats is not None:
+        atomic_write_bytes(folder / STATS, stats_to_npz(stats))
+        names.append(STATS)
     if replay_buffer and getattr(model, "replay_buffer", None) is not None:
-        atomic_write_bytes(folder / REPLAY_BUFFER, _saved(model.save_replay_buffer))
+        atomic_write_bytes(folder / REPLAY_BUFFER, buffer_to_npz(model.replay_buffer))
+        names.append(REPLAY_BUFFER)
     atomic_write_bytes(folder / MODEL, _saved(model.save))
+    names += [name for name in extra if (folder / name).is_file()]
+    write_text(folder / CHECKSUMS, checksums_text(folder, names))
+
+
+def save_staged(model: BaseAlgorithm, folder: Path, config_text: str,
+                replay_buffer: bool = False) -> None:  # fmt: skip
+    """:func:`save_model` into ``.NAME.PID.tmp`` beside ``folder``, then renamed to ``folder``
+    (the previous one moved aside first, then removed): a reader finds the previous folder
+    or the new one, each complete."""
+    staging = folder.with_name(f".{folder.name}.{os.getpid()}.tmp")
+    old = staging.with_suffix(".old")
+    shutil.rmtree(staging, ignore_errors=True)
+    save_model(model, staging, config_text, replay_buffer)
+    if folder.exists():
+        os.replace(folder, old)
+    os.replace(staging, folder)
+    shutil.rmtree(old, ignore_errors=True)
 
 
 class Interrupted(UserError):
@@ -108,14 +144,15 @@ class StopOnSignal(BaseCallback):
 
 
 class SaveTo(BaseCallback):
-    """Saves the model into ``folder``; EvalCallback's ``callback_on_new_best``."""
+    """Saves the model as the run folder ``folder`` (staged, :func:`save_staged`);
+    EvalCallback's ``callback_on_new_best``."""
 
-    def __init__(self, folder: Path) -> None:
+    def __init__(self, folder: Path, config_text: str) -> None:
         super().__init__()
-        self.folder = folder
+        self.folder, self.config_text = folder, config_text
 
     def _on_step(self) -> bool:
-        save_model(self.model, self.folder)
+        save_staged(self.model, self.folder, self.config_text)
         return True
 
 
@@ -131,8 +168,7 @@ class Checkpoints(BaseCallback):
     def _on_step(self) -> bool:
         if self.n_calls % self.every == 0:
             target = self.folder / str(self.num_timesteps)
-            write_text(target / CONFIG, self.config_text)
-            save_model(self.model, target, self.replay_buffer)
+            save_staged(self.model, target, self.config_text, self.replay_buffer)
         return True
 
 

@@ -12,10 +12,12 @@ The run folder OUT/NAME/ (every file written atomically, statistics before the m
 
     config.yaml          algo, env, seed, n_envs, vec, resolved hyper-parameters, versions, result
     model.zip            the final model: also after SIGINT/SIGTERM or an error inside learn
-    vecnormalize.pkl     its VecNormalize statistics (runs that normalise)
-    replay_buffer.pkl    the SAC/TD3 replay buffer, for --resume
-    best/                model.zip and vecnormalize.pkl of the best evaluation
-    checkpoints/STEPS/   model.zip, vecnormalize.pkl, replay_buffer.pkl and config.yaml
+    vecnormalize.npz     its VecNormalize statistics (runs that normalise)
+    replay_buffer.npz    the SAC/TD3 replay buffer, for --resume
+    SHA256SUMS           of every file above and evaluations.npz, monitor.csv (written last)
+    best/                the best evaluation's model: a run folder (config.yaml, model.zip,
+                         vecnormalize.npz, SHA256SUMS), staged and renamed into place
+    checkpoints/STEPS/   a run folder with the replay buffer, staged the same way
     evaluations.npz      the evaluation history (EvalCallback's format)
     monitor.csv          training episodes (r, l, t, turns_completed)
     tb/                  TensorBoard: SB3's scalars and env/ metrics from the env's info
@@ -27,12 +29,15 @@ signal.  An error inside learn saves them too (exit 1).  Bad input exits 2 with 
 
 --resume FOLDER (a run folder or RUN/checkpoints/STEPS) trains --n-timesteps further steps
 into a new run folder, continuing num_timesteps, the VecNormalize statistics and the SAC/TD3
-replay buffer.  The spaces must match the new env, n_envs stays the saved one, and the
-statistics (when normalising) and the replay buffer must be in FOLDER.
+replay buffer, on the saved env id and env kwargs (another --env-id, or --env-kwargs merged
+over the saved ones, only when given).  The spaces must match, n_envs stays the saved one,
+and the statistics (when normalising) and the replay buffer must be in FOLDER.
 
-Trust: --resume unpickles FOLDER's model.zip, vecnormalize.pkl and replay_buffer.pkl, which
-can run any code: resume only runs you trust.  Only those files and FOLDER/config.yaml are
-read (after FOLDER/SHA256SUMS is checked, if present); no folder is scanned.
+Trust: --resume unpickles nothing (wedge_env.agents.run: SB3's pickled entries are rebuilt
+from FOLDER/config.yaml, the statistics and the buffer are npz), and reads only FOLDER's
+config.yaml, model.zip, vecnormalize.npz and replay_buffer.npz, each checked against
+FOLDER/SHA256SUMS first.  --trust-pickle resumes a run made elsewhere in the old pickle
+format (or without SHA256SUMS), running whatever its pickles hold.
 """
 
 from __future__ import annotations
@@ -104,14 +109,17 @@ class TrainArgs:
     keeping the best model; 0: never."""
     eval_episodes: int = 5
     """Episodes per evaluation."""
-    save_freq: int = 0
-    """Save a checkpoint every this many env steps; 0: never."""
+    save_freq: int = 100_000
+    """Save a checkpoint every this many env steps (a kill -9 loses at most that); 0: never."""
     tensorboard: bool = True
     """Write TensorBoard logs to RUN/tb."""
     progress_bar: bool = True
     """Show SB3's progress bar."""
     resume: Path | None = None
-    """Run or checkpoint folder to continue; its pickles can run code: trusted runs only."""
+    """Run or checkpoint folder to continue (checked against its SHA256SUMS; no pickle read)."""
+    trust_pickle: bool = False
+    """With --resume: accept a run in the old pickle format or without SHA256SUMS (its pickles
+    can run any code: runs you trust only)."""
     device: str = "cpu"
     """Torch device."""
     torch_threads: int = 1
@@ -170,6 +178,8 @@ def main(args: TrainArgs, after_eval: Any = None) -> int:
     Raises ``UserError`` for bad input (``Interrupted`` for a signal before training), and
     re-raises an error inside learn after saving the model and its statistics."""
     env_kwargs = check_args(args)
+    if args.resume:  # before the run folder: a refused resume leaves nothing
+        env_kwargs = resume_env(args, env_kwargs)
     run = make_run_folder(args)
     print(f"run folder: {run}")
     from wedge_env.agents.run import MODEL  # agents imports scipy, SB3 torch: not for --help
@@ -243,7 +253,8 @@ def hyperparameters(args: TrainArgs, env_kwargs: dict[str, Any]) -> Experiment:
         raise UserError(f"--env-id {args.env_id}: {one_line(exc)}") from None
     path = args.hyperparams or HYPERPARAMS_DIR / f"{args.algo}.yml"
     hp, where = read_hyperparams(path, args.env_id), f"{path} [{args.env_id}]"
-    env_kwargs = {**(hp.get("env_kwargs") or {}), **env_kwargs}
+    if not args.resume:  # a resumed run's kwargs are complete (resume_env)
+        env_kwargs = {**(hp.get("env_kwargs") or {}), **env_kwargs}
     try:  # bad kwargs fail here with the env's message, not in a worker
         gym.make(spec, **env_kwargs).close()
     except (TypeError, ValueError, gym.error.Error) as exc:
@@ -369,7 +380,7 @@ def make_callbacks(
                 decision_interval=k,
                 eval_freq=max(args.eval_freq // exp.n_envs, 1),
                 n_eval_episodes=args.eval_episodes,
-                callback_on_new_best=SaveTo(run / "best"),
+                callback_on_new_best=SaveTo(run / "best", yaml.safe_dump(config, sort_keys=False)),
                 callback_after_eval=after_eval,
                 verbose=0,
             )
@@ -407,7 +418,6 @@ def learn_and_save(
 ) -> Exception | None:
     """Steps 6 and 7: ``learn``, then the model, its statistics and the config's result
     saved whatever ended it (done, a signal, an error: returned)."""
-    from wedge_env.agents.run import CONFIG
     from wedge_env.training.callbacks import save_model
 
     started, error = time.time(), None
@@ -415,28 +425,68 @@ def learn_and_save(
         model.learn(config["n_timesteps"], callbacks, reset_num_timesteps=not args.resume)
     except Exception as exc:
         error = exc
-    save_model(model, run, replay_buffer=args.algo != "ppo")
     stopped = one_line(error) if error else stop.signum and signal.Signals(stop.signum).name
     config["result"] = {"num_timesteps": int(model.num_timesteps), "stopped_by": stopped}
     config["result"]["wall_time_s"] = round(time.time() - started, 2)
-    write_text(run / CONFIG, yaml.safe_dump(config, sort_keys=False))
+    text = yaml.safe_dump(config, sort_keys=False)
+    save_model(model, run, text, args.algo != "ppo", extra=("evaluations.npz", "monitor.csv"))
     return error
+
+
+def resume_files(args: TrainArgs, norm: Any) -> dict[str, str]:
+    """The files of ``args.resume`` that resuming reads, by kind (config, model, stats,
+    buffer); the old pickles stand in for the npz files only with --trust-pickle."""
+    from wedge_env.agents.run import (
+        CONFIG,
+        MODEL,
+        PICKLED_REPLAY_BUFFER,
+        PICKLED_STATS,
+        REPLAY_BUFFER,
+        STATS,
+    )
+
+    kinds = {"config": CONFIG, "model": MODEL}
+    for kind, name, pickled, needed in (("stats", STATS, PICKLED_STATS, norm is not None),
+                                        ("buffer", REPLAY_BUFFER, PICKLED_REPLAY_BUFFER,
+                                         args.algo != "ppo")):  # fmt: skip
+        if needed:
+            old = args.trust_pickle and not (args.resume / name).is_file()
+            kinds[kind] = pickled if old and (args.resume / pickled).is_file() else name
+    missing = [name for name in kinds.values() if not (args.resume / name).is_file()]
+    if missing:
+        raise UserError(
+            f"--resume {args.resume}: {', '.join(missing)} missing (needed to continue)"
+        )
+    return kinds
+
+
+def resume_env(args: TrainArgs, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The env of the run to resume: its saved env id and env kwargs, unless the command line
+    names another id (``--env-id``) or kwargs (merged over the saved ones).  Sets
+    ``args.env_id``; returns the env kwargs."""
+    from wedge_env.agents.run import CONFIG, read_config, verify_files
+
+    try:
+        verify_files(args.resume, [CONFIG], args.trust_pickle)
+        saved = read_config(args.resume)
+    except ValueError as exc:
+        raise UserError(f"--resume: {exc}") from None
+    if args.env_id == wedge_env.ENV_ID and saved["env_id"] != args.env_id:
+        print(f"--resume: on the run's env {saved['env_id']} (give --env-id for another)")
+        args.env_id = saved["env_id"]
+    return {**(saved.get("env_kwargs") or {}), **env_kwargs}
 
 
 def resume_config(args: TrainArgs, norm: dict[str, Any] | None) -> dict[str, Any]:
     """The config of the run to resume, once its files are checked (before any env is built)."""
-    from wedge_env.agents.run import MODEL, REPLAY_BUFFER, STATS, read_config, verify_checksums
+    from wedge_env.agents.run import read_config, verify_files
 
     folder = args.resume
     try:
+        verify_files(folder, resume_files(args, norm).values(), args.trust_pickle)
         saved = read_config(folder)
-        verify_checksums(folder)
     except ValueError as exc:
         raise UserError(f"--resume: {exc}") from None
-    needed = [MODEL, *[STATS] * (norm is not None), *[REPLAY_BUFFER] * (args.algo != "ppo")]
-    missing = [name for name in needed if not (folder / name).is_file()]
-    if missing:
-        raise UserError(f"--resume {folder}: {', '.join(missing)} missing (needed to continue)")
     if saved["algo"] != args.algo:
         raise UserError(f"--resume {folder}: a {saved['algo']} run; pass --algo {saved['algo']}")
     if args.n_envs not in (None, saved.get("n_envs")):
@@ -447,31 +497,69 @@ def resume_config(args: TrainArgs, norm: dict[str, Any] | None) -> dict[str, Any
 
 
 def resume_model(args: TrainArgs, venv: Any, norm: dict[str, Any] | None) -> Any:
-    """The model of ``args.resume`` on ``venv``: spaces checked before anything wraps ``venv``,
-    then its VecNormalize statistics and replay buffer loaded."""
+    """The model of ``args.resume`` on ``venv``, nothing unpickled (without --trust-pickle):
+    spaces checked before anything wraps ``venv``, then its VecNormalize statistics and
+    replay buffer loaded."""
+    import pickle
+
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from wedge_env.agents.run import MODEL, REPLAY_BUFFER, STATS, algorithm
+    from wedge_env.agents.run import (
+        buffer_from_npz,
+        load_model,
+        read_config,
+        serialized_entries,
+        stats_from_npz,
+    )
 
-    folder = args.resume
+    folder, files = args.resume, resume_files(args, norm)
+    spaces = (venv.observation_space, venv.action_space)
     try:
-        model = algorithm(args.algo).load(folder / MODEL, device=args.device)
+        data, _ = serialized_entries(folder / files["model"])
+        for key, space in zip(("observation_space", "action_space"), spaces, strict=True):
+            hint = data.get(key, {}).get("_shape")  # plain JSON beside the pickle
+            if isinstance(hint, list) and hint != list(space.shape):
+                what = key.replace("_", " ")
+                raise UserError(
+                    f"--resume {folder}: the model has another {what} than {args.env_id}"
+                )
+        model = load_model(folder / files["model"], read_config(folder), spaces,
+                           device=args.device, trust_pickle=args.trust_pickle)  # fmt: skip
+    except UserError:
+        raise
     except Exception as exc:  # a corrupt or foreign zip: SB3 raises many kinds
-        raise UserError(f"--resume: cannot load {folder / MODEL} ({one_line(exc)})") from None
+        raise UserError(
+            f"--resume: cannot load {folder / files['model']} ({one_line(exc)})"
+        ) from None
     for space in ("observation_space", "action_space"):
         if getattr(model, space) != getattr(venv, space):
             what = space.replace("_", " ")
             raise UserError(f"--resume {folder}: the model has another {what} than {args.env_id}")
+    try:
+        if norm is not None and files["stats"].endswith(".npz"):
+            venv = stats_from_npz(
+                (folder / files["stats"]).read_bytes(), venv, folder / files["stats"]
+            )
+        elif norm is not None:  # --trust-pickle: the old format
+            venv = VecNormalize.load(str(folder / files["stats"]), venv)
+    except Exception as exc:
+        raise UserError(
+            f"--resume: cannot load {folder / files['stats']} ({one_line(exc)})"
+        ) from None
     if norm is not None:
-        try:
-            venv = VecNormalize.load(str(folder / STATS), venv)
-        except Exception as exc:
-            raise UserError(f"--resume: cannot load {folder / STATS} ({one_line(exc)})") from None
         venv.training = True
     model.set_env(venv)
     model.set_random_seed(args.seed)
     if args.algo != "ppo":
-        model.load_replay_buffer(folder / REPLAY_BUFFER)
+        path = folder / files["buffer"]
+        try:
+            if path.suffix == ".npz":
+                buffer_from_npz(path.read_bytes(), model.replay_buffer, path)
+            else:
+                model.replay_buffer = pickle.loads(path.read_bytes())  # --trust-pickle
+                model.replay_buffer.device = model.device
+        except Exception as exc:
+            raise UserError(f"--resume: cannot load {path} ({one_line(exc)})") from None
     return model
 
 

@@ -9,9 +9,7 @@ The subprocess tests (signals, kill -9, rl-zoo3, --help) start fresh interpreter
 from __future__ import annotations
 
 import csv
-import hashlib
 import os
-import pickle
 import shutil
 import signal
 import subprocess
@@ -31,7 +29,17 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from wedge_env.agents.run import ALGOS, algorithm, load_run
+from wedge_env.agents.run import (
+    ALGOS,
+    algorithm,
+    buffer_from_npz,
+    checksums_text,
+    load_model,
+    load_run,
+    read_checksums,
+    stats_from_npz,
+    verify_checksums,
+)
 from wedge_env.task import TaskParams
 from wedge_env.training import callbacks
 from wedge_env.training.cli import UserError
@@ -127,12 +135,24 @@ def sac_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_ppo_run_folder_has_the_fixed_layout(ppo_run: Path) -> None:
     files = {p.relative_to(ppo_run).as_posix() for p in ppo_run.rglob("*") if p.is_file()}
-    expected = {"config.yaml", "model.zip", "vecnormalize.pkl", "evaluations.npz", "monitor.csv"}
-    expected |= {"best/model.zip", "best/vecnormalize.pkl"}
+    expected = {"config.yaml", "model.zip", "vecnormalize.npz", "evaluations.npz", "monitor.csv"}
+    expected |= {f"best/{n}" for n in ("config.yaml", "model.zip", "vecnormalize.npz")}
     for steps in (128, 256):
         expected |= {f"checkpoints/{steps}/{n}" for n in ("config.yaml", "model.zip")}
-        expected.add(f"checkpoints/{steps}/vecnormalize.pkl")
-    assert expected <= files
+        expected.add(f"checkpoints/{steps}/vecnormalize.npz")
+    sums = {
+        f"{folder}SHA256SUMS" for folder in ("", "best/", "checkpoints/128/", "checkpoints/256/")
+    }
+    assert expected | sums <= files
+    assert not any(name.endswith(".pkl") or name.startswith(".") for name in files)
+    for folder in ("", "best/", "checkpoints/128/"):  # every file train wrote there is listed
+        listed = read_checksums(ppo_run / folder)
+        assert {
+            n.removeprefix(folder)
+            for n in expected
+            if n.startswith(folder) and "/" not in n.removeprefix(folder)
+        } <= set(listed)
+        verify_checksums(ppo_run / folder)
     assert [p.parent.name for p in ppo_run.glob("tb/*/events.out.tfevents.*")] == ["PPO_1"]
     assert not any(name.endswith(".tmp") or "FAILED" in name for name in files)
     evaluations = np.load(ppo_run / "evaluations.npz")
@@ -163,12 +183,18 @@ def test_off_policy_runs_save_their_replay_buffer(sac_run: Path) -> None:
     steps = sorted(int(p.name) for p in (sac_run / "checkpoints").iterdir())
     assert steps and all(step % 64 == 0 for step in steps)
     for folder in (sac_run, *(sac_run / "checkpoints" / str(s) for s in steps)):
-        assert {"model.zip", "vecnormalize.pkl", "replay_buffer.pkl"} <= {
-            p.name for p in folder.iterdir()
-        }
-    model = SAC.load(sac_run / "model.zip")
-    model.load_replay_buffer(sac_run / "replay_buffer.pkl")
+        assert {"model.zip", "vecnormalize.npz", "replay_buffer.npz"} <= set(read_checksums(folder))
+    model = replay_buffer_model(sac_run)
     assert model.replay_buffer.size() * 2 == model.num_timesteps == 192
+
+
+def replay_buffer_model(run: Path) -> SAC:
+    """The SAC model of ``run`` with its replay buffer, loaded without pickles."""
+    env = gym.make(ENV_ID)
+    model = load_model(run / "model.zip", config_of(run), (env.observation_space, env.action_space))
+    path = run / "replay_buffer.npz"
+    buffer_from_npz(path.read_bytes(), model.replay_buffer, path)
+    return model
 
 
 def test_tensorboard_gets_the_env_metrics(ppo_run: Path) -> None:
@@ -262,8 +288,9 @@ def test_any_gymnasium_env_trains(tmp_path: Path) -> None:
 def test_load_run_predicts_like_the_model_with_frozen_statistics(ppo_run: Path) -> None:
     policy = load_run(ppo_run)
     model = PPO.load(ppo_run / "model.zip")
-    stats = pickle.loads((ppo_run / "vecnormalize.pkl").read_bytes())
     env = policy.make_env()
+    stats = stats_from_npz((ppo_run / "vecnormalize.npz").read_bytes(),
+                           DummyVecEnv([policy.make_env]), ppo_run)  # fmt: skip
     obs = np.stack([env.reset(seed=seed)[0] for seed in range(6)])
     mean = policy.obs_stats.obs_rms.mean.copy()
     for _ in range(3):
@@ -284,23 +311,33 @@ def test_load_run_predicts_like_the_model_with_frozen_statistics(ppo_run: Path) 
 
 
 def test_load_run_verifies_sha256sums(ppo_run: Path, tmp_path: Path) -> None:
+    """A missing, partial or mismatched SHA256SUMS, in RUN/ or best/, is an error naming the
+    file (issue 21, finding 2)."""
     run = tmp_path / "run"
     shutil.copytree(ppo_run, run, ignore=shutil.ignore_patterns("tb", "checkpoints"))
-    names = ["config.yaml", "model.zip", "vecnormalize.pkl", "best/model.zip"]
-    digests = [hashlib.sha256((run / name).read_bytes()).hexdigest() for name in names]
-    lines = [f"{digest}  {name}\n" for digest, name in zip(digests, names, strict=True)]
-    (run / "SHA256SUMS").write_text("".join(lines))
     load_run(run)
-    with (run / "vecnormalize.pkl").open("ab") as handle:
-        handle.write(b"\0")
-    with pytest.raises(ValueError, match=r"vecnormalize\.pkl: SHA-256 differs"):
-        load_run(run)
+    load_run(run, which="best")
+    for folder in (run, run / "best"):
+        good = (folder / "SHA256SUMS").read_text()
+        with (folder / "vecnormalize.npz").open("ab") as handle:
+            handle.write(b"\0")
+        which = "final" if folder == run else "best"
+        with pytest.raises(ValueError, match=r"vecnormalize\.npz: SHA-256 differs"):
+            load_run(run, which=which)
+        partial = "".join(line for line in good.splitlines(True) if "config.yaml" in line)
+        (folder / "SHA256SUMS").write_text(partial)
+        with pytest.raises(ValueError, match=r"model\.zip: not listed in"):
+            load_run(run, which=which)
+        (folder / "SHA256SUMS").unlink()
+        with pytest.raises(ValueError, match=r"SHA256SUMS is missing.*--trust-pickle"):
+            load_run(run, which=which)
 
 
 def test_load_run_refuses_a_run_without_its_statistics(ppo_run: Path, tmp_path: Path) -> None:
     for name in ("config.yaml", "model.zip"):
         (tmp_path / name).write_bytes((ppo_run / name).read_bytes())
-    with pytest.raises(ValueError, match=r"vecnormalize\.pkl is missing"):
+    (tmp_path / "SHA256SUMS").write_text(checksums_text(tmp_path, ["config.yaml", "model.zip"]))
+    with pytest.raises(ValueError, match=r"vecnormalize\.npz is missing"):
         load_run(tmp_path)
     with pytest.raises(FileNotFoundError, match="best"):
         load_run(tmp_path, which="best")
@@ -314,17 +351,14 @@ def test_resume_from_a_checkpoint_continues_num_timesteps(ppo_run: Path, tmp_pat
     assert main(args) == 0
     config = config_of(args.out / "run")
     assert config["resumed_from"] == str(ppo_run / "checkpoints" / "128")
-    assert (
-        config["result"]["num_timesteps"] == PPO.load(args.out / "run" / "model.zip").num_timesteps
-    )
+    assert config["result"]["num_timesteps"] == load_run(args.out / "run").model.num_timesteps
     assert config["result"]["num_timesteps"] == 256
 
 
 def test_resume_restores_the_sac_replay_buffer(sac_run: Path, tmp_path: Path) -> None:
     args = tiny_args(tmp_path, "sac", resume=sac_run, n_timesteps=64)
     assert main(args) == 0
-    model = SAC.load(args.out / "run" / "model.zip")
-    model.load_replay_buffer(args.out / "run" / "replay_buffer.pkl")
+    model = replay_buffer_model(args.out / "run")
     assert model.num_timesteps == 192 + 64
     assert model.replay_buffer.size() == (192 + 64) // 2  # the old transitions and the new
 
@@ -345,8 +379,9 @@ def test_resume_with_another_observation_space_is_refused_before_wrapping(
 @pytest.mark.parametrize(
     ("algo", "drop", "extra", "message"),
     [
-        ("ppo", "vecnormalize.pkl", [], "vecnormalize.pkl missing"),
-        ("sac", "replay_buffer.pkl", [], "replay_buffer.pkl missing"),
+        ("ppo", "vecnormalize.npz", [], "vecnormalize.npz missing"),
+        ("sac", "replay_buffer.npz", [], "replay_buffer.npz missing"),
+        ("sac", "SHA256SUMS", [], "SHA256SUMS is missing"),
         ("ppo", None, ["--n-envs", "4"], "the run used n_envs 2"),
         ("sac", None, ["--algo", "td3"], "a sac run; pass --algo sac"),
     ],
@@ -360,7 +395,8 @@ def test_resume_refuses_an_incomplete_or_mismatched_run(
         (run / drop).unlink()
     argv = ["--algo", algo, "--resume", run, "--hyperparams", tiny_file(tmp_path, algo), *extra]
     assert message in cli_error(capsys, [*argv, "--out", tmp_path / "runs"])
-    assert not any((tmp_path / "runs").iterdir())  # refused before any env was built
+    runs = tmp_path / "runs"
+    assert not runs.exists() or not any(runs.iterdir())  # refused before any env was built
 
 
 # --------------------------------------------------------------------------- errors, signals
@@ -379,9 +415,8 @@ def test_an_error_inside_learn_still_saves_model_and_statistics(
     err = cli_error(capsys, [*argv, "--n-timesteps", 100_000, "--no-progress-bar"], code=1)
     assert "RuntimeError: injected failure" in err
     run = tmp_path / "run"
-    model = PPO.load(run / "model.zip")
-    assert model.num_timesteps == 2 * 101
-    VecNormalize.load(str(run / "vecnormalize.pkl"), DummyVecEnv([lambda: gym.make(ENV_ID)]))
+    policy = load_run(run)
+    assert policy.model.num_timesteps == 2 * 101 and policy.obs_stats.obs_rms.count > 1
     assert config_of(run)["result"]["stopped_by"] == "injected failure"
 
 
@@ -491,11 +526,8 @@ def test_a_signal_mid_run_saves_a_loadable_model(
     _, err = process.communicate(timeout=60)
     assert process.returncode in (0, 128 + signum), err.decode()
     run = tmp_path / "run"
-    model = PPO.load(run / "model.zip")
-    stats = VecNormalize.load(
-        str(run / "vecnormalize.pkl"), DummyVecEnv([lambda: gym.make(ENV_ID)])
-    )
-    assert model.num_timesteps > 0 and stats.obs_rms.count > 1
+    policy = load_run(run)
+    assert policy.model.num_timesteps > 0 and policy.obs_stats.obs_rms.count > 1
     assert config_of(run)["result"]["stopped_by"] == signal.Signals(signum).name
 
 
@@ -523,11 +555,11 @@ def check_loadable(path: Path) -> None:
     name = path.name
     if name.endswith(".zip"):
         PPO.load(path)
-    elif name.endswith(".pkl"):
-        pickle.loads(path.read_bytes())
     elif name.endswith(".npz"):
         with np.load(path) as data:
             assert all(data[key].size for key in data.files)
+    elif name == "SHA256SUMS":
+        verify_checksums(path.parent)  # the folder's files belong together
     elif name.endswith(".yaml"):
         assert isinstance(yaml.safe_load(path.read_text()), dict)
     elif name.endswith(".csv"):

@@ -16,24 +16,19 @@ with ``yaml.safe_load``.  ``policy_kwargs.activation_fn`` may name one of
 
 from __future__ import annotations
 
-import copy
-import re
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from wedge_env.agents.run import read_yaml
+from wedge_env.agents.run import ACTIVATIONS as ACTIVATIONS  # re-exported: documented here
+from wedge_env.agents.run import NUMBER as _NUMBER
+from wedge_env.agents.run import constructor_kwargs, read_yaml
 from wedge_env.training.cli import UserError
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent
 CODE_KEYS = ("env_wrapper", "vec_env_wrapper", "callback", "frame_stack", "replay_buffer_class")
 # rl-zoo3 evals these when they are strings; here they must be YAML mappings.
 MAPPING_KEYS = ("normalize", "policy_kwargs", "replay_buffer_kwargs", "env_kwargs")
-RUN_KEYS = ("n_timesteps", "n_envs", "normalize", "env_kwargs", "noise_type", "noise_std")
 NORMALIZE_KEYS = ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "epsilon")
-ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
-_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 
 
 def read_file(path: Path, what: str) -> Any:
@@ -81,32 +76,9 @@ def normalize_kwargs(hp: dict[str, Any], where: str) -> dict[str, Any] | None:
 
 
 def model_kwargs(hp: dict[str, Any], where: str, n_actions: int) -> dict[str, Any]:
-    """The algorithm's constructor arguments of an entry, resolved as rl-zoo3 does."""
-    import torch
-    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
-    from stable_baselines3.common.utils import LinearSchedule
-
-    # A copy: SB3 adds keys to policy_kwargs, and the entry is saved as written.
-    kwargs = copy.deepcopy({key: value for key, value in hp.items() if key not in RUN_KEYS})
-    for key in ("learning_rate", "clip_range", "clip_range_vf"):
-        value = kwargs.get(key)
-        if isinstance(value, str):
-            start = value.removeprefix("lin_")
-            if start == value or not _NUMBER.fullmatch(start):
-                raise UserError(f"{where}: {key}: {value!r} is neither a number nor lin_X")
-            kwargs[key] = LinearSchedule(float(start), 0.0, 1.0)  # rl-zoo3's lin_: X → 0
-    if isinstance(kwargs.get("train_freq"), list):
-        kwargs["train_freq"] = tuple(kwargs["train_freq"])
-    policy_kwargs = kwargs.get("policy_kwargs") or {}
-    if "activation_fn" in policy_kwargs:
-        name = policy_kwargs["activation_fn"]
-        if name not in ACTIVATIONS:
-            raise UserError(f"{where}: activation_fn must be one of {', '.join(ACTIVATIONS)}")
-        policy_kwargs["activation_fn"] = getattr(torch.nn, ACTIVATIONS[name])
-    noises = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}
-    if "noise_type" in hp:
-        if hp["noise_type"] not in noises or not isinstance(hp.get("noise_std"), int | float):
-            raise UserError(f"{where}: noise_type must be {' or '.join(noises)}, with noise_std")
-        sigma = float(hp["noise_std"]) * np.ones(n_actions)
-        kwargs["action_noise"] = noises[hp["noise_type"]](mean=np.zeros(n_actions), sigma=sigma)
-    return kwargs
+    """The algorithm's constructor arguments of an entry, resolved as rl-zoo3 does
+    (:func:`wedge_env.agents.run.constructor_kwargs`, which also rebuilds a saved model)."""
+    try:
+        return constructor_kwargs(hp, n_actions)
+    except ValueError as exc:
+        raise UserError(f"{where}: {exc}") from None
