@@ -1,28 +1,43 @@
 """``python -m wedge_env.training.collect RUN --name ppo_s0``: copy a run's model into
 results/models/NAME/.
 
-DEST/NAME/ gets the best (RUN/best/) or final model.zip and vecnormalize.pkl, config.yaml and
-evaluations.npz in the layout that ``wedge_env.agents.run.load_run`` reads, and a SHA256SUMS
-that it checks.
-It is built in DEST/.NAME.* (a killed collect's are removed) and renamed into place.
+DEST/NAME/ gets the best (RUN/best/) or final model.zip and vecnormalize.npz, RUN's
+config.yaml and evaluations.npz in the layout that ``wedge_env.agents.run.load_run`` reads,
+and a SHA256SUMS that it checks.  Every source file is first checked against its folder's
+SHA256SUMS (RUN/ and RUN/best/); the copy is built in DEST/.NAME.PID.new, loaded (without
+unpickling anything), and swapped into place under a lock on DEST: the previous copy is
+kept until the new one is in place, and restored after any failure (also by the next
+collect, after a kill -9 between the two renames).  A collect removes only its own staging
+folder.
+
+``--trust-pickle`` collects a run made elsewhere in the old format (vecnormalize.pkl, or no
+SHA256SUMS): its pickles are read, which can run any code, and the copy is in the new
+format.  Collecting a committed model into its own folder converts it in place::
+
+    python -m wedge_env.training.collect results/models/ppo_s0 --which final --trust-pickle
 
 ``--zoo FOLDER`` instead exports RUN (a run folder or a collected model, e.g.
 results/models/ppo_s0 with ``--which final``) into rl-zoo3's layout, for
 ``python -m rl_zoo3.enjoy --algo ALGO --env ENV_ID --gym-packages wedge_env -f FOLDER
 --exp-id 1``: FOLDER/ALGO/ENV_ID_1/ENV_ID.zip, and ENV_ID/config.yml (normalize, env_kwargs)
-with ENV_ID/vecnormalize.pkl beside it.
+with ENV_ID/vecnormalize.pkl beside it.  rl-zoo3 reads only a pickle there, so the export
+writes one from the npz (rl_zoo3.enjoy unpickles it, and the model zip's entries).
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-import hashlib
+import fcntl
 import io
 import os
+import pickle
+import secrets
 import shutil
 import zipfile
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import tyro
 
@@ -30,11 +45,12 @@ from wedge_env.training.cli import UserError, run_cli
 from wedge_env.training.report import atomic_write_bytes, write_text
 
 PROG = "python -m wedge_env.training.collect"
+CURVE = "evaluations.npz"
 
 
 @dataclasses.dataclass
 class Args:
-    """Copy a run's model into DEST/NAME/ with checksums; checking the copy runs the run's code."""
+    """Copy a run's model into DEST/NAME/ with checksums, its files checked first."""
 
     run: tyro.conf.Positional[Path]
     """the run folder (python -m wedge_env.training.train's OUT/NAME)"""
@@ -46,6 +62,9 @@ class Args:
     """the models folder (relative to the working directory)"""
     zoo: Path | None = None
     """export RUN into rl-zoo3's folder layout under this folder instead (for rl_zoo3.enjoy)"""
+    trust_pickle: bool = False
+    """accept a run in the old pickle format or without SHA256SUMS (its pickles can run any
+    code: runs you trust only); the copy is in the new format"""
 
 
 def copy_model(source: Path, dest: Path) -> None:
@@ -62,21 +81,63 @@ def copy_model(source: Path, dest: Path) -> None:
             zout.writestr(item.filename, payload)
 
 
-def export_zoo(args: Args, config: dict) -> Path:
-    """Export ``args.run`` into rl-zoo3's layout under ``args.zoo``; returns the model zip."""
-    import yaml
-
-    from wedge_env.agents.run import MODEL, STATS
+def checked_sources(args: Args) -> tuple[dict[str, Any], dict[str, Path]]:
+    """RUN's config and the files to copy (config, model, stats, curve), each checked against
+    its folder's SHA256SUMS; UserError naming the file otherwise."""
+    from wedge_env.agents.run import CONFIG, MODEL, PICKLED_STATS, STATS, read_config, verify_files
 
     source = args.run / "best" if args.which == "best" else args.run
-    if not (source / MODEL).is_file():
-        raise UserError(f"{source / MODEL} is missing (--which {args.which})")
-    env_id, log = config["env_id"], args.zoo / config["algo"] / f"{config['env_id']}_1"
+    trust = args.trust_pickle
+    try:
+        if not (source / MODEL).is_file():
+            raise ValueError(f"{source / MODEL} is missing (--which {args.which})")
+        curve = [CURVE] if (args.run / CURVE).is_file() else []
+        verify_files(args.run, [CONFIG, *curve], trust)
+        config = read_config(args.run)
+        stats = STATS if (source / STATS).is_file() or not trust else PICKLED_STATS
+        stats = [stats] * bool(config.get("normalize"))
+        verify_files(source, [MODEL, *stats], trust)
+    except ValueError as exc:  # it names the file
+        raise UserError(f"{args.run} not collected: {exc}") from None
+    files = {"config": args.run / CONFIG, "model": source / MODEL}
+    files |= {"stats": source / stats[0]} if stats else {}
+    files |= {"curve": args.run / CURVE} if curve else {}
+    return config, files
+
+
+def stats_of(path: Path, config: dict[str, Any]) -> Any:
+    """The VecNormalize statistics in ``path`` (npz; a pickle only with --trust-pickle, whose
+    caller checked that), on a one-env DummyVecEnv of the run's env."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from wedge_env.agents.run import stats_from_npz
+
+    venv = DummyVecEnv([lambda: gym.make(config["env_id"], **(config.get("env_kwargs") or {}))])
+    if path.suffix == ".npz":
+        return stats_from_npz(path.read_bytes(), venv, path)
+    stats = pickle.loads(path.read_bytes())  # --trust-pickle: the user trusts this run
+    if not hasattr(stats, "obs_rms"):
+        raise ValueError(f"{path}: not VecNormalize statistics")
+    stats.set_venv(venv)
+    return stats
+
+
+def export_zoo(args: Args, config: dict[str, Any], files: dict[str, Path]) -> Path:
+    """Export ``args.run`` into rl-zoo3's layout under ``args.zoo``; returns the model zip.
+    Every path is resolved and kept inside ``args.zoo``."""
+    import yaml
+
+    env_id, zoo = config["env_id"], args.zoo.resolve()
+    log = (zoo / config["algo"] / f"{env_id}_1").resolve()
+    if not log.is_relative_to(zoo) or log.parent.parent != zoo:
+        raise UserError(f"--zoo {args.zoo}: env_id {env_id!r} would leave the folder")
     saved = {"env_kwargs": config.get("env_kwargs") or {}, "normalize": False}
     try:
-        atomic_write_bytes(log / f"{env_id}.zip", (source / MODEL).read_bytes())
-        if (source / STATS).is_file():
-            atomic_write_bytes(log / env_id / "vecnormalize.pkl", (source / STATS).read_bytes())
+        atomic_write_bytes(log / f"{env_id}.zip", files["model"].read_bytes())
+        if "stats" in files:  # rl-zoo3 reads only VecNormalize's pickle
+            stats = stats_of(files["stats"], config)
+            atomic_write_bytes(log / env_id / "vecnormalize.pkl", pickle.dumps(stats))
             saved["normalize"] = {**(config.get("normalize") or {}), "norm_reward": False}
             saved["normalize"].pop("gamma", None)
         write_text(log / env_id / "config.yml", yaml.safe_dump(saved))
@@ -86,6 +147,39 @@ def export_zoo(args: Args, config: dict) -> Path:
     return log / f"{env_id}.zip"
 
 
+@contextlib.contextmanager
+def locked(folder: Path) -> Iterator[None]:
+    """An exclusive lock on ``folder`` (flock: released when the process dies)."""
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+def install(staging: Path, target: Path) -> None:
+    """Swap the complete folder ``staging`` into ``target`` under a lock on its parent.  The
+    previous ``target`` is moved to ``.NAME.*.old`` and removed only once the new one is in
+    place; one left by a killed collect is put back first (it is the last good copy)."""
+    old = staging.with_suffix(".old")
+    with locked(target.parent):
+        stranded = sorted(target.parent.glob(f".{target.name}.*.old"), key=os.path.getmtime)
+        if stranded and not target.exists():  # a collect killed between its renames
+            os.replace(stranded.pop(), target)
+        for path in stranded:  # older copies: no live collect holds one outside the lock
+            shutil.rmtree(path)
+        if target.exists():
+            os.replace(target, old)
+        try:
+            os.replace(staging, target)
+        except BaseException:
+            if old.exists():
+                os.replace(old, target)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+
+
 def main(args: Args) -> Path:
     """Collect ``args.run``; returns DEST/NAME.  Bad input raises UserError."""
     from wedge_env.agents.run import (  # not for --help
@@ -93,50 +187,39 @@ def main(args: Args) -> Path:
         CONFIG,
         MODEL,
         STATS,
+        checksums_text,
         load_run,
-        read_config,
+        stats_to_npz,
     )
 
-    try:
-        config = read_config(args.run)
-    except ValueError as exc:  # it names the file
-        raise UserError(str(exc)) from None
+    config, files = checked_sources(args)
     if args.zoo is not None:
-        return export_zoo(args, config)
+        return export_zoo(args, config, files)
     name = args.name or f"{config['algo']}_s{config.get('seed', 0)}"
-    source = args.run / "best" if args.which == "best" else args.run
-    if Path(name).name != name or name.startswith(".") or not (source / MODEL).is_file():
-        raise UserError(f"need a plain folder --name (got {name!r}) and {source / MODEL} (--which)")
+    if Path(name).name != name or name.startswith(".") or name in ("", ".."):
+        raise UserError(f"need a plain folder --name, got {name!r}")
     dest = args.dest.resolve()  # no "..": moving the old copy aside must not move a path
-    target, staging = dest / name, dest / f".{name}.{os.getpid()}"
-    old, moved = staging.with_name(staging.name + ".old"), False
-    if args.run.resolve().is_relative_to(target):
-        raise UserError(f"{args.run} is {target} or inside it: collect into another --dest")
+    target = dest / name
+    staging = dest / f".{name}.{os.getpid()}.{secrets.token_hex(4)}.new"
+    run = args.run.resolve()
+    if run != target and run.is_relative_to(target):
+        raise UserError(f"{args.run} is inside {target}: collect into another --dest")
     try:
-        dest.mkdir(parents=True, exist_ok=True)
-        for stale in dest.glob(f".{name}.[0-9]*"):  # left by a killed collect
-            shutil.rmtree(stale)
-        staging.mkdir()  # the umask's mode
-        copy_model(source / MODEL, staging / MODEL)
-        for folder, file in ((source, STATS), (args.run, CONFIG), (args.run, "evaluations.npz")):
-            if (folder / file).is_file():
-                shutil.copyfile(folder / file, staging / file)
-        sums = [f"{hashlib.sha256(p.read_bytes()).hexdigest()}  {p.name}\n"
-                for p in sorted(staging.iterdir())]  # fmt: skip
-        (staging / CHECKSUMS).write_text("".join(sums))
-        load_run(staging)  # the copy loads, and its checksums hold
-        if target.exists():
-            os.replace(target, old)
-            moved = True
-        os.replace(staging, target)
-        moved = False
+        staging.mkdir(parents=True)  # the umask's mode
+        copy_model(files["model"], staging / MODEL)
+        if "stats" in files:
+            atomic_write_bytes(staging / STATS, stats_to_npz(stats_of(files["stats"], config)))
+        shutil.copyfile(files["config"], staging / CONFIG)
+        if "curve" in files:
+            shutil.copyfile(files["curve"], staging / CURVE)
+        names = [p.name for p in staging.iterdir()]
+        write_text(staging / CHECKSUMS, checksums_text(staging, names))
+        load_run(staging)  # the copy loads without pickles, and its checksums hold
+        install(staging, target)
     except Exception as exc:  # a corrupt run, an unwritable --dest: the user's to fix
-        if moved:  # put the previous copy back
-            os.replace(old, target)
         raise UserError(f"{args.run} not collected: {type(exc).__name__}: {exc}") from None
     finally:
-        for leftover in (staging, old):
-            shutil.rmtree(leftover, ignore_errors=True)
+        shutil.rmtree(staging, ignore_errors=True)  # only this collect's own
     print(f"{args.run} ({args.which} model) -> {target}")
     return target
 

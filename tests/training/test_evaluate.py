@@ -40,10 +40,11 @@ def tiny(out: Path, **kwargs: object) -> evaluate.Args:
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A run folder as wedge_env.training.train writes it: config.yaml, model.zip,
-    vecnormalize.pkl, best/,
-    evaluations.npz."""
+    vecnormalize.npz, SHA256SUMS, best/, evaluations.npz."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from wedge_env.training.callbacks import save_model
 
     folder = tmp_path_factory.mktemp("runs") / "ppo_run"
     kwargs = {"max_episode_steps": 100}
@@ -51,15 +52,13 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     model = PPO("MlpPolicy", venv, n_steps=128, batch_size=64, n_epochs=1, seed=0, device="cpu",
                 policy_kwargs={"net_arch": [8]})  # fmt: skip
     model.learn(256)
-    for where in (folder, folder / "best"):
-        where.mkdir(parents=True)
-        model.save(where / "model.zip")
-        venv.save(where / "vecnormalize.pkl")
     config = {"algo": "ppo", "env_id": wedge_env.ENV_ID, "env_kwargs": kwargs, "seed": 0,
               "normalize": {"norm_obs": True, "norm_reward": True}}  # fmt: skip
-    (folder / "config.yaml").write_text(yaml.safe_dump(config))
+    folder.mkdir()
     np.savez(folder / "evaluations.npz", timesteps=np.array([128, 256]),
              results=np.array([[1.0, 2.0], [3.0, 5.0]]), ep_lengths=np.ones((2, 2)))  # fmt: skip
+    save_model(model, folder, yaml.safe_dump(config), extra=["evaluations.npz"])
+    save_model(model, folder / "best", yaml.safe_dump(config))
     return folder
 
 
@@ -160,17 +159,16 @@ def test_collect_round_trip_with_checksums(run_dir: Path, tmp_path: Path) -> Non
     from wedge_env.agents.run import load_run
 
     dest = tmp_path / "models"
-    (dest / ".ppo_s0.4242").mkdir(parents=True)  # the staging folder of a killed collect
     target = collect.main(collect.Args(run=run_dir, name="ppo_s0", dest=dest))
     target = collect.main(collect.Args(run=run_dir, name="ppo_s0", dest=dest))  # replaces it
     assert [p.name for p in dest.iterdir()] == ["ppo_s0"]
     listed = {line.split()[1] for line in (target / "SHA256SUMS").read_text().splitlines()}
-    assert listed == {"model.zip", "vecnormalize.pkl", "config.yaml", "evaluations.npz"}
+    assert listed == {"model.zip", "vecnormalize.npz", "config.yaml", "evaluations.npz"}
     assert (target / "model.zip").stat().st_size < (run_dir / "best" / "model.zip").stat().st_size
     obs = np.stack([gym.make(wedge_env.ENV_ID).reset(seed=s)[0] for s in range(4)])
     np.testing.assert_array_equal(load_run(target).predict(obs)[0],
                                   load_run(run_dir, "best").predict(obs)[0])  # fmt: skip
-    with (target / "vecnormalize.pkl").open("ab") as tampered:
+    with (target / "vecnormalize.npz").open("ab") as tampered:
         tampered.write(b"\0")
     with pytest.raises(ValueError, match="SHA-256"):
         load_run(target)
@@ -230,7 +228,7 @@ def test_help_imports_no_torch(module: str) -> None:
 def test_a_run_missing_its_files_is_refused(run_dir: Path, tmp_path: Path) -> None:
     broken = tmp_path / "broken"
     shutil.copytree(run_dir, broken)
-    (broken / "vecnormalize.pkl").unlink()
+    (broken / "vecnormalize.npz").unlink()
     with pytest.raises(UserError, match="vecnormalize"):
         evaluate.main(tiny(tmp_path / "out", policies=(), run=(f"b={broken}",)))
 
