@@ -58,6 +58,9 @@ class Args:
     """a run directory as NAME=PATH or PATH (named after its folder); GROUP_sN names are pooled"""
     which: Literal["final", "best"] = "final"
     """each run's final model or the best of its periodic evaluations"""
+    trust_pickle: bool = False
+    """load --run folders in the old pickle format or without SHA256SUMS (their pickles can
+    run any code: runs you trust only); otherwise runs load without unpickling anything"""
     episodes: int = 20
     seed0: int = 1000
     """episode i is reset with seed seed0 + i"""
@@ -142,7 +145,7 @@ def run_policy(text: str, args: Args, kwargs: dict[str, Any]) -> Policy:
     from wedge_env.agents.run import DecisionInterval, load_run  # SB3 and torch: only now
 
     try:
-        run = load_run(Path(path), which=args.which)
+        run = load_run(Path(path), which=args.which, trust_pickle=args.trust_pickle)
     except Exception as exc:  # a file the user named: any failure to load it is theirs
         raise UserError(f"--run {text}: {type(exc).__name__}: {exc}") from None
     agent, run_kwargs = run, run.env_kwargs

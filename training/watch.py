@@ -5,10 +5,12 @@
     python -m wedge_env.training.watch results/models/ppo_s1 --record videos --episodes 2
 
 POLICY is a built-in name (``textbook``, ``fitted``, ``straight``, ``neutral``, ``random``,
-``exploit:NAME``) or a run directory (``config.yaml`` + ``model.zip``).  Loading a run
-executes code from its files (SB3 zips and VecNormalize statistics are pickles): watch only
-runs you trust.  ``--record`` needs ``pip install "wedge-env[record]"`` (moviepy for the
-mp4, Pillow for the GIF).
+``exploit:NAME``) or a run directory (``config.yaml`` + ``model.zip``).  A built-in name is
+never a path (``./textbook`` names a folder of that name).  A run loads without unpickling
+anything, its files checked against its SHA256SUMS (``wedge_env.agents.run``);
+``--trust-pickle`` loads a run made elsewhere in the old pickle format, running its code.
+``--record`` needs ``pip install "wedge-env[record]"`` (moviepy for the mp4, Pillow for the
+GIF).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ class Args:
     """Play POLICY in WedgeTurn, in a window or recorded to mp4 and GIF."""
 
     policy: Annotated[str, tyro.conf.Positional]
-    """a built-in policy name or a run directory"""
+    """a built-in policy name or a run directory (./NAME for a folder named like a built-in)"""
     episodes: int = 1
     seed: int = 0
     """episode i is reset with seed + i"""
@@ -45,6 +47,9 @@ class Args:
     """stop an episode after this many steps (None: the registered time limit)"""
     gif_every: int = 3
     """keep every n-th frame in the GIF (the mp4 keeps all)"""
+    trust_pickle: bool = False
+    """load a run in the old pickle format or without SHA256SUMS (its pickles can run any
+    code: runs you trust only)"""
 
 
 def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
@@ -59,11 +64,14 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
             args.record.rmdir()
     kwargs = env_kwargs_arg(args.env_kwargs)
     env_id = wedge_env.ENV_ID
-    if Path(args.policy, "config.yaml").is_file():
+    from wedge_env.agents import BUILTIN
+
+    builtin = args.policy in BUILTIN or args.policy.startswith("exploit:")  # never a path
+    if not builtin and Path(args.policy, "config.yaml").is_file():
         from wedge_env.agents.run import load_run
 
         try:
-            policy = load_run(Path(args.policy), which=args.which)
+            policy = load_run(Path(args.policy), which=args.which, trust_pickle=args.trust_pickle)
         except Exception as exc:  # a run the user named: any failure to load it is theirs
             raise UserError(f"{args.policy}: {type(exc).__name__}: {exc}") from None
         env_id, kwargs = policy.env_id, {**policy.env_kwargs, **kwargs}
@@ -73,7 +81,7 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
         env = gym.make(env_id, render_mode=render_mode, **kwargs)
     except (gym.error.Error, TypeError, ValueError) as exc:
         raise UserError(f"cannot make {env_id} with {kwargs}: {exc}") from None
-    if not Path(args.policy, "config.yaml").is_file():
+    if builtin or not Path(args.policy, "config.yaml").is_file():
         from wedge_env.agents import builtin_policy
 
         try:
