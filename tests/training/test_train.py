@@ -355,6 +355,20 @@ def test_resume_from_a_checkpoint_continues_num_timesteps(ppo_run: Path, tmp_pat
     assert config["result"]["num_timesteps"] == 256
 
 
+def test_resume_keeps_the_saved_env_kwargs_unless_given(ppo_run: Path, tmp_path: Path) -> None:
+    """Issue 21, finding 4: the file's other env_kwargs do not replace the saved ones."""
+    hyperparams = tiny_file(tmp_path, env_kwargs={"max_episode_steps": 30, "slope_deg": 12})
+    checkpoint = ppo_run / "checkpoints" / "128"
+    args = tiny_args(tmp_path, resume=checkpoint, n_timesteps=64, hyperparams=hyperparams)
+    assert main(args) == 0
+    assert config_of(args.out / "run")["env_kwargs"] == {"max_episode_steps": 40}
+    given = tiny_args(tmp_path, resume=checkpoint, n_timesteps=64, name="given",
+                      env_kwargs='{"slope_deg": 7}')  # fmt: skip
+    assert main(given) == 0
+    assert config_of(given.out / "given")["env_kwargs"] == {"max_episode_steps": 40, "slope_deg": 7}
+    assert TrainArgs().save_freq > 0  # a periodic checkpoint by default
+
+
 def test_resume_restores_the_sac_replay_buffer(sac_run: Path, tmp_path: Path) -> None:
     args = tiny_args(tmp_path, "sac", resume=sac_run, n_timesteps=64)
     assert main(args) == 0
