@@ -55,7 +55,7 @@ def test_a_bad_flag_is_one_line_and_exit_2(name):
         ("evaluate", ["--sweep-slopes", "99", "--out", "{tmp}"], "slope_deg"),
         (
             "collect",
-            ["{run}", "--which", "final", "--dest", "{run}/..", "--name", "ppo_s0"],
+            ["{run}", "--which", "final", "--dest", "{run}/../..", "--name", "models"],
             "inside",
         ),
         ("tune", ["--study-name", "..", "--out", "{tmp}"], "--study-name"),
