@@ -80,13 +80,33 @@ def check_env_id(env_id: Any) -> str:
     return env_id
 
 
+#: The largest YAML file read (a run's config.yaml is a few kB).
+MAX_YAML_BYTES = 1_000_000
+
+
+class NoAliasLoader(yaml.SafeLoader):
+    """yaml's SafeLoader without aliases (``*name``): an alias bomb of a few hundred bytes
+    expands to gigabytes, and no file of the project needs one."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            mark = self.peek_event().start_mark
+            raise yaml.composer.ComposerError(None, None, "aliases (*name) are refused", mark)
+        return super().compose_node(parent, index)
+
+
 def read_yaml(path: str | Path, what: str) -> Any:
-    """The content of the YAML file ``path`` (safe: it runs no code); ValueError naming
-    ``what`` the file is when it cannot be read or parsed.  The one YAML reader of the
-    project: run configs here, hyper-parameter and search-space files in ``training``."""
+    """The content of the YAML file ``path`` (safe: it runs no code; at most
+    :data:`MAX_YAML_BYTES`, no aliases); ValueError naming ``what`` the file is when it
+    cannot be read or parsed.  The one YAML reader of the project: run configs here,
+    hyper-parameter and search-space files in ``training``."""
     path = Path(path)
     try:
-        return yaml.safe_load(path.read_text())
+        with path.open("rb") as handle:
+            data = handle.read(MAX_YAML_BYTES + 1)
+        if len(data) > MAX_YAML_BYTES:
+            raise ValueError(f"{path}: the {what} is over {MAX_YAML_BYTES} bytes")
+        return yaml.load(data.decode("utf-8"), Loader=NoAliasLoader)  # a SafeLoader
     except OSError as exc:
         raise ValueError(f"{path}: cannot read the {what} ({exc.strerror})") from None
     except (yaml.YAMLError, UnicodeDecodeError) as exc:

@@ -75,6 +75,8 @@ Vec = Literal["native", "dummy", "subproc"]
 #: The periodic-evaluation env's seeds (seed + this): far from wedge_env.training.evaluate's fixed
 #: comparison seeds (1000..), so that choosing the best model never sees them.
 EVAL_SEED_OFFSET = 500_000
+#: The most envs a resumed config.yaml may ask for (a tampered 10**8 would exhaust memory).
+MAX_RESUMED_ENVS = 4096
 
 
 @dataclass
@@ -489,7 +491,12 @@ def resume_config(args: TrainArgs, norm: dict[str, Any] | None) -> dict[str, Any
         raise UserError(f"--resume: {exc}") from None
     if saved["algo"] != args.algo:
         raise UserError(f"--resume {folder}: a {saved['algo']} run; pass --algo {saved['algo']}")
-    if args.n_envs not in (None, saved.get("n_envs")):
+    n_envs = saved.get("n_envs")
+    if not isinstance(n_envs, int) or not 1 <= n_envs <= MAX_RESUMED_ENVS:
+        raise UserError(
+            f"--resume {folder}: n_envs must be in [1, {MAX_RESUMED_ENVS}], got {n_envs!r}"
+        )
+    if args.n_envs not in (None, n_envs):
         raise UserError(f"--resume {folder}: the run used n_envs {saved.get('n_envs')}")
     if bool(saved.get("normalize")) != (norm is not None):
         raise UserError(f"--resume {folder}: its normalize was {saved.get('normalize')}")

@@ -250,3 +250,26 @@ def test_concurrent_collects_to_one_name_all_succeed(run, tmp_path) -> None:
     assert not errors, errors
     assert [p.name for p in dest.iterdir()] == ["m"]
     load_run(dest / "m")
+
+
+def test_yaml_alias_bombs_and_huge_files_are_refused(run, tmp_path, capsys) -> None:
+    """Issue 21, finding 5: a 456-byte alias bomb became a 41.7 MB config.yaml."""
+    bomb = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+        f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join([f'*{chr(97 + i)}'] * 9)}]\n" for i in range(8)
+    )
+    (tmp_path / "bomb.yml").write_text(f"WedgeTurn-v1:\n  policy_kwargs: {{}}\n{bomb}")
+    with pytest.raises(SystemExit) as stop:
+        train.cli(["--hyperparams", str(tmp_path / "bomb.yml"), "--out", str(tmp_path / "runs")])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and "aliases (*name) are refused" in err, err
+    (run / "config.yaml").write_text("algo: ppo\nenv_id: WedgeTurn-v1\n" + "#" * 1_000_000)
+    resum(run)
+    with pytest.raises(ValueError, match="over 1000000 bytes"):
+        load_run(run)
+    config = yaml.safe_load((COMMITTED / "ppo_s0" / "config.yaml").read_text())
+    (run / "config.yaml").write_text(yaml.safe_dump({**config, "n_envs": 10**8}))
+    resum(run)
+    with pytest.raises(SystemExit) as stop:
+        train.cli(["--resume", str(run), "--out", str(tmp_path / "runs")])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and "n_envs must be in [1, 4096]" in err, err
