@@ -8,9 +8,10 @@ POLICY is a built-in name (``textbook``, ``fitted``, ``straight``, ``neutral``, 
 ``exploit:NAME``) or a run directory (``config.yaml`` + ``model.zip``) given as a path, with a
 slash (``./textbook``, ``runs/ppo``): a bare word is never a folder, so ``textbook`` is the
 built-in even where a folder of that name exists.  Watching a run needs the [train] extra.
-Loading a run executes code from its files (SB3 zips and VecNormalize statistics are
-pickles): watch only runs you trust.  ``--record`` needs ``pip install "wedge-env[record]"``
-(moviepy for the mp4, Pillow for the GIF).
+A run loads without unpickling anything, its files checked against its SHA256SUMS
+(``wedge_env.agents.run``); ``--trust-pickle`` loads a run made elsewhere in the old pickle
+format, running its code.  ``--record`` needs ``pip install "wedge-env[record]"`` (moviepy
+for the mp4, Pillow for the GIF).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ class Args:
     """Play POLICY in WedgeTurn, in a window or recorded to mp4 and GIF."""
 
     policy: Annotated[str, tyro.conf.Positional]
-    """a built-in policy name or a run directory"""
+    """a built-in policy name or a run directory (./NAME for a folder named like a built-in)"""
     episodes: int = 1
     seed: int = 0
     """episode i is reset with seed + i"""
@@ -60,6 +61,9 @@ class Args:
     registers a run's env id"""
     progress: bool = True
     """a progress bar over each episode's steps on a terminal (never when stderr is not one)"""
+    trust_pickle: bool = False
+    """load a run in the old pickle format or without SHA256SUMS (its pickles can run any
+    code: runs you trust only)"""
 
 
 def run_folder(policy: str) -> Path | None:
@@ -89,7 +93,7 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
         from wedge_env.agents.run import load_run  # SB3 and torch, on first use: [train]
 
         try:
-            policy = load_run(folder, which=args.which)
+            policy = load_run(folder, which=args.which, trust_pickle=args.trust_pickle)
         except Exception as exc:  # a run the user named: any failure to load it is theirs
             message = missing_extra(exc, "train", "watching a run")
             raise UserError(message or f"{args.policy}: {type(exc).__name__}: {exc}") from None
