@@ -3,11 +3,13 @@
 These functions are the only copy of the equations in the project.  The scalar env, the
 batched env, the β-reference solver and the textbook policy all call them.
 
-Every function works on Python floats *and* on NumPy arrays (batch axis last, state
-component-first with shape ``(4, N)``), with each formula spelled once:
-:func:`array_namespace` picks :mod:`numpy` or :class:`FloatMath` (the same names over
-:mod:`math`, because NumPy on 0-d values costs about a microsecond per operation) once per
-call; functions take that namespace as ``xp``.
+Every function works on Python floats, on NumPy arrays (batch axis last, state
+component-first with shape ``(4, N)``) *and* on JAX arrays under ``jax.jit``/``jax.vmap``, with
+each formula spelled once: :func:`array_namespace` picks :mod:`numpy`, ``jax.numpy`` or
+:class:`FloatMath` (the same names over :mod:`math`, because NumPy on 0-d values costs about a
+microsecond per operation) once per call; functions take that namespace as ``xp``.  No
+value-dependent Python branch is taken on arrays: a shortcut that only pays for floats or
+NumPy checks the namespace, never the values.
 
 Conventions (Eq. 5, Fig. 2): x runs down the fall line, y across it; β is the traverse angle
 from the fall line and γ the angle of attack from the direction of motion, both
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
 from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
@@ -67,11 +70,30 @@ def _fold(ufunc: Any) -> Any:
 np_min_of, np_max_of = _fold(np.minimum), _fold(np.maximum)
 
 
+def min_max_of(xp: Any) -> tuple[Any, Any]:
+    """The n-ary (min, max) of a namespace: builtin min/max for floats, folded ufuncs else."""
+    if xp is FloatMath:
+        return min, max
+    if xp is np:
+        return np_min_of, np_max_of
+    return _fold(xp.minimum), _fold(xp.maximum)
+
+
 def array_namespace(*values: object) -> object:
-    """:mod:`numpy` if any value is an array, else :class:`FloatMath`."""
+    """:mod:`numpy` if any value is a NumPy array, else ``jax.numpy`` if any is a JAX array
+    (a tracer under ``jax.jit``/``jax.vmap`` included), else :class:`FloatMath`.
+
+    JAX is looked up in ``sys.modules`` only: wedge_env never imports it, and a JAX value
+    cannot exist before JAX is imported.
+    """
     for v in values:
         if type(v) is np.ndarray or isinstance(v, np.ndarray):
             return np
+    jax = sys.modules.get("jax")
+    if jax is not None:
+        for v in values:
+            if isinstance(v, jax.Array):
+                return jax.numpy
     return FloatMath
 
 
@@ -268,7 +290,7 @@ def rk4(
     v, b, x, y = state
     xp = xp or array_namespace(v, b)
     cos, sin, maximum, absolute = xp.cos, xp.sin, xp.maximum, xp.abs
-    min_of, max_of = (np_min_of, np_max_of) if xp is np else (min, max)
+    min_of, max_of = min_max_of(xp)
     v_min, b_max = v, absolute(b)
     h = dt / n_sub
     h2 = 0.5 * h

@@ -19,6 +19,7 @@ from wedge_env.params import DEG, GRAVITY, PAPER, TURN_END_FRACTION, balanced_lo
 from wedge_env.physics import (
     V_FLOOR,
     F,
+    FloatMath,
     Scalar,
     SkiControls,
     SkiTerms,
@@ -95,6 +96,7 @@ def controls_to_action(controls: SkiControls, params: TaskParams) -> np.ndarray:
     """Inverse of :func:`action_to_controls` (unclipped), shape (k,) or (k, N).
 
     In ``"paper"`` mode only the left ski's shares are used; the right ski is implied.
+    JAX controls give a JAX array (of their dtype), anything else a float64 NumPy array.
     """
     if params.action_mode == "physical":
         parts = [
@@ -110,7 +112,10 @@ def controls_to_action(controls: SkiControls, params: TaskParams) -> np.ndarray:
             -2.0 * controls.gamma_left / params.wedge - 1.0,
             2.0 * controls.psi_left / params.leg_angle - 1.0,
         ]
-    return np.array(parts, dtype=np.float64)
+    xp = array_namespace(*parts)
+    if xp is np or xp is FloatMath:
+        return np.array(parts, dtype=np.float64)
+    return xp.stack(xp.broadcast_arrays(*parts))
 
 
 def initial_controls(params: TaskParams, slope: Scalar, beta0: Scalar) -> SkiControls:
@@ -196,7 +201,9 @@ def balance(
         edged = turn_coef != 0.0
         want = (gravity + xp.copysign(f_max, f)) / xp.where(edged, cos_a * turn_coef, 1.0)
         scale = xp.where((xp.abs(f) > f_max) & edged, xp.clip(want, 0.0, 1.0), 1.0)
-    if (scale == 1.0) if xp is not np else not (scale < 1.0).any():  # most steps
+    # Most steps release nothing: floats and NumPy skip the release then (a value check,
+    # taken only for these namespaces); under JAX the `where`s below do it.
+    if (scale == 1.0) if xp is FloatMath else xp is np and not (scale < 1.0).any():
         return controls, mu_eff, turn_coef, scale, terms
     released = controls._replace(
         psi_left=xp.where(
@@ -263,16 +270,22 @@ def terminate(
 def initial_state(params: TaskParams, episode: Episode, v0: Scalar, beta0: Scalar) -> TaskState:
     """The state at reset.  The first turn goes away from the side β0 lies on."""
     xp = array_namespace(v0, beta0, *episode)
-    n = next((np.shape(v) for v in (v0, beta0, *episode) if np.ndim(v)), None)
-    zero = 0.0 if n is None else np.zeros(n)
+    if xp is np or xp is FloatMath:
+        n = next((np.shape(v) for v in (v0, beta0, *episode) if np.ndim(v)), None)
+        zero = 0.0 if n is None else np.zeros(n)
+        arrays = np
+    else:  # JAX: a batch of any shape, () for one skier under jax.vmap
+        n = xp.broadcast_shapes(*(xp.shape(v) for v in (v0, beta0, *episode)))
+        zero = xp.zeros(n, dtype=xp.result_type(v0, beta0, *episode))
+        arrays = xp
     direction = xp.where(beta0 > 0.0, -1.0, 1.0) + zero
     amp = episode.target_amplitude
     full = xp.where(-direction * beta0 >= MIN_TURN_FRACTION * amp, 1.0, 0.0) + zero
     held = SkiControls(*(c + zero for c in initial_controls(params, episode.slope, beta0)))
     if params.rules.stance_action:
-        prev = np.clip(controls_to_action(held, params), -1.0, 1.0)
+        prev = arrays.clip(controls_to_action(held, params), -1.0, 1.0)
     else:
-        prev = np.zeros((params.action_dim, *(n or ())))
+        prev = arrays.zeros((params.action_dim, *(n or ())), dtype=arrays.result_type(zero))
     return TaskState(
         phys=Physical(zero, v0 + zero, beta0 + zero, zero, zero, zero),
         episode=Episode(*(e + zero for e in episode)),
@@ -331,7 +344,8 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     rules = params.rules
     val = validity(phys, terms, params, xp) if rules.validity else _ALWAYS_VALID
     tracker, completed, done = track_turn(state, phys, val.valid, reason, params, xp)
-    new = TaskState(phys, ep, tracker, held, action.copy() if xp is np else tuple(action))
+    prev_action = action.copy() if xp is np else tuple(action) if xp is FloatMath else action
+    new = TaskState(phys, ep, tracker, held, prev_action)
     if rules.turn_potential:
         components = reward(state, new, completed, done, action, reason, val.valid, params)
     else:
@@ -366,7 +380,7 @@ def track_turn(
         running.extreme >= MIN_TURN_FRACTION * amp_t
     )
     done = (reached | reversed_) & (reason == 0)
-    if xp is not np and not done:  # most scalar steps: only the running trackers move
+    if xp is FloatMath and not done:  # most scalar steps: only the running trackers move
         return running, None, done
     completed = _completed_turn(running, phys, xp)
     return _next_tracker(running, completed, phys, done, xp), completed, done

@@ -16,7 +16,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from wedge_env.physics import Scalar, array_namespace
+from wedge_env.physics import FloatMath, Scalar, array_namespace
 from wedge_env.task.config import VERSIONS, TaskParams
 from wedge_env.task.state import TaskState
 
@@ -162,8 +162,12 @@ def _values(state: TaskState, xp: Any, version: str) -> list[Scalar]:
 
 
 def observe(state: TaskState, low: np.ndarray, high: np.ndarray, version: str) -> np.ndarray:
-    """Observation (float32, clipped to [low, high]); shape (n,) or (N, n)."""
+    """Observation (float32, clipped to [low, high]); shape (n,) or (N, n) (under JAX: the
+    batch shape of the state, then n)."""
     xp = array_namespace(state.phys.v)
+    if xp is not np and xp is not FloatMath:  # JAX: clip in the state's dtype, then cast
+        obs = xp.stack(xp.broadcast_arrays(*_values(state, xp, version)), axis=-1)
+        return xp.minimum(xp.maximum(obs, low), high).astype(xp.float32)
     if xp is np:
         # Component-first (n, N) with in-place bounds is faster than np.clip of an (N, n)
         # stack; clipping in float64 then casting equals casting then clipping.

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from wedge_env.physics import Scalar, array_namespace
+from wedge_env.physics import FloatMath, Scalar, array_namespace
 from wedge_env.task.config import TaskParams
 from wedge_env.task.state import CompletedTurn, Episode, Physical, TaskState, tree_map
 
@@ -48,7 +48,10 @@ def reward(
     speed_match = _kernel(xp, (new.phys.v - ep.target_speed) / w.speed_sigma)
     # Progress: the potential Φ of the turn so far, telescoping within a turn; on a
     # completed turn the old turn's final Φ is paid and the new turn starts at Φ = 0.
-    credit = progress_potential(prev, new.phys, xp) if xp is np or done else new.tracker.credit
+    if xp is not FloatMath or done:
+        credit = progress_potential(prev, new.phys, xp)
+    else:
+        credit = new.tracker.credit
     r_progress = w.progress * (credit - prev.tracker.credit)
     r_turn, r_symmetry = on_completed(_turn_terms, completed, ep, done, params, xp, 2)
     return {
@@ -73,11 +76,15 @@ def on_completed(
 ) -> tuple[Scalar, ...]:
     """``terms(completed, episode, params)`` where a turn is done, 0 elsewhere.
 
-    Few skiers complete a turn on a given step, so the batched path evaluates the terms
-    on those skiers only, and a single skier only on its completing steps.
+    Few skiers complete a turn on a given step, so the NumPy path evaluates the terms on
+    those skiers only, and a single skier only on its completing steps.  Under JAX (no
+    value-dependent shapes) the terms are evaluated for every skier and masked with ``where``:
+    the same elementwise formulas, so the same values where ``done``.
     """
-    if xp is not np:
+    if xp is FloatMath:
         return terms(completed, episode, params) if done else (0.0,) * count
+    if xp is not np:
+        return tuple(xp.where(done, v, 0.0) for v in terms(completed, episode, params))
     out = tuple(np.zeros(done.shape) for _ in range(count))
     idx = np.flatnonzero(done)
     if idx.size:
@@ -137,9 +144,9 @@ def symmetry_error(completed: CompletedTurn, sigma: float) -> Scalar:
 
 
 def _smoothness(action: Any, prev_action: Any, weight: float, xp: Any) -> Scalar:
-    if xp is np:  # np.sum over axis 0 adds the rows in order, as the loop below does
+    if xp is not FloatMath:  # a sum over axis 0 adds the rows in order, as the loop below does
         diff = action - prev_action
-        return -weight * np.sum(diff * diff, axis=0) / len(action)
+        return -weight * xp.sum(diff * diff, axis=0) / len(action)
     total = 0.0
     for a, p in zip(action, prev_action, strict=True):
         total += (a - p) * (a - p)
