@@ -52,8 +52,9 @@ EPISODE_FIELDS = tuple(KWARGS[k] for k in RESET_OPTIONS)
 @struct.dataclass
 class EnvParams:
     """The ranges each episode's task is drawn from (SI units: rad, m/s, m), as (low, high)
-    pairs (low == high: fixed), and the time limit.  ``initial_beta`` None draws β0 as the
-    NumPy env does (uniform within ±0.9999 of the drawn target amplitude)."""
+    pairs (low == high: fixed), and the time limit.  A field left None takes the task's value;
+    ``initial_beta`` None with none in the task draws β0 as the NumPy env does (uniform
+    within ±0.9999 of the drawn target amplitude)."""
 
     slope: tuple[Any, Any]
     target_speed: tuple[Any, Any]
@@ -135,11 +136,15 @@ class WedgeTurnJax(environment.Environment):
     def initial_task_state(self, key: jax.Array, params: EnvParams, n: Any = ()) -> TaskState:
         """A reset :class:`~wedge_env.task.TaskState` (batch shape ``n``) drawn with ``key``
         from ``params``: :func:`~wedge_env.task.reset_state` with JAX draws."""
-        parsed = {
-            name: ("range", getattr(params, name))
-            for name in EPISODE_FIELDS
-            if getattr(params, name) is not None
-        }
+        parsed = {}
+        for name in EPISODE_FIELDS:
+            value = getattr(params, name)
+            if value is None:  # not in params: the task's fixed value (None: drawn, β0)
+                fixed = getattr(self.task_params, name)
+                if fixed is None:
+                    continue
+                value = (fixed, fixed)
+            parsed[name] = ("range", value)  # a JAX draw, also where low == high
         state = reset_state(self.task_params, None, _KeyDraws(key, self.dtype), n, parsed)
         return self._cast(state)
 

@@ -157,3 +157,12 @@ def test_rejax_ppo_trains(env: WedgeTurnJax) -> None:
     assert max(moved) > 0.0
     action = algo.make_act(trained)(env.reset(key, params)[0], key)
     assert action.shape == (5,) and bool(jnp.all(jnp.isfinite(action)))
+
+
+def test_a_fixed_initial_beta_is_kept_without_an_env_param() -> None:
+    env = WedgeTurnJax(initial_beta_deg=10.0)
+    beta = np.radians(10.0)
+    assert env.default_params.initial_beta == pytest.approx((beta, beta))
+    for params in (env.default_params, env.default_params.replace(initial_beta=None)):
+        _, state = jax.jit(env.reset)(jax.random.PRNGKey(0), params)
+        assert float(state.task.phys.beta) == pytest.approx(beta, rel=1e-6)
