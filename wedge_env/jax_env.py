@@ -75,15 +75,21 @@ class EnvState:
 
 class _KeyDraws:
     """The ``rng.uniform(low, high, size)`` that :func:`~wedge_env.task.draw_reset_values`
-    calls, drawn from a JAX key (a new subkey per call)."""
+    calls, from one block of uniform draws per reset.
 
-    def __init__(self, key: jax.Array, dtype: Any):
-        self.key, self.dtype = key, dtype
+    gymnax's ``step`` draws a reset state on every step, so a reset must be cheap: one
+    ``jax.random.uniform`` of ``count`` rows (a reset draws each episode quantity at most
+    once) instead of a key split and a draw per quantity."""
+
+    def __init__(self, key: jax.Array, dtype: Any, shape: Any, count: int):
+        self.rows = jax.random.uniform(key, (count, *shape), dtype)
+        self.dtype, self.used = dtype, 0
 
     def uniform(self, low: Any = 0.0, high: Any = 1.0, size: Any = ()) -> jax.Array:
-        self.key, sub = jax.random.split(self.key)
+        u = self.rows[self.used]
+        self.used += 1
         low, high = jnp.asarray(low, self.dtype), jnp.asarray(high, self.dtype)
-        return low + (high - low) * jax.random.uniform(sub, size, self.dtype)
+        return low + (high - low) * u
 
 
 class WedgeTurnJax(environment.Environment):
@@ -145,7 +151,8 @@ class WedgeTurnJax(environment.Environment):
                     continue
                 value = (fixed, fixed)
             parsed[name] = ("range", value)  # a JAX draw, also where low == high
-        state = reset_state(self.task_params, None, _KeyDraws(key, self.dtype), n, parsed)
+        draws = _KeyDraws(key, self.dtype, n, len(EPISODE_FIELDS))
+        state = reset_state(self.task_params, None, draws, n, parsed)
         return self._cast(state)
 
     def reset_env(self, key: jax.Array, params: EnvParams) -> tuple[jax.Array, EnvState]:
