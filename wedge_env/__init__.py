@@ -12,7 +12,7 @@ from wedge_env.env import WedgeTurnEnv
 from wedge_env.params import ControlParams, InitialState, PaperSetup, Slope
 from wedge_env.task.config import MAX_EPISODE_STEPS
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"
 #: The default task.
 ENV_ID = "WedgeTurn-v1"
 
