@@ -82,17 +82,30 @@ def check_env_id(env_id: Any) -> str:
 
 #: The largest YAML file read (a run's config.yaml is a few kB).
 MAX_YAML_BYTES = 1_000_000
+MAX_YAML_NODES = 100_000
 
 
 class NoAliasLoader(yaml.SafeLoader):
-    """yaml's SafeLoader without aliases (``*name``): an alias bomb of a few hundred bytes
-    expands to gigabytes, and no file of the project needs one."""
+    """yaml's SafeLoader that counts every node as often as aliases (``*name``) repeat it:
+    an alias bomb of a few hundred bytes expands to gigabytes when the config is written."""
+
+    def __init__(self, stream: Any) -> None:
+        super().__init__(stream)
+        self.weights: dict[int, int] = {}
 
     def compose_node(self, parent: Any, index: Any) -> Any:
-        if self.check_event(yaml.AliasEvent):
-            mark = self.peek_event().start_mark
-            raise yaml.composer.ComposerError(None, None, "aliases (*name) are refused", mark)
-        return super().compose_node(parent, index)
+        node = super().compose_node(parent, index)
+        if id(node) not in self.weights:
+            children = node.value if isinstance(node, yaml.SequenceNode) else []
+            if isinstance(node, yaml.MappingNode):
+                children = [n for pair in node.value for n in pair]
+            self.weights[id(node)] = 1 + sum(self.weights.get(id(c), 1) for c in children)
+        if self.weights[id(node)] > MAX_YAML_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"over {MAX_YAML_NODES} values once aliases (*name) expand",
+                node.start_mark,
+            )  # fmt: skip
+        return node
 
 
 def read_yaml(path: str | Path, what: str) -> Any:

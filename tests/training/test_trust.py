@@ -261,7 +261,7 @@ def test_yaml_alias_bombs_and_huge_files_are_refused(run, tmp_path, capsys) -> N
     with pytest.raises(SystemExit) as stop:
         train.cli(["--hyperparams", str(tmp_path / "bomb.yml"), "--out", str(tmp_path / "runs")])
     err = capsys.readouterr().err
-    assert stop.value.code == 2 and "aliases (*name) are refused" in err, err
+    assert stop.value.code == 2 and "values once aliases (*name) expand" in err, err
     (run / "config.yaml").write_text("algo: ppo\nenv_id: WedgeTurn-v1\n" + "#" * 1_000_000)
     resum(run)
     with pytest.raises(ValueError, match="over 1000000 bytes"):
