@@ -92,7 +92,7 @@ def array_namespace(*values: object) -> object:
     jax = sys.modules.get("jax")
     if jax is not None:
         for v in values:
-            if isinstance(v, jax.Array):
+            if type(v) is not float and isinstance(v, jax.Array):  # floats: no ABC check
                 return jax.numpy
     return FloatMath
 
