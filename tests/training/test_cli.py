@@ -144,7 +144,10 @@ def test_gym_packages_register_the_env_of_train_evaluate_and_watch(tmp_path):
     assert res.returncode == 0, res.stderr
     rows = json.loads((tmp_path / "runs/evaluation/comparison.json").read_text())["policies"]
     assert rows["textbook"]["env_id"] == "MyWedge-v0"
-    assert "MyWedge-v0" in one_error_line(cli("watch", "runs/mine", "--record", "v"))
+    # the run's model is rebuilt on its env (no unpickling), so the unregistered id fails there
+    assert "Environment `MyWedge` doesn't exist" in one_error_line(
+        cli("watch", "runs/mine", "--record", "v")
+    )
     res = cli("watch", "runs/mine", "--record", "v", "--gym-packages", "my_envs")
     assert res.returncode == 0 and "in 50 steps" in res.stdout, res.stderr
 
