@@ -511,67 +511,73 @@ def resume_model(args: TrainArgs, venv: Any, norm: dict[str, Any] | None) -> Any
     """The model of ``args.resume`` on ``venv``, nothing unpickled (without --trust-pickle):
     spaces checked before anything wraps ``venv``, then its VecNormalize statistics and
     replay buffer loaded."""
-    import pickle
-
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    from wedge_env.agents.run import (
-        buffer_from_npz,
-        load_model,
-        read_config,
-        serialized_entries,
-        stats_from_npz,
-    )
-
     folder, files = args.resume, resume_files(args, norm)
-    spaces = (venv.observation_space, venv.action_space)
-    try:
-        data, _ = serialized_entries(folder / files["model"])
-        for key, space in zip(("observation_space", "action_space"), spaces, strict=True):
-            hint = data.get(key, {}).get("_shape")  # plain JSON beside the pickle
-            if isinstance(hint, list) and hint != list(space.shape):
-                what = key.replace("_", " ")
-                raise UserError(
-                    f"--resume {folder}: the model has another {what} than {args.env_id}"
-                )
-        model = load_model(folder / files["model"], read_config(folder), spaces,
-                           device=args.device, trust_pickle=args.trust_pickle)  # fmt: skip
-    except UserError:
-        raise
-    except Exception as exc:  # a corrupt or foreign zip: SB3 raises many kinds
-        raise UserError(
-            f"--resume: cannot load {folder / files['model']} ({one_line(exc)})"
-        ) from None
-    for space in ("observation_space", "action_space"):
-        if getattr(model, space) != getattr(venv, space):
-            what = space.replace("_", " ")
-            raise UserError(f"--resume {folder}: the model has another {what} than {args.env_id}")
-    try:
-        if norm is not None and files["stats"].endswith(".npz"):
-            venv = stats_from_npz(
-                (folder / files["stats"]).read_bytes(), venv, folder / files["stats"]
-            )
-        elif norm is not None:  # --trust-pickle: the old format
-            venv = VecNormalize.load(str(folder / files["stats"]), venv)
-    except Exception as exc:
-        raise UserError(
-            f"--resume: cannot load {folder / files['stats']} ({one_line(exc)})"
-        ) from None
+    model = load_resumed(args, folder / files["model"], venv)
     if norm is not None:
+        venv = resumed_stats(folder / files["stats"], venv)
         venv.training = True
     model.set_env(venv)
     model.set_random_seed(args.seed)
     if args.algo != "ppo":
-        path = folder / files["buffer"]
-        try:
-            if path.suffix == ".npz":
-                buffer_from_npz(path.read_bytes(), model.replay_buffer, path)
-            else:
-                model.replay_buffer = pickle.loads(path.read_bytes())  # --trust-pickle
-                model.replay_buffer.device = model.device
-        except Exception as exc:
-            raise UserError(f"--resume: cannot load {path} ({one_line(exc)})") from None
+        resume_buffer(folder / files["buffer"], model)
     return model
+
+
+def load_resumed(args: TrainArgs, path: Path, venv: Any) -> Any:
+    """The resumed run's model, its spaces checked against ``venv``'s (from the zip's plain
+    JSON before it loads, and on the loaded model)."""
+    from wedge_env.agents.run import load_model, read_config, serialized_entries
+
+    folder, spaces = args.resume, (venv.observation_space, venv.action_space)
+    other = "--resume {}: the model has another {} than {}"
+    try:
+        data, _ = serialized_entries(path)
+        for key, space in zip(("observation_space", "action_space"), spaces, strict=True):
+            hint = data.get(key, {}).get("_shape")  # plain JSON beside the pickle
+            if isinstance(hint, list) and hint != list(space.shape):
+                raise UserError(other.format(folder, key.replace("_", " "), args.env_id))
+        model = load_model(path, read_config(folder), spaces,
+                           device=args.device, trust_pickle=args.trust_pickle)  # fmt: skip
+    except UserError:
+        raise
+    except Exception as exc:  # a corrupt or foreign zip: SB3 raises many kinds
+        raise UserError(f"--resume: cannot load {path} ({one_line(exc)})") from None
+    for space in ("observation_space", "action_space"):
+        if getattr(model, space) != getattr(venv, space):
+            raise UserError(other.format(folder, space.replace("_", " "), args.env_id))
+    return model
+
+
+def resumed_stats(path: Path, venv: Any) -> Any:
+    """``venv`` wrapped in the resumed run's VecNormalize statistics (npz; the old pickle
+    format only under --trust-pickle, which resume_files checked)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from wedge_env.agents.run import stats_from_npz
+
+    try:
+        if path.suffix == ".npz":
+            return stats_from_npz(path.read_bytes(), venv, path)
+        return VecNormalize.load(str(path), venv)  # --trust-pickle: the old format
+    except Exception as exc:
+        raise UserError(f"--resume: cannot load {path} ({one_line(exc)})") from None
+
+
+def resume_buffer(path: Path, model: Any) -> None:
+    """Fill ``model``'s replay buffer from the resumed run's (npz; a pickle only under
+    --trust-pickle)."""
+    import pickle
+
+    from wedge_env.agents.run import buffer_from_npz
+
+    try:
+        if path.suffix == ".npz":
+            buffer_from_npz(path.read_bytes(), model.replay_buffer, path)
+        else:
+            model.replay_buffer = pickle.loads(path.read_bytes())  # --trust-pickle
+            model.replay_buffer.device = model.device
+    except Exception as exc:
+        raise UserError(f"--resume: cannot load {path} ({one_line(exc)})") from None
 
 
 def cli(argv: Sequence[str] | None = None) -> None:
