@@ -8,6 +8,7 @@ themselves.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import shutil
 import subprocess
@@ -285,7 +286,8 @@ def committed_models() -> list[Path]:
 
 @pytest.mark.parametrize("model", committed_models(), ids=lambda p: p.name)
 def test_rl_zoo3_enjoy_plays_a_committed_model_after_export(model: Path, tmp_path: Path) -> None:
-    pytest.importorskip("rl_zoo3")
+    if importlib.util.find_spec("rl_zoo3") is None:  # importing it patches TimeLimit for
+        pytest.skip("rl_zoo3 is not installed")  # every later test of this worker
     collect.main(collect.Args(run=model, which="final", zoo=tmp_path / "zoo"))
     algo = yaml.safe_load((model / "config.yaml").read_text())["algo"]
     command = [sys.executable, "-m", "rl_zoo3.enjoy", "--algo", algo, "--env", "WedgeTurn-v1",

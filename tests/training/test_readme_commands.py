@@ -164,7 +164,8 @@ def test_every_readme_command_runs(workdir: Path) -> None:
     assert (workdir / "logs" / "ppo" / "WedgeTurn-v1_1" / "WedgeTurn-v1.zip").is_file()
     # What the commands wrote where they ran (but for this test's own files and redirections)
     # is ignored by git, so that running them in the checkout leaves `git status` clean.
-    ours = {"results", "training"} | set(re.findall(r"\{tmp\}/([\w.-]+)", str(HOW)))
+    ours = {"results", "training", "my_controller.py"}  # the user's file, written above
+    ours |= set(re.findall(r"\{tmp\}/([\w.-]+)", str(HOW)))
     written = sorted(p.name + "/" * p.is_dir() for p in workdir.iterdir() if p.name not in ours)
     assert written, "the README commands wrote nothing into their working directory"
     check = ["git", "-C", str(ROOT), "check-ignore", "--no-index", "--verbose", "--non-matching"]

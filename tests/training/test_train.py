@@ -9,6 +9,7 @@ The subprocess tests (signals, kill -9, rl-zoo3, --help) start fresh interpreter
 from __future__ import annotations
 
 import csv
+import importlib.util
 import os
 import shutil
 import signal
@@ -657,7 +658,8 @@ OFF_POLICY = ["-n", "160", "--hyperparams", "n_envs:2", "learning_starts:64", "b
     ],
 )
 def test_rl_zoo3_trains_from_the_packaged_file(tmp_path: Path, algo: str, overrides: list) -> None:
-    pytest.importorskip("rl_zoo3")
+    if importlib.util.find_spec("rl_zoo3") is None:  # importing it patches TimeLimit for
+        pytest.skip("rl_zoo3 is not installed")  # every later test of this worker
     file = HYPERPARAMS_DIR / f"{algo}.yml"
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", ENV_ID]
     command += ["--gym-packages", "wedge_env", "-conf", str(file), "--n-eval-envs", "1"]
