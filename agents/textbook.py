@@ -57,7 +57,7 @@ import numpy as np
 from wedge_env.control_functions import control_functions
 from wedge_env.params import GRAVITY, PAPER, TURN_END_FRACTION, ControlParams
 from wedge_env.physics import F, G, SkiControls, force_coefficients
-from wedge_env.task import TaskParams, controls_to_action, obs_entry, obs_names
+from wedge_env.task import TaskParams, controls_to_action, obs_entry, obs_names, physical_obs
 
 #: p₀: the phase at which a turn starts, b = ∓0.9999 (the reference's start, Section 3).
 PHASE_START = math.acos(TURN_END_FRACTION)
@@ -125,6 +125,7 @@ class ObservationPolicy:
         """Actions for one observation (n,) -> (k,) or a batch (N, n) -> (N, k), float32,
         inside [−1, 1].  Stateless: ``state`` is returned unchanged."""
         obs, single = as_batch(observation, len(self.obs_names))
+        obs = physical_obs(obs, self.params)  # v2 observes scaled entries
         action = np.clip(self._actions(obs), -1.0, 1.0).astype(np.float32)
         return (action[0] if single else action), state
 

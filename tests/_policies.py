@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 
 from wedge_env.physics import SkiControls
-from wedge_env.task import TaskParams, controls_to_action
+from wedge_env.task import TaskParams, controls_to_action, physical_obs
 
 Policy = Callable[[np.ndarray], np.ndarray]
 
@@ -34,6 +34,7 @@ def turner(
     side = [1.0]
 
     def policy(obs: np.ndarray) -> np.ndarray:
+        obs = physical_obs(obs, params)  # v2 observes scaled entries
         edge = math.radians(edge_deg) + speed_gain * float(obs[1])
         edge = min(max(edge, 0.0), params.max_edge)
         g_out, g_in, flat = math.radians(20.0), math.radians(4.0), math.radians(3.0)

@@ -1,7 +1,8 @@
 """wedge-env: a Gymnasium environment of alpine-skiing wedge turns.
 
-Importing the package registers ``WedgeTurn-v1`` (the default task) and the legacy
-``WedgeTurn-v0``; ``gym.make("wedge_env:WedgeTurn-v1")`` imports it on demand.
+Importing the package registers ``WedgeTurn-v2`` (the default task: :data:`ENV_ID`) and the
+earlier ``WedgeTurn-v1`` and ``WedgeTurn-v0`` (kept bit for bit);
+``gym.make("wedge_env:WedgeTurn-v2")`` imports it on demand.
 """
 
 from __future__ import annotations
@@ -14,9 +15,9 @@ from wedge_env.task.config import MAX_EPISODE_STEPS
 
 __version__ = "0.5.0"
 #: The default task.
-ENV_ID = "WedgeTurn-v1"
+ENV_ID = "WedgeTurn-v2"
 
-for _version in ("v1", "v0"):
+for _version in ("v2", "v1", "v0"):
     if f"WedgeTurn-{_version}" not in registry:
         register(
             id=f"WedgeTurn-{_version}",

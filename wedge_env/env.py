@@ -1,4 +1,4 @@
-"""WedgeTurn-v1 (and the legacy v0): a Gymnasium env of alpine-skiing wedge turns."""
+"""WedgeTurn-v2 (and the earlier v1, v0): a Gymnasium env of alpine-skiing wedge turns."""
 
 from __future__ import annotations
 
@@ -77,7 +77,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     Finite out-of-range actions are clipped to [−1, 1]; NaN/inf, strings, complex values
     or a wrong shape raise ``ValueError`` and leave the state as it was.
 
-    ## Physical limits (v1; none of them is in the paper)
+    ## Physical limits (v1 and v2; none of them is in the paper, except v2's leg geometry)
 
     The skier holds controls (state, observed); each step they move towards the command:
 
@@ -93,44 +93,81 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       weight transfer takes 0.5 s), so from the paper's start the textbook runs
       unchanged (a test checks it); from a random mid-turn start its first steps are
       rate limited.
+    - **Leg geometry** (v2): for straight legs the angle between them is Ψ_m ≈ Ψ^(l) +
+      Ψ^(r) (Section 3, Fig. 4), and Eq. 29 puts Ψ_m = κγ_w with κ ≳ 1 (tips touching at
+      κ = 1, apart above), γ_w = γ^(r) − γ^(l).  An edge sum below the wedge would cross
+      the tips.  Where the held controls (after the floor and the rate limits) ask for
+      that, the tips touch and stop the wedge opening and the edges flattening further:
+      both attacks shrink by the same factor onto the edge sum (not below
+      ``min_attack_deg``), and where the floor still exceeds it both edges rise equally
+      to meet it (at most Ψ_max).  ``info["geometry_projected"]`` marks the steps whose
+      command broke the geometry.  Paper mode keeps to it by construction where
+      ``leg_angle_deg`` ≥ ``wedge_deg`` + ``min_attack_deg`` (defaults: κ = 1.67, 33.4° ≥
+      23°); there the projection never acts.  v0/v1 accept crossed tips
+      (:func:`~wedge_env.task.geometry_violation_share` measures how often a rollout asks
+      for them).
     - **Balance** ``max_lean_deg`` = 33.4°: the snow reaction per unit weight is
-      cos α (k̂ + Σ A_N tanΨ n̂_s) (Eqs. 3, 7); across the direction of motion it tilts by
-      atan|T| (T: the turning sum of Eq. 12), the lean the skier must hold.  The limit is
-      the paper's leg angle Ψ_m = κγ_w = 33.4° (Section 3), above the paper's textbook's
-      lean.  Above it both skis release off their edges, tanΨ → s tanΨ with the s
-      that puts |T| at the limit (``info["balance_scale"]``, ``info["lean"]``).
+      cos α (k̂ + Σ A_N tanΨ n̂_s) (Eqs. 3, 7).  Its tangential part has T (the turning
+      sum of Eq. 12) across the direction of motion and μ_eff (the braking of Eq. 37)
+      along it.  v1 limits the across part, atan|T|; v2 the full tilt atan hypot(T,
+      μ_eff) (``info["lean"]``; its fore-aft part atan μ_eff is ``info["lean_fore_aft"]``):
+      a full symmetric braking wedge has T = 0 but tilts backwards by atan μ_eff.  Above
+      the limit both skis release off their edges, tanΨ → s tanΨ with the s that puts the
+      tilt at the limit (``info["balance_scale"]``).  The number is an assumed human
+      limit, of the order of the paper's leg angle κγ_w = 33.4° (Section 3) that v1
+      borrowed, not a measured one; the paper's textbook leans at most 26.6° (v1) / 28.0°
+      (v2).
     - **Validity** (measured, and costed by the reward): the paper assumes that skis and
       centre of mass share one velocity (Section 2.1).  A ski of length L_s = ``ski_length``
       (1.6 m) yawing at ω = dβ/dt side-slips at V sin γ + ω s along it; where
       |ω| L_s/2 > V|sin γ| part of it slips the other way.  ``info["reversed_slip"]`` is
       that part, weighted by each ski's cutting force A_N tanΨ; a step is valid
       (``info["valid"]``) where it is at most ``max_reversed_slip`` = 0.2 and the radius
-      R = V/|ω| (Eq. 39, ``info["turn_radius"]``) is at least L_s.  The paper's textbook
-      stays valid; the validity of the baselines and the exploit rules is in
+      R = V/|ω| (Eq. 39, ``info["turn_radius"]``) is at least L_s.  v2 counts each ski's
+      own yaw: ski i points at β + γ^(i), so it yaws at ω_i = dβ/dt + dγ^(i)/dt (dγ/dt:
+      the change of its held attack over the step), and its reversed part uses ω_i
+      (``info["reversed_slip"]``; v1's ω = dβ/dt measure is ``info["reversed_slip_path"]``).
+      v2 also puts the near-carving regime outside validity: the paper assumes that the
+      cutting force dominates the ski–snow Coulomb friction it neglects (Section 2.1), and
+      its Discussion puts turns "with small angle of attack, approaching pure carving"
+      outside the model ("the bending and twisting of skis may become crucial ...
+      Coulomb's friction").  A step whose μ_eff (Eq. 37) is below ``min_cutting_mu`` =
+      0.04 is invalid: the order of ski–snow gliding friction coefficients (a few
+      hundredths), and below the paper's own transition wedge, μ_eff = sin(γ_w/2)
+      tan(κγ_w/2) ≈ 0.049 (0.05 would put 7 % of the paper textbook's steps outside).
+      ``info`` reports each part: ``valid_radius``, ``valid_slip``, ``valid_cutting`` and
+      their conjunction ``valid``.  The paper's textbook stays valid (v2: 99.6 % of steps,
+      v1: 100 %); the validity of the baselines and the exploit rules is in
       results/audit/comparison.md.
 
     ## Observation Space
 
-    ``Box(low, high, (16,), float32)`` (v0: the first 9 entries):
+    ``Box(low, high, (16,), float32)`` (v0: the first 9 entries).  v2 observes each entry
+    divided by its scale (a power of two, so :func:`~wedge_env.task.physical_obs` and
+    ``obs_entry(obs, name, params)`` recover the physical float32 values bit for bit),
+    which puts the entries of real turns at order 0.1–1 and spreads the task entries over
+    their ranges: a network needs no running normalisation (VecNormalize), whose
+    statistics of entries held constant in training blow up any other task.  v0/v1
+    observe the physical values; the bounds below are physical (v2's Box: ÷ scale).
 
-    | Num | Observation       | Min       | Max      | Unit  |
-    |-----|-------------------|-----------|----------|-------|
-    | 0   | speed V           | 0         | max_speed | m/s  |
-    | 1   | speed error V − V*| −max_speed | max_speed | m/s |
-    | 2   | sin β             | −1        | 1        | –     |
-    | 3   | cos β             | −1        | 1        | –     |
-    | 4   | dβ/dt (Eq. 12, at the new state under the last controls) | −ω_max | ω_max | rad/s |
-    | 5   | lateral position y | −w       | w        | m     |
-    | 6   | turn direction (+1 left, −1 right) | −1 | 1 | –     |
-    | 7   | target amplitude β* | 0       | 85°      | rad   |
-    | 8   | slope angle α     | 0         | π/4      | rad   |
-    | 9   | target turn length L* | 1     | 30       | m     |
-    | 10  | turn advance x − x_turn start | 0 | 100 | m     |
-    | 11  | held load A_N^(l) | 0         | 1        | –     |
-    | 12  | held γ^(l)        | −γ_max    | 0        | rad   |
-    | 13  | held γ^(r)        | 0         | γ_max    | rad   |
-    | 14  | held Ψ^(l)        | 0         | Ψ_max    | rad   |
-    | 15  | held Ψ^(r)        | 0         | Ψ_max    | rad   |
+    | Num | Observation       | Min       | Max      | Unit  | v2 scale |
+    |-----|-------------------|-----------|----------|-------|----------|
+    | 0 | speed V | 0 | max_speed | m/s | 8 |
+    | 1 | speed error V − V* | −max_speed | max_speed | m/s | 4 |
+    | 2 | sin β | −1 | 1 | – | 1 |
+    | 3 | cos β | −1 | 1 | – | 1 |
+    | 4 | dβ/dt (Eq. 12, at the new state under the last controls) | −ω_max | ω_max | rad/s | 2 |
+    | 5 | lateral position y | −w | w | m | 8 |
+    | 6 | turn direction (+1 left, −1 right) | −1 | 1 | – | 1 |
+    | 7 | target amplitude β* | 0 | 85° | rad | 1 |
+    | 8 | slope angle α | 0 | π/4 | rad | 0.25 |
+    | 9 | target turn length L* | 1 | 30 | m | 8 |
+    | 10 | turn advance x − x_turn start | 0 | 100 | m | 8 |
+    | 11 | held load A_N^(l) | 0 | 1 | – | 1 |
+    | 12 | held γ^(l) | −γ_max | 0 | rad | 0.5 |
+    | 13 | held γ^(r) | 0 | γ_max | rad | 0.5 |
+    | 14 | held Ψ^(l) | 0 | Ψ_max | rad | 0.5 |
+    | 15 | held Ψ^(r) | 0 | Ψ_max | rad | 0.5 |
 
     ω_max = g max_α(sin α + T_max cos α) / stop_speed over α ∈ (0°, 45°], with T_max =
     min(tan Ψ_max, tan max_lean), bounds |dβ/dt| = g|F|/V (Eqs. 12, 20) while the episode
@@ -176,8 +213,12 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     V = ``initial_speed``, x = y = 0, β = ``initial_beta_deg`` or, if None, uniform in
     ±0.9999 β*.  The first turn heads away from the side β starts on.  The held controls
-    start at a symmetric wedge (the paper's transition stance, A_γ = A_Ψ = 1/2, equal
-    loads).
+    start at a symmetric wedge (the paper's transition stance, A_γ = A_Ψ = 1/2) with the
+    load that balances it, F = 0 (Eq. 20), clipped to [0, 1].  v2 (physical mode) raises
+    both edges where that load clips (steep slopes), to the edge Ψ at which the loaded
+    ski alone balances, cos γ tan Ψ = tan α |sin β0|, up to min(Ψ_max, max_lean); so at the
+    defaults (β* = 40°) the first step has dβ/dt = 0 on every slope up to 45° (v1: up to
+    about 23°; at 30° it starts turning at −0.2 rad/s).
 
     ## Episode End
 
@@ -193,7 +234,9 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     Every step: ``t, x, y, speed, beta, beta_dot, turn_direction, load_left, load_right,
     gamma_left, gamma_right, psi_left, psi_right`` (the controls applied, after the balance
     release), ``mu_eff, lean, balance_scale, turn_radius, reversed_slip, valid,
-    turns_completed`` and ``reward_<component>``.  On a step that completes a turn:
+    turns_completed`` and ``reward_<component>``; v2 adds ``lean_fore_aft``,
+    ``geometry_projected``, ``reversed_slip_path`` (v1's measure), ``valid_radius``,
+    ``valid_slip`` and ``valid_cutting``.  On a step that completes a turn:
     ``turn_direction_done, turn_beta_extreme, turn_duration, turn_dx, turn_lateral_span,
     turn_mean_speed, turn_valid_fraction``.  On termination: ``termination_reason``.
 
@@ -202,7 +245,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | Argument | Default | Meaning |
     |----------|---------|---------|
     | render_mode | None | "human" (pygame window) or "rgb_array" |
-    | task_version | "v1" | "v1" or "v0" (the legacy task, see Version History) |
+    | task_version | "v1" | "v2", "v1" or "v0" (Version History; default id: v2) |
     | slope_deg | 7.0 | slope α, (0°, 45°] |
     | target_speed | 3.0 | V* [m/s], (0, max_speed) |
     | initial_speed | 3.0 | V0 [m/s], [stop_speed, max_speed] |
@@ -214,7 +257,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | corridor_half_width | 6.0 | w [m], (0, 1000] |
     | stop_speed | 0.3 | [m/s], (0.001, 10] |
     | max_speed | 15.0 | [m/s], (stop_speed, 100] |
-    | max_lean_deg | 33.4 | balance: largest lean atan\\|T\\|, (1°, 80°] |
+    | max_lean_deg | 33.4 | largest tilt: v1 atan\\|T\\|, v2 atan hypot(T, μ_eff), (1°, 80°] |
     | max_lateral_accel_g | 0.6 | v0's balance limit on g\\|F\\| [g] |
     | max_load_rate | 2.0 | [1/s], (0, inf] |
     | max_attack_rate_deg | 75.0 | [°/s], (0, inf] |
@@ -222,6 +265,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | min_attack_deg | 3.0 | side-slip floor, [0°, 10°] |
     | ski_length | 1.6 | L_s [m] of the validity measure, (0.5, 2.5] |
     | max_reversed_slip | 0.2 | validity threshold, [0, 0.5] |
+    | min_cutting_mu | 0.04 | v2 validity: smallest μ_eff (Eq. 37), [0, 1] |
     | action_mode | "physical" | "physical" (5 actions) or "paper" (3 actions) |
     | max_attack_deg | 30.0 | γ_max, physical mode, (0°, 90°) |
     | max_edge_deg | 45.0 | Ψ_max, physical mode, (0°, 80°] |
@@ -229,7 +273,8 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | leg_angle_deg | 33.4 | Ψ_m, paper mode, (0°, 80°] |
     | reward_weights | None | dict overriding :class:`~wedge_env.task.RewardWeights` fields |
 
-    Version-specific arguments: v1 ignores ``max_lateral_accel_g``; v0 ignores
+    Version-specific arguments: v1 and v2 ignore ``max_lateral_accel_g``, v0 and v1
+    ``min_cutting_mu``; v0 ignores
     ``max_lean_deg``, ``target_turn_length``, ``ski_length`` and ``max_reversed_slip`` (its
     reward, balance limit and observation are v0's) and starts with the rate limits off and
     ``min_attack_deg = 0``, which you may still set.
@@ -244,7 +289,17 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
-    * v1: the default.  The task sets the turn size (``target_turn_length``, x-advance per
+    * v2: the default id (``wedge_env.ENV_ID``; ``WedgeTurnEnv()`` without
+      ``task_version`` still builds v1).  Issue 19's physics, each a field of
+      :class:`~wedge_env.task.VersionRules`: the held controls keep to the paper's leg
+      geometry (Section 3, Eq. 29 with κ ≥ 1: the tips touch); validity uses each ski's
+      own yaw dβ/dt + dγ/dt and puts μ_eff < ``min_cutting_mu`` (near carving) outside
+      the model; the lean limit acts on the full tilt of the snow reaction, the fore-aft
+      braking part included; the reset stance is balanced on every slope; the observation
+      is scaled by documented powers of two (no VecNormalize needed).  Reward, spaces'
+      shapes, rates and defaults are v1's.  Scalar and native vector envs agree bit for
+      bit; v1 and v0 re-run bit for bit on their recorded trajectories.
+    * v1: the default until v2.  The task sets the turn size (``target_turn_length``, x-advance per
       turn, observed); progress is a per-turn potential capped by the x-advance and the
       turn terms are weighted by the turn's size, so the reward per metre of descent is
       bounded and v0's optimum (many sub-ski-length turns at the 0.6 g cap) no

@@ -43,6 +43,7 @@ class FloatMath:
     """
 
     sin, cos, tan, arctan, exp = math.sin, math.cos, math.tan, math.atan, math.exp
+    sqrt = math.sqrt
     abs, maximum, minimum = staticmethod(abs), staticmethod(max), staticmethod(min)
 
     @staticmethod

@@ -49,16 +49,18 @@ def test_make_after_import():
 
 @pytest.mark.parametrize("action_mode", ["physical", "paper"])
 @pytest.mark.parametrize("render_mode", [None, "rgb_array", "human"])
-def test_checkers_pass_without_warnings(action_mode, render_mode):
+@pytest.mark.parametrize("env_id", [wedge_env.ENV_ID, "WedgeTurn-v1"])
+def test_checkers_pass_without_warnings(action_mode, render_mode, env_id):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        env = gym.make("WedgeTurn-v1", action_mode=action_mode, render_mode=render_mode)
+        env = gym.make(env_id, action_mode=action_mode, render_mode=render_mode)
         gym_check_env(env.unwrapped, skip_render_check=render_mode is None)
-        sb3_check_env(
-            gym.make("WedgeTurn-v1", action_mode=action_mode, render_mode=render_mode).unwrapped
-        )
+        sb3_check_env(gym.make(env_id, action_mode=action_mode, render_mode=render_mode).unwrapped)
         env.close()
-    assert [str(w.message) for w in caught] == []
+    # Gymnasium's make warns that an older version is out of date: nothing of the env's own.
+    messages = [str(w.message) for w in caught]
+    assert [m for m in messages if "is out of date" not in m] == []
+    assert env_id != wedge_env.ENV_ID or messages == []
 
 
 def test_spaces():

@@ -114,7 +114,7 @@ def _drive(version: str, n: int, steps: int, time_limit: int, dtype, resync: boo
 
 @pytest.mark.parametrize(
     ("version", "n", "steps", "time_limit"),
-    [("v1", 64, 1600, 500), ("v0", 32, 600, 200)],
+    [("v2", 64, 1600, 500), ("v1", 64, 1600, 500), ("v0", 32, 600, 200)],
 )
 def test_float64_matches_numpy(version: str, n: int, steps: int, time_limit: int) -> None:
     """≥ 10⁵ v1 steps (64 envs × 1,600) with turns, terminations and autoresets: the JAX
@@ -130,11 +130,12 @@ def test_float64_matches_numpy(version: str, n: int, steps: int, time_limit: int
     assert worst_obs <= 1.2e-7
 
 
-def test_float32_step_tolerance() -> None:
+@pytest.mark.parametrize("version", ["v2", "v1"])
+def test_float32_step_tolerance(version: str) -> None:
     """One float32 JAX step from the NumPy state (rounded to float32) is within F32_TOL of
     the float64 NumPy step; steps where a threshold decision (termination, turn end) differs
     by the rounding are rare and excluded from the error."""
-    worst, worst_obs, counts = _drive("v1", 64, 400, 300, jnp.float32, resync=True)
+    worst, worst_obs, counts = _drive(version, 64, 400, 300, jnp.float32, resync=True)
     print(f"float32 state/reward {worst:.2e}, obs {worst_obs:.2e}", counts)
     assert counts["turns"] > 0 and counts["terminations"] > 0
     assert counts["mismatched"] <= 1e-3 * 64 * 400

@@ -66,7 +66,7 @@ def test_unknown_kwarg_lists_the_valid_names():
         ({"ski_length": math.nan}, "ski_length must be a finite number"),
         ({"slope_deg": (9.0, 5.0)}, "low <= high"),
         ({"slope_deg": (5.0, 50.0)}, "slope_deg must be in"),
-        ({"task_version": "v2"}, "task_version must be one of"),
+        ({"task_version": "v3"}, "task_version must be one of"),
     ],
 )
 def test_bad_kwarg_names_itself_and_its_range(kwargs, match):

@@ -39,7 +39,8 @@ def _docstring_rows() -> list[tuple[str, ...]]:
 
 
 def test_the_docstring_observation_table_is_the_observation_table() -> None:
-    assert _docstring_rows() == observation_table("v1")
+    assert _docstring_rows() == observation_table("v2")
+    assert [r[:5] for r in _docstring_rows()] == observation_table("v1")
     assert len(observation_table("v0")) == len(obs_names(TaskParams(version="v0")))
 
 

@@ -17,11 +17,20 @@ import wedge_env  # noqa: F401
 GOLDEN = json.loads((Path(__file__).parent.parent / "data" / "v0_golden.json").read_text())
 
 
-def trajectory(kwargs: dict, seed: int, steps: int = 400) -> dict:
-    """Seeded Gaussian actions through WedgeTurn-v0, with resets; what the golden file hashes."""
+V0_INFO = ("speed", "beta", "x", "y", "mu_eff", "turns_completed")
+
+
+def trajectory(
+    kwargs: dict,
+    seed: int,
+    steps: int = 400,
+    env_id: str = "WedgeTurn-v0",
+    info_keys: tuple[str, ...] = V0_INFO,
+) -> dict:
+    """Seeded Gaussian actions through ``env_id``, with resets; what the golden files hash."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # "v0 is out of date"
-        env = gym.make("WedgeTurn-v0", **kwargs)
+        env = gym.make(env_id, **kwargs)
     rng = np.random.default_rng(seed)
     obs, _ = env.reset(seed=seed)
     rows, rewards, infos = [obs.astype(float)], [], []
@@ -30,7 +39,7 @@ def trajectory(kwargs: dict, seed: int, steps: int = 400) -> dict:
         obs, r, te, tr, info = env.step(a)
         rows.append(obs.astype(float))
         rewards.append(r)
-        infos.append([info[k] for k in ("speed", "beta", "x", "y", "mu_eff", "turns_completed")])
+        infos.append([float(info[k]) for k in info_keys])
         if te or tr:
             obs, _ = env.reset()
             rows.append(obs.astype(float))

@@ -8,15 +8,14 @@ Regenerate (only on purpose, from the code the file must pin)::
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
-import wedge_env  # noqa: F401
+from tests.env.test_v0_legacy import digest
+from tests.env.test_v0_legacy import trajectory as v0_trajectory
 
 PATH = Path(__file__).parent.parent / "data" / "v1_golden.json"
 INFO_KEYS = (
@@ -32,33 +31,8 @@ CASES = [
 ]
 
 
-def trajectory(kwargs: dict, seed: int, steps: int = 400) -> dict:
-    """Seeded Gaussian actions through WedgeTurn-v1, with resets; what the golden file hashes."""
-    env = gym.make("WedgeTurn-v1", **kwargs)
-    rng = np.random.default_rng(seed)
-    obs, _ = env.reset(seed=seed)
-    rows, rewards, infos = [obs.astype(float)], [], []
-    for _ in range(steps):
-        a = np.clip(rng.normal(0.0, 0.5, env.action_space.shape), -1, 1).astype(np.float32)
-        obs, r, te, tr, info = env.step(a)
-        rows.append(obs.astype(float))
-        rewards.append(r)
-        infos.append([float(info[k]) for k in INFO_KEYS])
-        if te or tr:
-            obs, _ = env.reset()
-            rows.append(obs.astype(float))
-    return {
-        "obs": np.array(rows),
-        "rewards": np.array(rewards, dtype=float),
-        "info": np.array(infos, dtype=float),
-    }
-
-
-def digest(traj: dict) -> str:
-    h = hashlib.sha256()
-    for key in ("obs", "rewards", "info"):
-        h.update(np.ascontiguousarray(traj[key], dtype=np.float64).tobytes())
-    return h.hexdigest()
+def trajectory(kwargs: dict, seed: int) -> dict:
+    return v0_trajectory(kwargs, seed, env_id="WedgeTurn-v1", info_keys=INFO_KEYS)
 
 
 def _record() -> list[dict]:

@@ -61,17 +61,18 @@ def test_make_vec_returns_native_env():
 
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 @pytest.mark.parametrize("action_mode", ["physical", "paper"])
-def test_equivalence_with_sync_vector_env(mode, action_mode):
+@pytest.mark.parametrize("env_id", ["WedgeTurn-v1", "WedgeTurn-v2"])
+def test_equivalence_with_sync_vector_env(mode, action_mode, env_id):
     n, steps, limit = 8, 600, 150
     kw = {"max_episode_steps": limit, "action_mode": action_mode}
     ref = gym.make_vec(
-        "WedgeTurn-v1",
+        env_id,
         num_envs=n,
         vectorization_mode="sync",
         vector_kwargs={"autoreset_mode": mode},
         **kw,
     )
-    nat = gym.make_vec("WedgeTurn-v1", num_envs=n, autoreset_mode=mode, **kw)
+    nat = gym.make_vec(env_id, num_envs=n, autoreset_mode=mode, **kw)
     policy = StressPolicy(nat.params, n, seed=1)
     reset = {"seed": 11, "options": {"slope_deg": (5.0, 12.0), "target_speed": (2.0, 4.0)}}
     seen = run_pair(ref, nat, policy, steps, reset)

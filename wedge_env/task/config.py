@@ -23,7 +23,7 @@ from wedge_env.physics import V_FLOOR, SkiControls
 #: Episode length at registration: 30 s of skiing at the default dt = 0.02 s.
 MAX_EPISODE_STEPS = 1500
 
-TASK_VERSIONS = ("v0", "v1")
+TASK_VERSIONS = ("v0", "v1", "v2")
 ACTION_MODES = ("physical", "paper")
 ACTION_NAMES = {
     "physical": ("load_left", "attack_left", "attack_right", "edge_left", "edge_right"),
@@ -32,8 +32,9 @@ ACTION_NAMES = {
 
 
 class VersionRules(NamedTuple):
-    """What a task version changes in the shared machinery: the one place that names
-    WedgeTurn-v0's differences (kept so that v0 results re-run bit for bit)."""
+    """What a task version changes in the shared machinery: the one place that names the
+    versions' differences (v0 and v1 kept so that their results re-run bit for bit).  The
+    fields after ``settings`` are v2's additions (False: v0/v1 behaviour)."""
 
     #: Number of observation entries (v0: the first 9 of
     #: :data:`~wedge_env.task.observe.OBSERVATION`).
@@ -51,20 +52,49 @@ class VersionRules(NamedTuple):
     legacy_bounds: bool
     #: The settings the version starts from (kwargs given win).
     settings: dict[str, Any]
+    #: v2: the held controls keep to the paper's leg geometry, Ψ^(l) + Ψ^(r) ≥ γ^(r) − γ^(l)
+    #: (Section 3, Fig. 4, Eq. 29 with κ ≥ 1): where a command breaks it, the ski tips
+    #: touch and the wedge is narrowed (or the edges raised) onto it
+    #: (:func:`~wedge_env.task.dynamics.leg_geometry`).
+    leg_geometry: bool = False
+    #: v2: the reversed side-slip of each ski uses its own yaw rate ω_i = dβ/dt + dγ_i/dt,
+    #: and a step with μ_eff < ``min_cutting_mu`` (the near-carving regime the paper
+    #: excludes) is invalid; v1 uses ω = dβ/dt for both skis and no cutting floor.
+    ski_yaw_validity: bool = False
+    #: v2: the lean limit acts on the tilt of the full snow reaction, atan hypot(T, μ_eff)
+    #: (across and fore-aft); v1 on its across part atan|T| only.
+    full_tilt: bool = False
+    #: v2: the reset stance raises its edges where the transition load would clip, so that
+    #: F = 0 (Eq. 20) at the first step on every slope it can balance.
+    balanced_reset: bool = False
+    #: v2: the observation is divided by each entry's documented power-of-two scale
+    #: (:data:`~wedge_env.task.observe.OBSERVATION`), so that no running normalisation is
+    #: needed; dividing by 2^k is exact, so :func:`~wedge_env.task.observe.physical_obs`
+    #: gives back the physical float32 values bit for bit.
+    scaled_obs: bool = False
 
 
-#: Task version -> what it changes.  v0 starts with the rate limits off and no side-slip
-#: floor (which may still be set) at dt = 0.02 s.
+_V1 = VersionRules(
+    obs_size=16,
+    lean_limit=True,
+    validity=True,
+    turn_potential=True,
+    stance_action=True,
+    legacy_bounds=False,
+    settings={},
+)
+#: Task version -> what it changes.  v2 is v1 with issue 19's physics and the scaled
+#: observation; v0 starts with the rate limits off and no side-slip floor (which may still
+#: be set) at dt = 0.02 s.
 VERSIONS = {
-    "v1": VersionRules(
-        obs_size=16,
-        lean_limit=True,
-        validity=True,
-        turn_potential=True,
-        stance_action=True,
-        legacy_bounds=False,
-        settings={},
+    "v2": _V1._replace(
+        leg_geometry=True,
+        ski_yaw_validity=True,
+        full_tilt=True,
+        balanced_reset=True,
+        scaled_obs=True,
     ),
+    "v1": _V1,
     "v0": VersionRules(
         obs_size=9,
         lean_limit=False,
@@ -196,7 +226,10 @@ class TaskParams:
     max_speed: float = param(15.0, "max_speed", lo="stop_speed", hi=100.0, unit=" m/s",
                              doc="V above it ends the episode")
     max_lean: float = param(PAPER.kappa * PAPER.gamma_w_deg, "max_lean_deg", lo=1.0, hi=80.0,
-                            deg=True, doc="v1 balance: largest tilt atan|T| of the snow reaction")
+                            deg=True,
+                            doc="balance: largest tilt of the snow reaction (v1: atan|T|, v2: "
+                                "atan hypot(T, μ_eff)); an assumed human limit of the order of "
+                                "the paper's leg angle κγ_w, not a measured one")
     max_lateral_acceleration: float = param(0.6, "max_lateral_accel_g", lo=0.0, hi=100.0, unit=" g",
                                             scale=GRAVITY, doc="v0 balance: limit on g|F| (Eq. 20)")
     max_load_rate: float = param(2.0, "max_load_rate", lo=0.0, hi=1e6, unit=" /s", allow_inf=True,
@@ -211,6 +244,9 @@ class TaskParams:
                               doc="L_s, for the validity measure")
     max_reversed_slip: float = param(0.2, "max_reversed_slip", lo=0.0, hi=0.5, lo_open=False,
                                      doc="validity: largest reversed-slip share")
+    min_cutting_mu: float = param(0.04, "min_cutting_mu", lo=0.0, hi=1.0, lo_open=False,
+                                  doc="v2 validity: smallest μ_eff (Eq. 37), the order of ski–snow "
+                                      "Coulomb friction, which the model neglects")
     action_mode: str = param("physical", "action_mode", choices=ACTION_MODES,
                              doc='"physical" (5 actions) or "paper" (3)')
     max_attack: float = param(30.0, "max_attack_deg", lo=0.0, hi=90.0, hi_open=True, deg=True,

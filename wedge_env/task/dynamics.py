@@ -30,6 +30,7 @@ from wedge_env.physics import (
     slope_trig,
 )
 from wedge_env.task.config import TaskParams, draw_reset_values
+from wedge_env.task.observe import obs_entry
 from wedge_env.task.reward import progress_potential, reward, reward_v0
 from wedge_env.task.state import (
     CompletedTurn,
@@ -134,9 +135,19 @@ def initial_controls(params: TaskParams, slope: Scalar, beta0: Scalar) -> SkiCon
         gamma_w = min(PAPER.gamma_w_deg * DEG, params.max_attack)
         psi_m = min(PAPER.kappa * gamma_w, params.max_edge)
     xp = array_namespace(slope, beta0)
-    load = xp.clip(balanced_load(xp.tan(slope), xp.sin(beta0), gamma_w, psi_m), 0.0, 1.0)
+    tan_a, sin_b = xp.tan(slope), xp.sin(beta0)
+    load = xp.clip(balanced_load(tan_a, sin_b, gamma_w, psi_m), 0.0, 1.0)
     half = max(0.5 * gamma_w, params.min_attack)
-    return SkiControls(load, -half, half, 0.5 * psi_m, 0.5 * psi_m)
+    edge = 0.5 * psi_m
+    if params.rules.balanced_reset and params.action_mode == "physical":
+        # Where the load clips (all weight on one ski), that ski's T = cos γ tan Ψ must
+        # still meet tan α |sin β0| (F = 0, Eq. 20): raise both edges to the Ψ that does,
+        # within Ψ_max and the lean limit (the tilt is then atan tan Ψ = Ψ).  The clipped
+        # load is then exactly the balanced one (0 or 1).
+        cap = min(params.max_edge, params.max_lean)
+        need = xp.arctan(xp.abs(tan_a * sin_b) / math.cos(half))
+        edge = xp.maximum(edge, xp.minimum(need, cap))
+    return SkiControls(load, -half, half, edge, edge)
 
 
 def hold_controls(
@@ -166,7 +177,67 @@ def hold_controls(
     return SkiControls(load, gl, gr, pl, pr)
 
 
+def breaks_leg_geometry(controls: SkiControls, tol: float = 0.0) -> Scalar:
+    """Whether ``controls`` cross the ski tips: an edge sum Ψ^(l) + Ψ^(r) (≈ the angle
+    between straight legs, Section 3, Fig. 4) below the wedge γ^(r) − γ^(l) (Eq. 29 with
+    κ < 1) by more than ``tol`` [rad].  Floats or arrays."""
+    c = controls
+    return c.gamma_right - c.gamma_left > c.psi_left + c.psi_right + tol
+
+
+def geometry_violation_share(observations: Any, params: TaskParams) -> float:
+    """The share of the observations (a rollout's, ``(T, n)`` or ``(T, N, n)``) whose held
+    controls (entries 11–15) break the leg geometry (:func:`breaks_leg_geometry`): on v0/v1
+    how often a policy asks for crossed tips, on v2 (which projects them) 0.  The float32
+    observation rounds the angles, so ties (v2's projected stance) count within 1e-6 rad."""
+    obs = np.asarray(observations, dtype=np.float64)
+    held = SkiControls(
+        *(
+            obs_entry(obs, name, params)
+            for name in ("load_left", "attack_left", "attack_right", "edge_left", "edge_right")
+        )
+    )
+    return float(np.mean(breaks_leg_geometry(held, tol=1e-6)))
+
+
+def leg_geometry(held: SkiControls, params: TaskParams, xp: Any) -> tuple[SkiControls, Scalar]:
+    """(controls, broken): ``held`` (after the attack floor and the rate limits) kept to the
+    paper's leg geometry, and whether it broke it.
+
+    Section 3, Fig. 4: for straight legs the angle between them is Ψ_m ≈ Ψ^(l) + Ψ^(r),
+    and Eq. 29 puts Ψ_m = κγ_w with κ ≳ 1: κ = 1 with the ski tips touching, more with
+    them apart.  An edge sum below the wedge γ_w = γ^(r) − γ^(l) would cross the tips.
+    Where a command asks for that, the tips touch and stop the wedge opening (and the
+    edges flattening) further: both attacks shrink by the factor that puts the wedge at
+    the edge sum, not below ``min_attack``; where the floor still leaves the wedge above
+    the edge sum, both edges rise equally to meet it (at most Ψ_max; only a Ψ_max below
+    ``min_attack`` could leave it broken).
+    """
+    gl, gr, pl, pr = held.gamma_left, held.gamma_right, held.psi_left, held.psi_right
+    edges = pl + pr
+    broken = breaks_leg_geometry(held)
+    # Most steps keep to it: floats and NumPy return then (a value check, taken only for
+    # these namespaces); under JAX the `where`s below do it.
+    if (not broken) if xp is FloatMath else xp is np and not broken.any():
+        return held, broken
+    shrink = xp.where(broken, edges / xp.maximum(gr - gl, 1e-300), 1.0)
+    gl = xp.minimum(gl * shrink, -params.min_attack)
+    gr = xp.maximum(gr * shrink, params.min_attack)
+    raise_ = 0.5 * xp.maximum(gr - gl - edges, 0.0)
+    psi_max = params.control_limits.psi_left
+    pl, pr = xp.minimum(pl + raise_, psi_max), xp.minimum(pr + raise_, psi_max)
+    return SkiControls(held.load_left, gl, gr, pl, pr), broken
+
+
 # -- balance ------------------------------------------------------------------------------------
+def full_tilt(turn_coef: Scalar, mu_eff: Scalar, xp: Any) -> Scalar:
+    """tan of the snow reaction's tilt from the slope normal: its tangential part per unit
+    normal load has T (Eq. 12) across the motion and μ_eff (Eq. 37) along it.  Spelled
+    with sqrt, correctly rounded in every namespace (hypot is not: floats and NumPy
+    would differ in the last bit)."""
+    return xp.sqrt(turn_coef * turn_coef + mu_eff * mu_eff)
+
+
 def balance(
     controls: SkiControls,
     beta: Scalar,
@@ -185,13 +256,17 @@ def balance(
     - v1, a lean limit: the snow reaction per unit weight is cos α (k̂ + Σ A_N tanΨ n̂_s)
       (Eqs. 3, 7), so its tilt from the slope normal across the direction of motion is
       atan|T|.  s puts |T| ≤ tan(max_lean).
+    - v2, the same limit on the reaction's full tilt: its tangential part has T across
+      the motion and μ_eff (Eq. 37) along it (the braking), so the tilt is
+      atan hypot(T, μ_eff); s puts hypot(T, μ_eff) ≤ tan(max_lean).
     - v0, the lateral-acceleration limit: s puts |F| (Eq. 20) ≤ max_lateral_accel_g.
     """
     terms = ski_terms(controls, xp)
     mu_eff, turn_coef = force_coefficients(terms)  # Eqs. (37), (12): held over the step
     if params.rules.lean_limit:
         t_max = math.tan(params.max_lean)
-        scale = xp.minimum(1.0, t_max / xp.maximum(xp.abs(turn_coef), 1e-300))
+        tilt = full_tilt(turn_coef, mu_eff, xp) if params.rules.full_tilt else xp.abs(turn_coef)
+        scale = xp.minimum(1.0, t_max / xp.maximum(tilt, 1e-300))
     else:
         sin_a, cos_a = alpha_trig
         f_max = params.max_lateral_acceleration / GRAVITY
@@ -238,11 +313,58 @@ def validity(phys: Physical, terms: SkiTerms, params: TaskParams, xp: Any) -> Va
     )
     reversed_slip = rev / xp.maximum(2.0 * a * (terms.cut_left + terms.cut_right), 1e-300)
     radius = v / xp.maximum(rate, 1e-300)
-    valid = (radius >= params.ski_length) & (reversed_slip <= params.max_reversed_slip)
-    return Validity(radius, reversed_slip, valid)
+    valid_radius = radius >= params.ski_length
+    valid_slip = reversed_slip <= params.max_reversed_slip
+    valid = valid_radius & valid_slip
+    return Validity(radius, reversed_slip, valid, reversed_slip, valid_radius, valid_slip, True)
 
 
-_ALWAYS_VALID = Validity(math.inf, 0.0, True)
+def ski_yaw_validity(
+    phys: Physical,
+    terms: SkiTerms,
+    mu_eff: Scalar,
+    yaw_left: Scalar,
+    yaw_right: Scalar,
+    params: TaskParams,
+    xp: Any,
+) -> Validity:
+    """v2's validity: :func:`validity` with each ski's own yaw rate, and a cutting floor.
+
+    Ski i points at β + γ^(i) (γ from the direction of motion, Eq. 5), so it yaws at
+    ω_i = dβ/dt + dγ^(i)/dt (``yaw_*``: dγ/dt of the held attack over the step); its
+    reversed part is (1 − V|sin γ^(i)|/a_i)/2 with a_i = |ω_i| L_s/2, weighted by its
+    cutting force as before.  The paper assumes that the cutting force dominates the
+    ski–snow Coulomb friction it neglects (Section 2.1), and puts small-attack turns
+    approaching pure carving outside the model (Discussion: "the bending and twisting of
+    skis may become crucial ... Coulomb's friction"): a step with μ_eff (Eq. 37, the
+    cutting braking per unit weight) below ``min_cutting_mu`` (0.05, the order of gliding
+    ski–snow friction coefficients) is invalid too.  The v1 measure stays in
+    ``reversed_slip_path``.
+    """
+    path = validity(phys, terms, params, xp)
+    v = xp.maximum(phys.v, 0.0)
+    half = 0.5 * params.ski_length
+    a_l = xp.abs(phys.beta_dot + yaw_left) * half
+    a_r = xp.abs(phys.beta_dot + yaw_right) * half
+    rev = xp.maximum(a_l * terms.cut_left - v * terms.brake_left, 0.0) / xp.maximum(
+        a_l, 1e-300
+    ) + xp.maximum(a_r * terms.cut_right - v * terms.brake_right, 0.0) / xp.maximum(a_r, 1e-300)
+    reversed_slip = rev / xp.maximum(2.0 * (terms.cut_left + terms.cut_right), 1e-300)
+    valid_slip = reversed_slip <= params.max_reversed_slip
+    valid_cutting = mu_eff >= params.min_cutting_mu
+    valid = path.valid_radius & valid_slip & valid_cutting
+    return Validity(
+        path.radius,
+        reversed_slip,
+        valid,
+        path.reversed_slip,
+        path.valid_radius,
+        valid_slip,
+        valid_cutting,
+    )
+
+
+_ALWAYS_VALID = Validity(math.inf, 0.0, True, 0.0, True, True, True)
 
 
 # -- termination --------------------------------------------------------------------------------
@@ -322,6 +444,10 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     dt = params.dt
     alpha_trig = slope_trig(ep.slope, xp)
     held = hold_controls(action_to_controls(action, params), state.controls, params, xp)
+    rules = params.rules
+    projected: Scalar = False
+    if rules.leg_geometry:
+        held, projected = leg_geometry(held, params, xp)
     applied, mu_eff, turn_coef, scale, terms = balance(
         held, p.beta, ep.slope, alpha_trig, params, xp
     )
@@ -341,8 +467,15 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     beta_dot = GRAVITY * F(ep.slope, beta, turn_coef, alpha_trig, xp) / xp.maximum(v, V_FLOOR)
     phys = Physical(p.t + dt, v, beta, x, y, beta_dot)
     reason = terminate(res.v_min, res.abs_beta_max, phys, params, xp)
-    rules = params.rules
-    val = validity(phys, terms, params, xp) if rules.validity else _ALWAYS_VALID
+    if rules.ski_yaw_validity:
+        prev = state.controls
+        yaw_l = (held.gamma_left - prev.gamma_left) / dt
+        yaw_r = (held.gamma_right - prev.gamma_right) / dt
+        val = ski_yaw_validity(phys, terms, mu_eff, yaw_l, yaw_r, params, xp)
+    elif rules.validity:
+        val = validity(phys, terms, params, xp)
+    else:
+        val = _ALWAYS_VALID
     tracker, completed, done = track_turn(state, phys, val.valid, reason, params, xp)
     prev_action = action.copy() if xp is np else tuple(action) if xp is FloatMath else action
     new = TaskState(phys, ep, tracker, held, prev_action)
@@ -351,9 +484,24 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
     else:
         components = reward_v0(state, new, completed, done, action, reason, params)
     total = sum(components.values())
-    lean = xp.arctan(xp.abs(turn_coef))
+    if rules.full_tilt:
+        lean, fore_aft = xp.arctan(full_tilt(turn_coef, mu_eff, xp)), xp.arctan(mu_eff)
+    else:
+        lean, fore_aft = xp.arctan(xp.abs(turn_coef)), 0.0
     return StepOutput(
-        new, total, components, reason, applied, mu_eff, lean, scale, val, done, completed
+        new,
+        total,
+        components,
+        reason,
+        applied,
+        mu_eff,
+        lean,
+        scale,
+        val,
+        done,
+        completed,
+        projected,
+        fore_aft,
     )
 
 

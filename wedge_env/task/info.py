@@ -99,11 +99,21 @@ def _every_step(out: StepOutput, params: TaskParams) -> dict[str, Any]:
     if rules.lean_limit:
         every["lean"] = out.lean
         every["balance_scale"] = out.balance_scale
+    if rules.full_tilt:
+        every["lean_fore_aft"] = out.lean_fore_aft
+    if rules.leg_geometry:
+        every["geometry_projected"] = out.geometry_projected
     if rules.validity:
         v = out.validity
         every["turn_radius"] = v.radius
         every["reversed_slip"] = v.reversed_slip
         every["valid"] = v.valid
+    if rules.ski_yaw_validity:
+        v = out.validity
+        every["reversed_slip_path"] = v.reversed_slip_path
+        every["valid_radius"] = v.valid_radius
+        every["valid_slip"] = v.valid_slip
+        every["valid_cutting"] = v.valid_cutting
     components = out.components
     for key, name in _REWARD_KEYS[params.version]:
         every[key] = components[name]

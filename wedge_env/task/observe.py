@@ -5,7 +5,15 @@ observation space (:func:`observation_bounds`), the observation itself (:func:`o
 the env docstring's observation table (checked against :func:`observation_table` by a
 test) and every policy's reading of it (:func:`obs_entry`, by name) come from it.
 WedgeTurn-v0 observes the first :attr:`~wedge_env.task.config.VersionRules.obs_size`
-entries, so an entry's index is the same in both versions.
+entries, so an entry's index is the same in every version.
+
+WedgeTurn-v2 (:attr:`~wedge_env.task.config.VersionRules.scaled_obs`) observes each entry
+divided by its ``scale``: a power of two of the entry's unit, chosen so that the values of
+real turns are of order 0.1–1 and the task entries (slope, β*, L*, V* through the speed
+error) spread over their ranges, with no running normalisation (VecNormalize) needed.  A
+division by 2^k is exact in floating point, so :func:`physical_obs` (and
+:func:`obs_entry` given the task) recover the physical float32 values bit for bit: a
+policy that reads them behaves on v2 exactly as on a physical observation.
 """
 
 from __future__ import annotations
@@ -42,6 +50,8 @@ class ObsEntry(NamedTuple):
     low_doc: str
     high_doc: str
     unit: str
+    #: v2: the observation holds value / scale (a power of two, in ``unit``).
+    scale: float = 1.0
 
 
 def _amplitude_high(p: TaskParams) -> float:
@@ -70,10 +80,10 @@ def _minus_one(p: TaskParams) -> float:
 #: The observation of WedgeTurn-v1, in order (v0: the first 9 entries).
 OBSERVATION = (
     ObsEntry("speed", "ph.v",
-             _zero, lambda p: p.max_speed, "speed V", "0", "max_speed", "m/s"),
+             _zero, lambda p: p.max_speed, "speed V", "0", "max_speed", "m/s", 8.0),
     ObsEntry("speed_error", "ph.v - ep.target_speed",
              lambda p: -p.max_speed, lambda p: p.max_speed,
-             "speed error V − V*", "−max_speed", "max_speed", "m/s"),
+             "speed error V − V*", "−max_speed", "max_speed", "m/s", 4.0),
     ObsEntry("sin_beta", "xp.sin(ph.beta)",
              _minus_one, _one, "sin β", "−1", "1", "–"),
     ObsEntry("cos_beta", "xp.cos(ph.beta)",
@@ -81,31 +91,33 @@ OBSERVATION = (
     ObsEntry("beta_dot", "ph.beta_dot",
              lambda p: -p.max_beta_rate, lambda p: p.max_beta_rate,
              "dβ/dt (Eq. 12, at the new state under the last controls)", "−ω_max", "ω_max",
-             "rad/s"),
+             "rad/s", 2.0),
     ObsEntry("lateral_position", "ph.y",
              lambda p: -p.corridor_half_width, lambda p: p.corridor_half_width,
-             "lateral position y", "−w", "w", "m"),
+             "lateral position y", "−w", "w", "m", 8.0),
     ObsEntry("turn_direction", "tr.direction",
              _minus_one, _one, "turn direction (+1 left, −1 right)", "−1", "1", "–"),
     ObsEntry("target_amplitude", "ep.target_amplitude",
              _zero, _amplitude_high, "target amplitude β*", "0", "85°", "rad"),
     ObsEntry("slope", "ep.slope",
-             _zero, _limits("slope")[1], "slope angle α", "0", "π/4", "rad"),
+             _zero, _limits("slope")[1], "slope angle α", "0", "π/4", "rad", 0.25),
     ObsEntry("target_turn_length", "ep.target_turn_length",
-             *_limits("target_turn_length"), "target turn length L*", "1", "30", "m"),
+             *_limits("target_turn_length"), "target turn length L*", "1", "30", "m", 8.0),
     ObsEntry("turn_advance", "ph.x - tr.x0",
              _zero, lambda p: MAX_TURN_ADVANCE_OBS,
-             "turn advance x − x_turn start", "0", "100", "m"),
+             "turn advance x − x_turn start", "0", "100", "m", 8.0),
     ObsEntry("load_left", "c.load_left",
              _zero, _one, "held load A_N^(l)", "0", "1", "–"),
     ObsEntry("attack_left", "c.gamma_left",
-             lambda p: -p.control_limits.gamma_left, _zero, "held γ^(l)", "−γ_max", "0", "rad"),
+             lambda p: -p.control_limits.gamma_left, _zero, "held γ^(l)", "−γ_max", "0", "rad",
+             0.5),
     ObsEntry("attack_right", "c.gamma_right",
-             _zero, lambda p: p.control_limits.gamma_right, "held γ^(r)", "0", "γ_max", "rad"),
+             _zero, lambda p: p.control_limits.gamma_right, "held γ^(r)", "0", "γ_max", "rad",
+             0.5),
     ObsEntry("edge_left", "c.psi_left",
-             _zero, lambda p: p.control_limits.psi_left, "held Ψ^(l)", "0", "Ψ_max", "rad"),
+             _zero, lambda p: p.control_limits.psi_left, "held Ψ^(l)", "0", "Ψ_max", "rad", 0.5),
     ObsEntry("edge_right", "c.psi_right",
-             _zero, lambda p: p.control_limits.psi_right, "held Ψ^(r)", "0", "Ψ_max", "rad"),
+             _zero, lambda p: p.control_limits.psi_right, "held Ψ^(r)", "0", "Ψ_max", "rad", 0.5),
 )
 # fmt: on
 
@@ -117,10 +129,30 @@ OBS_NAMES_V0 = OBS_NAMES[: VERSIONS["v0"].obs_size]
 OBS_INDEX = {name: i for i, name in enumerate(OBS_NAMES)}
 
 
-def obs_entry(obs: Any, name: str) -> Any:
+#: Entry scales (the v2 observation holds value / scale; a power of two each).
+OBS_SCALE = np.array([e.scale for e in OBSERVATION])
+assert all(math.frexp(s)[0] == 0.5 for s in OBS_SCALE), "scales must be powers of two"
+
+
+def obs_entry(obs: Any, name: str, params: TaskParams | None = None) -> Any:
     """The entry ``name`` of an observation: a float of one ``(n,)`` observation, or the
-    ``(N,)`` column of a batch ``(N, n)``.  Policies read the observation through this."""
-    return obs[..., OBS_INDEX[name]]
+    ``(N,)`` column of a batch ``(N, n)``, in its physical unit where ``params`` (the
+    task the observation is of) is given (v2 observes it scaled, see :func:`physical_obs`).
+    Policies read the observation through this."""
+    i = OBS_INDEX[name]
+    if params is not None and params.rules.scaled_obs:
+        obs = np.asarray(obs)
+        return obs[..., i] * obs.dtype.type(OBS_SCALE[i])
+    return obs[..., i]
+
+
+def physical_obs(obs: Any, params: TaskParams) -> Any:
+    """An observation (or a batch) of the task ``params`` in physical units: v2's entries
+    times their :attr:`ObsEntry.scale` (exact: powers of two), v0/v1's unchanged."""
+    if not params.rules.scaled_obs:
+        return obs
+    obs = np.asarray(obs)
+    return obs * OBS_SCALE[: obs.shape[-1]].astype(obs.dtype)
 
 
 def obs_names(params: TaskParams) -> tuple[str, ...]:
@@ -129,19 +161,25 @@ def obs_names(params: TaskParams) -> tuple[str, ...]:
 
 
 def observation_table(version: str = "v1") -> list[tuple[str, ...]]:
-    """The rows (index, label, min, max, unit) of the env docstring's observation table."""
+    """The rows (index, label, min, max, unit) of the env docstring's observation table;
+    v2's have a sixth column, the scale the entry is divided by."""
+    rules = VERSIONS[version]
     return [
         (str(i), e.label, e.low_doc, e.high_doc, e.unit)
-        for i, e in enumerate(OBSERVATION[: VERSIONS[version].obs_size])
+        + ((f"{e.scale:g}",) if rules.scaled_obs else ())
+        for i, e in enumerate(OBSERVATION[: rules.obs_size])
     ]
 
 
 def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) of the observation, in the order of :func:`obs_names`."""
     entries = OBSERVATION[: params.rules.obs_size]
-    low = [e.low(params) for e in entries]
-    high = [e.high(params) for e in entries]
-    return np.array(low, dtype=np.float32), np.array(high, dtype=np.float32)
+    low = np.array([e.low(params) for e in entries], dtype=np.float32)
+    high = np.array([e.high(params) for e in entries], dtype=np.float32)
+    inv = _INV_SCALE[params.version]
+    if inv is None:
+        return low, high
+    return low * inv.astype(np.float32), high * inv.astype(np.float32)
 
 
 def _values_function(size: int) -> Callable[..., list[Scalar]]:
@@ -154,6 +192,11 @@ def _values_function(size: int) -> Callable[..., list[Scalar]]:
 
 #: Task version -> the function of its observation's values.
 _VALUES = {v: _values_function(rules.obs_size) for v, rules in VERSIONS.items()}
+#: Task version -> 1/scale of its entries (None: observed unscaled).
+_INV_SCALE = {
+    v: 1.0 / OBS_SCALE[: rules.obs_size] if rules.scaled_obs else None
+    for v, rules in VERSIONS.items()
+}
 
 
 def _values(state: TaskState, xp: Any, version: str) -> list[Scalar]:
@@ -165,16 +208,24 @@ def observe(state: TaskState, low: np.ndarray, high: np.ndarray, version: str) -
     """Observation (float32, clipped to [low, high]); shape (n,) or (N, n) (under JAX: the
     batch shape of the state, then n)."""
     xp = array_namespace(state.phys.v)
+    inv = _INV_SCALE[version]  # powers of two: scaling commutes with the float32 cast
     if xp is not np and xp is not FloatMath:  # JAX: clip in the state's dtype, then cast
         obs = xp.stack(xp.broadcast_arrays(*_values(state, xp, version)), axis=-1)
+        if inv is not None:
+            obs = obs * xp.asarray(inv, obs.dtype)
         return xp.minimum(xp.maximum(obs, low), high).astype(xp.float32)
     if xp is np:
         # Component-first (n, N) with in-place bounds is faster than np.clip of an (N, n)
         # stack; clipping in float64 then casting equals casting then clipping.
         obs = np.stack(_values(state, xp, version))
+        if inv is not None:
+            obs *= inv[:, None]
         np.maximum(obs, low[:, None], out=obs)
         np.minimum(obs, high[:, None], out=obs)
         return obs.T.astype(np.float32, order="C")
-    obs = np.array(_values(state, xp, version), dtype=np.float32)
+    if inv is None:
+        obs = np.array(_values(state, xp, version), dtype=np.float32)
+    else:
+        obs = (np.array(_values(state, xp, version)) * inv).astype(np.float32)
     np.maximum(obs, low, out=obs)
     return np.minimum(obs, high, out=obs)

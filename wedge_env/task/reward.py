@@ -20,6 +20,7 @@ REWARD_COMPONENTS = {
     "v0": ("speed", "progress", "amplitude", "symmetry", "smoothness", "termination"),
     "v1": ("speed", "progress", "turn", "symmetry", "smoothness", "validity", "termination"),
 }
+REWARD_COMPONENTS["v2"] = REWARD_COMPONENTS["v1"]  # v2 changes the physics, not the reward
 
 
 def _kernel(xp: Any, err: Scalar) -> Scalar:

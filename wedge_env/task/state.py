@@ -76,11 +76,15 @@ def tree_map(fn: Callable[..., Any], *trees: Any) -> Any:
 
 
 class Validity(NamedTuple):
-    """The model-validity measure of a step (see :func:`validity`)."""
+    """The model-validity measure of a step and its parts (see :func:`validity`)."""
 
     radius: Scalar
-    reversed_slip: Scalar
+    reversed_slip: Scalar  # v2: from each ski's own yaw; v1: from the path's (= path)
     valid: Scalar
+    reversed_slip_path: Scalar  # the v1 measure, ω = dβ/dt for both skis
+    valid_radius: Scalar  # R ≥ ski length
+    valid_slip: Scalar  # reversed_slip ≤ max_reversed_slip
+    valid_cutting: Scalar  # v2: μ_eff ≥ min_cutting_mu (v1: always)
 
 
 class CompletedTurn(NamedTuple):
@@ -114,3 +118,7 @@ class StepOutput(NamedTuple):
     validity: Validity
     turn_done: Scalar
     completed: CompletedTurn | None  # None: a single skier completed no turn
+    #: v2: the held command broke the leg geometry and was projected onto it.
+    geometry_projected: Scalar = False
+    #: v2: the fore-aft part atan μ_eff of the snow reaction's tilt (``lean`` is the full).
+    lean_fore_aft: Scalar = 0.0

@@ -3,6 +3,37 @@
 # the objective measures what learns well within the time-to-beat budget of issue 11.
 # Starting point: 64 envs x 64 steps, batch 4096, 4 epochs, gamma 0.995, lr 1e-3 returned
 # 56 after 1M and 64 after 2M steps (the paper textbook: ~80).
+# WedgeTurn-v2 (the default id): v1's values, not tuned on v2 yet.
+WedgeTurn-v2:
+  fixed:
+    n_timesteps: 1000000
+    policy: MlpPolicy
+    n_envs: 64
+    n_steps: 64
+    n_epochs: 4
+    gamma: 0.995
+    gae_lambda: 0.95
+    learning_rate: !!float 1e-3
+    clip_range: 0.2
+    ent_coef: 0.0
+    vf_coef: 0.5
+    max_grad_norm: 0.5
+    normalize: {norm_obs: true, norm_reward: true}
+    policy_kwargs: {log_std_init: -1.0, net_arch: [64, 64]}
+  search:
+    n_envs: {choices: [32, 64, 128, 256]}
+    n_steps: {choices: [16, 32, 64, 128]}
+    n_minibatches: {choices: [1, 2, 4, 8]}
+    n_epochs: {low: 2, high: 10}
+    learning_rate: {low: !!float 2e-4, high: !!float 5e-3, log: true}
+    gamma: {choices: [0.98, 0.99, 0.995, 0.998]}
+    gae_lambda: {choices: [0.9, 0.95, 0.98]}
+    clip_range: {choices: [0.1, 0.2, 0.3]}
+    ent_coef: {choices: [0.0, 0.001, 0.01]}
+    policy_kwargs.log_std_init: {low: -2.0, high: 0.0}
+    policy_kwargs.net_arch: {choices: [[64, 64], [128, 128], [256, 256]]}
+  trial: {eval_freq: 100000, eval_episodes: 5, objective_evals: 2, startup_trials: 6}
+
 WedgeTurn-v1:
   fixed:
     n_timesteps: 1000000
