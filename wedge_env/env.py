@@ -218,7 +218,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     both edges where that load clips (steep slopes), to the edge Ψ at which the loaded
     ski alone balances, cos γ tan Ψ = tan α |sin β0|, up to min(Ψ_max, max_lean); so at the
     defaults (β* = 40°) the first step has dβ/dt = 0 on every slope up to 45° (v1: up to
-    about 23°; at 30° it starts turning at −0.2 rad/s).
+    24.7°; at 30° it starts turning at −0.2 rad/s).
 
     ## Episode End
 

@@ -210,3 +210,15 @@ def test_the_v2_observation_is_scaled_exactly():
         TextbookPolicy(p2).predict(scaled)[0].tolist()
         == TextbookPolicy(p1).predict(physical)[0].tolist()
     )
+
+
+def test_paper_mode_keeps_to_the_geometry_by_construction():
+    """Ψ_m = κγ_w with κ = 1.67 ≥ (γ_w + γ_min)/γ_w: random shares never cross the tips."""
+    env = gym.make_vec(wedge_env.ENV_ID, num_envs=8, action_mode="paper")
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        info = env.step(rng.uniform(-1, 1, (8, 3)).astype(np.float32))[4]
+        assert not info["geometry_projected"].any()
+    p = env.params
+    assert p.leg_angle >= p.wedge + p.min_attack

@@ -214,16 +214,20 @@ def leg_geometry(held: SkiControls, params: TaskParams, xp: Any) -> tuple[SkiCon
     ``min_attack`` could leave it broken).
     """
     gl, gr, pl, pr = held.gamma_left, held.gamma_right, held.psi_left, held.psi_right
-    edges = pl + pr
-    broken = breaks_leg_geometry(held)
-    # Most steps keep to it: floats and NumPy return then (a value check, taken only for
-    # these namespaces); under JAX the `where`s below do it.
+    edges, wedge = pl + pr, gr - gl
+    broken = wedge > edges  # breaks_leg_geometry(held)
+    # Most steps keep to it, and most projections stay above the floor: floats and NumPy
+    # skip what is not needed (a value check, taken only for these namespaces); under JAX
+    # the `where`s and the zero raise do it.
     if (not broken) if xp is FloatMath else xp is np and not broken.any():
         return held, broken
-    shrink = xp.where(broken, edges / xp.maximum(gr - gl, 1e-300), 1.0)
+    shrink = xp.where(broken, edges / xp.maximum(wedge, 1e-300), 1.0)
     gl = xp.minimum(gl * shrink, -params.min_attack)
     gr = xp.maximum(gr * shrink, params.min_attack)
-    raise_ = 0.5 * xp.maximum(gr - gl - edges, 0.0)
+    deficit = gr - gl - edges
+    if (deficit <= 0.0) if xp is FloatMath else xp is np and not (deficit > 0.0).any():
+        return SkiControls(held.load_left, gl, gr, pl, pr), broken
+    raise_ = 0.5 * xp.maximum(deficit, 0.0)
     psi_max = params.control_limits.psi_left
     pl, pr = xp.minimum(pl + raise_, psi_max), xp.minimum(pr + raise_, psi_max)
     return SkiControls(held.load_left, gl, gr, pl, pr), broken
