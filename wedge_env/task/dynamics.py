@@ -214,23 +214,39 @@ def leg_geometry(held: SkiControls, params: TaskParams, xp: Any) -> tuple[SkiCon
     ``min_attack`` could leave it broken).
     """
     gl, gr, pl, pr = held.gamma_left, held.gamma_right, held.psi_left, held.psi_right
-    edges, wedge = pl + pr, gr - gl
-    broken = wedge > edges  # breaks_leg_geometry(held)
-    # Most steps keep to it, and most projections stay above the floor: floats and NumPy
-    # skip what is not needed (a value check, taken only for these namespaces); under JAX
-    # the `where`s and the zero raise do it.
-    if (not broken) if xp is FloatMath else xp is np and not broken.any():
+    broken = breaks_leg_geometry(held)
+    if xp is FloatMath:
+        return (
+            (SkiControls(held.load_left, *_project(gl, gr, pl, pr, True, params, xp)), True)
+            if broken
+            else (held, False)
+        )
+    if xp is not np:  # JAX: every skier through the `where`s
+        return SkiControls(held.load_left, *_project(gl, gr, pl, pr, broken, params, xp)), broken
+    # NumPy: most steps keep to it, and few skiers break it: project only those
+    # (a value check, taken only for this namespace; the same arithmetic per skier).
+    rows = np.flatnonzero(broken)
+    if not rows.size:
         return held, broken
-    shrink = xp.where(broken, edges / xp.maximum(wedge, 1e-300), 1.0)
+    out = [c.copy() for c in (gl, gr, pl, pr)]
+    for c, value in zip(
+        out, _project(gl[rows], gr[rows], pl[rows], pr[rows], True, params, xp), strict=True
+    ):
+        c[rows] = value
+    return SkiControls(held.load_left, *out), broken
+
+
+def _project(
+    gl: Scalar, gr: Scalar, pl: Scalar, pr: Scalar, broken: Any, params: TaskParams, xp: Any
+) -> tuple[Scalar, Scalar, Scalar, Scalar]:
+    """(γ^(l), γ^(r), Ψ^(l), Ψ^(r)) projected onto the leg geometry where ``broken``."""
+    edges = pl + pr
+    shrink = xp.where(broken, edges / xp.maximum(gr - gl, 1e-300), 1.0)
     gl = xp.minimum(gl * shrink, -params.min_attack)
     gr = xp.maximum(gr * shrink, params.min_attack)
-    deficit = gr - gl - edges
-    if (deficit <= 0.0) if xp is FloatMath else xp is np and not (deficit > 0.0).any():
-        return SkiControls(held.load_left, gl, gr, pl, pr), broken
-    raise_ = 0.5 * xp.maximum(deficit, 0.0)
+    raise_ = 0.5 * xp.maximum(gr - gl - edges, 0.0)
     psi_max = params.control_limits.psi_left
-    pl, pr = xp.minimum(pl + raise_, psi_max), xp.minimum(pr + raise_, psi_max)
-    return SkiControls(held.load_left, gl, gr, pl, pr), broken
+    return gl, gr, xp.minimum(pl + raise_, psi_max), xp.minimum(pr + raise_, psi_max)
 
 
 # -- balance ------------------------------------------------------------------------------------
