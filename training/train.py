@@ -322,6 +322,17 @@ def make_model(args: TrainArgs, exp: Experiment, venv: Any, run: Path) -> Any:
     return model
 
 
+def hyperparams_name(path: Path) -> str:
+    """How config.yaml names the hyper-parameter file: a file shipped with the package by
+    its place in the package (``wedge_env/training/hyperparams/ppo.yml``), not by the
+    machine path of the install; the user's own file as the user gave it."""
+    try:
+        inside = Path(path).resolve().relative_to(HYPERPARAMS_DIR.resolve())
+    except ValueError:
+        return str(path)
+    return f"wedge_env/training/hyperparams/{inside.as_posix()}"
+
+
 def write_config(args: TrainArgs, exp: Experiment, run: Path) -> dict[str, Any]:
     """Step 4: RUN/config.yaml, everything needed to rerun or load the run (plain data)."""
     import stable_baselines3
@@ -339,7 +350,7 @@ def write_config(args: TrainArgs, exp: Experiment, run: Path) -> dict[str, Any]:
         "vec": exp.vec,
         "n_timesteps": exp.hp["n_timesteps"],
         "normalize": exp.norm,
-        "hyperparams_file": str(exp.path),
+        "hyperparams_file": hyperparams_name(exp.path),
         "hyperparams": exp.hp,
         "resumed_from": args.resume and str(args.resume),
         "wedge_env_version": wedge_env.__version__,

@@ -45,7 +45,7 @@ from wedge_env.task import TaskParams
 from wedge_env.training import callbacks
 from wedge_env.training.cli import UserError
 from wedge_env.training.hyperparams import HYPERPARAMS_DIR, model_kwargs, read_hyperparams
-from wedge_env.training.train import TrainArgs, cli, main
+from wedge_env.training.train import TrainArgs, cli, hyperparams_name, main
 
 ENV_ID = wedge_env.ENV_ID
 TINY = {
@@ -162,6 +162,21 @@ def test_ppo_run_folder_has_the_fixed_layout(ppo_run: Path) -> None:
     header, columns, *rows = (ppo_run / "monitor.csv").read_text().splitlines()
     assert '"env_id": "WedgeTurn-v1"' in header and columns == "r,l,t,turns_completed"
     assert rows
+
+
+def test_config_names_a_packaged_hyperparameter_file_by_its_place_in_the_package(
+    tmp_path: Path,
+) -> None:
+    """No machine path in config.yaml for the shipped files; the user's file as given."""
+    assert hyperparams_name(HYPERPARAMS_DIR / "ppo.yml") == "wedge_env/training/hyperparams/ppo.yml"
+    assert hyperparams_name(HYPERPARAMS_DIR / "search" / "sac.yml") == (
+        "wedge_env/training/hyperparams/search/sac.yml"
+    )
+    assert hyperparams_name(Path("my.yml")) == "my.yml"
+    for committed in Path(wedge_env.__file__).parents[1].glob("results/models/*/config.yaml"):
+        assert yaml.safe_load(committed.read_text())["hyperparams_file"].startswith(
+            "wedge_env/training/hyperparams/"
+        ), committed
 
 
 def test_config_yaml_records_the_run(ppo_run: Path) -> None:

@@ -9,7 +9,7 @@ normalize:
   norm_obs: true
   norm_reward: true
   gamma: 0.98
-hyperparams_file: /work/main/training/hyperparams/ppo.yml
+hyperparams_file: wedge_env/training/hyperparams/ppo.yml
 hyperparams:
   n_timesteps: 1000000
   policy: MlpPolicy

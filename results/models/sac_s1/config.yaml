@@ -12,7 +12,7 @@ normalize:
   norm_obs: true
   norm_reward: false
   gamma: 0.95
-hyperparams_file: /work/main/training/hyperparams/sac.yml
+hyperparams_file: wedge_env/training/hyperparams/sac.yml
 hyperparams:
   n_timesteps: 150000
   policy: MlpPolicy
