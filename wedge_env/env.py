@@ -202,31 +202,31 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | Argument | Default | Meaning |
     |----------|---------|---------|
     | render_mode | None | "human" (pygame window) or "rgb_array" |
-    | task_version | "v1" | "v1" or "v0" (the legacy task, see Version History) |
-    | slope_deg | 7.0 | slope α, (0°, 45°] |
-    | target_speed | 3.0 | V* [m/s], (0, max_speed) |
-    | initial_speed | 3.0 | V0 [m/s], [stop_speed, max_speed] |
-    | target_amplitude_deg | 40.0 | β* (the paper's β_m), [1°, 85°] |
-    | target_turn_length | 4.5 | L*, x-advance per turn [m], (1, 30] |
-    | initial_beta_deg | None | β0, (−90°, 90°); None: uniform in ±0.9999 β* |
-    | dt | 0.02 | control interval [s], [0.001, 0.1] |
-    | n_substeps | 1 | RK4 sub-steps per interval, [1, 100] |
-    | corridor_half_width | 6.0 | w [m], (0, 1000] |
-    | stop_speed | 0.3 | [m/s], (0.001, 10] |
-    | max_speed | 15.0 | [m/s], (stop_speed, 100] |
-    | max_lean_deg | 33.4 | balance: largest lean atan\\|T\\|, (1°, 80°] |
-    | max_lateral_accel_g | 0.6 | v0's balance limit on g\\|F\\| [g] |
-    | max_load_rate | 2.0 | [1/s], (0, inf] |
-    | max_attack_rate_deg | 75.0 | [°/s], (0, inf] |
-    | max_edge_rate_deg | 120.0 | [°/s], (0, inf] |
-    | min_attack_deg | 3.0 | side-slip floor, [0°, 10°] |
-    | ski_length | 1.6 | L_s [m] of the validity measure, (0.5, 2.5] |
-    | max_reversed_slip | 0.2 | validity threshold, [0, 0.5] |
-    | action_mode | "physical" | "physical" (5 actions) or "paper" (3 actions) |
+    | task_version | "v1" | task version, "v0" or "v1" |
+    | slope_deg | 7.0 | slope inclination α (paper: 7°), (0°, 45°] |
+    | target_speed | 3.0 | V* (paper: ≈ 3 m/s), (0 m/s, max_speed) |
+    | initial_speed | 3.0 | V0, (stop_speed, max_speed] |
+    | target_amplitude_deg | 40.0 | β* (the paper's β_m = 40°), [1°, 85°] |
+    | target_turn_length | 4.5 | L*, x-advance per turn (paper: ≈ 4.5 m), (1 m, 30 m] |
+    | initial_beta_deg | None | β0, (-90°, 90°); None: uniform in ±0.9999 β* |
+    | dt | 0.02 | control interval, [0.001 s, 0.1 s] |
+    | n_substeps | 1 | RK4 sub-steps per control interval, [1, 100], an integer |
+    | corridor_half_width | 6.0 | w, \\|y\\| beyond it ends the episode, (0 m, 1000 m] |
+    | stop_speed | 0.3 | V below it ends the episode, (0.001 m/s, 10 m/s] |
+    | max_speed | 15.0 | V above it ends the episode, (stop_speed, 100 m/s] |
+    | max_lean_deg | 33.4 | v1 balance: largest tilt atan\\|T\\| of the snow reaction, (1°, 80°] |
+    | max_lateral_accel_g | 0.6 | v0 balance: limit on g\\|F\\| (Eq. 20), (0 g, 100 g] |
+    | max_load_rate | 2.0 | largest \\|dA_N/dt\\|, (0 /s, 1e+06 /s] or inf |
+    | max_attack_rate_deg | 75.0 | largest \\|dγ/dt\\| per ski, (0°/s, 1e+06°/s] or inf |
+    | max_edge_rate_deg | 120.0 | largest \\|dΨ/dt\\| per ski, (0°/s, 1e+06°/s] or inf |
+    | min_attack_deg | 3.0 | smallest \\|γ\\| of each ski (side-slip), [0°, 10°] |
+    | ski_length | 1.6 | L_s, for the validity measure, (0.5 m, 2.5 m] |
+    | max_reversed_slip | 0.2 | validity: largest reversed-slip share, [0, 0.5] |
+    | action_mode | "physical" | "physical" (5 actions) or "paper" (3) |
     | max_attack_deg | 30.0 | γ_max, physical mode, (0°, 90°) |
     | max_edge_deg | 45.0 | Ψ_max, physical mode, (0°, 80°] |
-    | wedge_deg | 20.0 | γ_w, paper mode, (0°, 90°) |
-    | leg_angle_deg | 33.4 | Ψ_m, paper mode, (0°, 80°] |
+    | wedge_deg | 20.0 | γ_w, paper mode (Eq. 22), (0°, 90°) |
+    | leg_angle_deg | 33.4 | Ψ_m, paper mode (Eq. 29), (0°, 80°] |
     | reward_weights | None | dict overriding :class:`~wedge_env.task.RewardWeights` fields |
 
     Version-specific arguments: v1 ignores ``max_lateral_accel_g``; v0 ignores

@@ -57,10 +57,29 @@ def check_range(
     if hi is not None:
         ok &= value < hi if hi_open else value <= hi
     if not ok:
-        left = "-inf" if lo is None else f"{lo / scale:g}"
-        right = "inf" if hi is None else f"{hi / scale:g}"
-        interval = f"{'(' if lo_open else '['}{left}{unit}, {right}{unit}{')' if hi_open else ']'}"
+        interval = interval_text(lo, hi, lo_open=lo_open, hi_open=hi_open, unit=unit, scale=scale)
         raise ValueError(f"{name} must be in {interval}, got {shown:g}{unit}")
+
+
+def interval_text(
+    lo: float | str | None,
+    hi: float | str | None,
+    *,
+    lo_open: bool = True,
+    hi_open: bool = False,
+    unit: str = "",
+    scale: float = 1.0,
+) -> str:
+    """An interval as the range messages and the env's manual write it, in the user's unit
+    (``scale``: SI per user unit), e.g. ``(0°, 45°]``; a str bound is another setting's name."""
+
+    def bound(b: float | str | None, missing: str) -> str:
+        if isinstance(b, str):
+            return b
+        return missing if b is None else f"{b / scale:g}{unit}"
+
+    left, right = bound(lo, "-inf"), bound(hi, "inf")
+    return f"{'(' if lo_open else '['}{left}, {right}{')' if hi_open else ']'}"
 
 
 #: One degree in radians.

@@ -15,6 +15,7 @@ import wedge_env
 from wedge_env.env import WedgeTurnEnv
 from wedge_env.params import ControlParams, PaperSetup
 from wedge_env.task import KWARGS, RESET_OPTIONS, TaskParams, kwarg_defaults, make_task_params
+from wedge_env.task.config import arguments_table
 from wedge_env.vector import WedgeTurnVectorEnv
 
 
@@ -35,6 +36,16 @@ def test_docstring_table_lists_every_kwarg_with_its_default():
         else:
             assert shown == str(default), kwarg
     assert set(table) == {*kwarg_defaults(), "render_mode", "reward_weights"}
+
+
+def test_docstring_table_is_the_generated_one():
+    """Each kwarg's row (default, meaning, range) is arguments_table()'s, so a range in the
+    manual is the range the env enforces (e.g. initial_speed's open lower bound)."""
+    section = WedgeTurnEnv.__doc__.split("## Arguments")[1].split("##")[0]
+    rows = [line.strip() for line in section.splitlines() if line.strip().startswith("| ")]
+    shown = [row for row in rows if row.split(" | ")[0][2:] in KWARGS]
+    assert shown == arguments_table().splitlines()
+    assert "| initial_speed | 3.0 | V0, (stop_speed, max_speed] |" in shown
 
 
 def test_signature_shows_the_arguments():
@@ -64,7 +75,8 @@ def test_unknown_kwarg_lists_the_valid_names():
         ({"slope_deg": True}, "slope_deg must be a number"),
         ({"slope_deg": 1j}, "slope_deg must be a number"),
         ({"ski_length": math.nan}, "ski_length must be a finite number"),
-        ({"slope_deg": (9.0, 5.0)}, "low <= high"),
+        ({"slope_deg": (9.0, 5.0)}, r"slope_deg range must have low <= high, got \(9°, 5°\)"),
+        ({"max_attack_rate_deg": -1.0}, r"must be in \(0°/s, 1e\+06°/s\], got -1°/s"),
         ({"slope_deg": (5.0, 50.0)}, "slope_deg must be in"),
         ({"task_version": "v2"}, "task_version must be one of"),
     ],
@@ -72,6 +84,14 @@ def test_unknown_kwarg_lists_the_valid_names():
 def test_bad_kwarg_names_itself_and_its_range(kwargs, match):
     with pytest.raises(ValueError, match=match):
         WedgeTurnEnv(**kwargs)
+
+
+def test_a_reversed_reset_range_is_shown_in_the_options_unit():
+    env = WedgeTurnEnv()
+    with pytest.raises(
+        ValueError, match=r"'slope_deg' range must have low <= high, got \(9°, 5°\)"
+    ):
+        env.reset(options={"slope_deg": (9, 5)})
 
 
 def test_every_episode_field_is_a_reset_option():

@@ -17,7 +17,7 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from wedge_env.params import DEG, GRAVITY, PAPER, TURN_END_FRACTION, check_range
+from wedge_env.params import DEG, GRAVITY, PAPER, TURN_END_FRACTION, check_range, interval_text
 from wedge_env.physics import V_FLOOR, SkiControls
 
 #: Episode length at registration: 30 s of skiing at the default dt = 0.02 s.
@@ -106,7 +106,8 @@ def param(
 
     ``kwarg`` is the env's keyword argument (``deg``: given in degrees, stored in radians);
     ``lo``/``hi`` its range in the kwarg's unit (a string names another field);
-    ``scale`` converts the kwarg's unit to SI (``deg`` is scale = 1°);
+    ``scale`` converts the kwarg's unit to SI (``deg`` is scale = 1°, its unit "°" unless
+    ``unit`` says otherwise);
     ``episode`` makes it a reset option that can also be randomised at make time.  The
     default is written in the kwarg's unit.
     """
@@ -117,7 +118,7 @@ def param(
         "hi": hi,
         "lo_open": lo_open,
         "hi_open": hi_open,
-        "unit": "°" if deg else unit,
+        "unit": (unit or "°") if deg else unit,
         "scale": DEG if deg else scale,
         "episode": episode,
         "allow_inf": allow_inf,
@@ -202,9 +203,9 @@ class TaskParams:
     max_load_rate: float = param(2.0, "max_load_rate", lo=0.0, hi=1e6, unit=" /s", allow_inf=True,
                                  doc="largest |dA_N/dt|")
     max_attack_rate: float = param(75.0, "max_attack_rate_deg", lo=0.0, hi=1e6, deg=True,
-                                   allow_inf=True, doc="largest |dγ/dt| per ski [°/s]")
+                                   unit="°/s", allow_inf=True, doc="largest |dγ/dt| per ski")
     max_edge_rate: float = param(120.0, "max_edge_rate_deg", lo=0.0, hi=1e6, deg=True,
-                                 allow_inf=True, doc="largest |dΨ/dt| per ski [°/s]")
+                                 unit="°/s", allow_inf=True, doc="largest |dΨ/dt| per ski")
     min_attack: float = param(3.0, "min_attack_deg", lo=0.0, hi=10.0, lo_open=False, deg=True,
                               doc="smallest |γ| of each ski (side-slip)")
     ski_length: float = param(1.6, "ski_length", lo=0.5, hi=2.5, unit=" m",
@@ -269,7 +270,8 @@ class TaskParams:
             if not meta["episode"]:
                 raise ValueError(f"{meta['kwarg']} cannot be randomised")
             if not lo <= hi:
-                raise ValueError(f"{meta['kwarg']} range must have low <= high, got {(lo, hi)}")
+                shown = ", ".join(f"{v / meta['scale']:g}{meta['unit']}" for v in (lo, hi))
+                raise ValueError(f"{meta['kwarg']} range must have low <= high, got ({shown})")
             for v in (lo, hi):
                 check_range(meta["kwarg"], v, *self.bounds(name), **self._range_style(name))
 
@@ -390,11 +392,43 @@ def _scaled(kwarg: str, value: Any, meta: Any) -> float:
     raw = _number(kwarg, value)
     out = raw * meta["scale"]
     if math.isfinite(raw) and not math.isfinite(out):
-        lo, hi = meta["lo"], meta["hi"]
-        raise ValueError(
-            f"{kwarg} must be in ({lo}, {hi}]{meta['unit']}, got {raw:g}{meta['unit']}"
-        )
+        raise ValueError(f"{kwarg} must be in {range_text(kwarg)}, got {raw:g}{meta['unit']}")
     return out
+
+
+def range_text(kwarg: str) -> str:
+    """The range of keyword argument ``kwarg`` in its own unit, as its messages write it:
+    ``(0°, 45°]``; a bound set by another setting by that setting's name."""
+    meta = _FIELDS[KWARGS[kwarg]].metadata
+    if meta["choices"] is not None:
+        return " or ".join(f'"{c}"' for c in meta["choices"])
+    bounds = [
+        b if isinstance(b, str) or b is None else b * meta["scale"]
+        for b in (meta["lo"], meta["hi"])
+    ]
+    text = interval_text(*bounds, lo_open=meta["lo_open"], hi_open=meta["hi_open"],
+                         unit=meta["unit"], scale=meta["scale"])  # fmt: skip
+    text += " or inf" if meta["allow_inf"] else ""
+    text += ", an integer" if meta["integer"] else ""
+    return text + ("; None: " + meta["doc"].split("None: ", 1)[1] if meta["optional"] else "")
+
+
+def arguments_table() -> str:
+    """The rows of the env docstring's Arguments table for every :class:`TaskParams` keyword
+    argument (default, meaning, range), generated from the fields' :func:`param` metadata;
+    a test checks that :class:`~wedge_env.env.WedgeTurnEnv`'s docstring holds exactly these.
+    Print them with ``python -c "import wedge_env.task.config as c; print(c.arguments_table())"``.
+    """
+    rows = []
+    for kwarg, name in KWARGS.items():
+        meta = _FIELDS[name].metadata
+        default = meta["default"]
+        shown = f'"{default}"' if isinstance(default, str) else repr(default)
+        shown = repr(round(default, 4)) if isinstance(default, float) else shown
+        doc = meta["doc"].split("; None: ")[0].replace("|", "\\|")
+        named = meta["choices"] and all(f'"{c}"' in doc for c in meta["choices"])
+        rows.append(f"| {kwarg} | {shown} | {doc if named else f'{doc}, {range_text(kwarg)}'} |")
+    return "\n".join(rows)
 
 
 def make_task_params(**kwargs: Any) -> TaskParams:
@@ -495,7 +529,11 @@ def parse_reset_options(
             parsed[name] = ("value", float(arr))
         elif arr.shape == (2,):
             if not arr[0] <= arr[1]:
-                raise ValueError(f"reset option {kwarg!r} range must have low <= high, got {raw!r}")
+                unit = TaskParams.field_meta(name)["unit"]
+                shown = ", ".join(f"{v / scale:g}{unit}" for v in arr)
+                raise ValueError(
+                    f"reset option {kwarg!r} range must have low <= high, got ({shown})"
+                )
             parsed[name] = ("range", (float(arr[0]), float(arr[1])))
         elif n is not None and arr.shape == (n,):
             parsed[name] = ("value", arr)
