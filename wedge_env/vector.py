@@ -184,9 +184,25 @@ class WedgeTurnVectorEnv(VectorEnv):
     and its reset info.  ``AutoresetMode.SAME_STEP`` resets a finished env within the
     step: its returned observation is the new first one, and ``info["final_obs"]`` (object
     array) and ``info["final_info"]`` (a batched info dict) hold the finished episode's
-    last observation and info, as in ``SyncVectorEnv``.  Autoresets use ``reset_options``
+    last observation and info, as in ``SyncVectorEnv``.  ``AutoresetMode.DISABLED`` never
+    resets within ``step``: reset the envs that ended with
+    ``reset(options={"reset_mask": terminated | truncated})`` before the next step (a step
+    before that raises ``ResetNeeded`` naming them).  Autoresets use ``reset_options``
     (default None: the constructor's values, as a scalar env's ``reset()`` without
     options).
+
+    ## With ``gym.make_vec``
+
+    ``autoreset_mode`` is a keyword argument here: ``gym.make_vec("WedgeTurn-v1", 8,
+    autoreset_mode="SameStep")``.  Gymnasium's ``make_vec`` (1.x) passes no
+    ``vector_kwargs`` and no ``wrappers`` to a ``vector_entry_point`` and refuses both
+    before this class is built.  Per-env wrappers therefore need the scalar envs:
+    ``gym.make_vec(id, n, vectorization_mode="sync", wrappers=[...],
+    vector_kwargs={"autoreset_mode": ...})``; the vector wrappers of
+    ``gymnasium.wrappers.vector`` (``RecordEpisodeStatistics``, ``NormalizeObservation``,
+    ``ClipAction``, ...) wrap this env directly.  Each step costs about the same at 1 and
+    at 100 envs, so below about 10 envs one native step costs more than that many scalar
+    steps: ``python -m wedge_env.training.benchmark`` measures both.
 
     ## Time limit
 
@@ -298,8 +314,6 @@ class WedgeTurnVectorEnv(VectorEnv):
                 f"got {render_mode!r} (the vector env renders RGB arrays only)"
             )
         mode = _autoreset_mode(autoreset_mode)
-        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
-            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
         render_envs = num_envs if render_envs is None else render_envs
         if (
             isinstance(render_envs, bool)
@@ -369,6 +383,8 @@ class WedgeTurnVectorEnv(VectorEnv):
             raise ResetNeeded("Cannot call WedgeTurnVectorEnv.step() before reset().")
         n = self.num_envs
         next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP
+        if self.autoreset_mode == AutoresetMode.DISABLED:
+            self._check_none_finished()
         pending = self._autoreset if next_step else None
         u = self._validated_actions(actions, pending)
         # The envs that autoreset this step are stepped too (their results are
@@ -384,8 +400,10 @@ class WedgeTurnVectorEnv(VectorEnv):
         info: dict[str, Any] = {}
         if next_step:
             reward = self._autoreset_next_step(out, pending, terminated, truncated, steps, info)
-        else:
+        elif self.autoreset_mode == AutoresetMode.SAME_STEP:
             reward = self._autoreset_same_step(out, terminated, truncated, steps, info)
+        else:
+            reward = self._no_autoreset(out, terminated, truncated, info)
         obs = self._observe()
         self._steps = steps
         self._returns += reward
@@ -452,6 +470,30 @@ class WedgeTurnVectorEnv(VectorEnv):
         add_columns(info, self._reset_columns(self._state), done, n)
         info["final_obs"], info["_final_obs"] = final, done.copy()
         info["final_info"], info["_final_info"] = final_info, done.copy()
+        return out.reward
+
+    def _check_none_finished(self) -> None:
+        """DISABLED: refuse a step while an env that ended has not been reset (as
+        ``SyncVectorEnv`` asserts), naming the envs and the reset that fixes it."""
+        if self._autoreset.any():
+            ended = np.flatnonzero(self._autoreset).tolist()
+            raise ResetNeeded(
+                f"env(s) {ended} ended and autoreset_mode is DISABLED: reset them before the "
+                "next step, e.g. env.reset(options={'reset_mask': terminated | truncated})"
+            )
+
+    def _no_autoreset(
+        self,
+        out: StepOutput,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+        info: dict[str, Any],
+    ) -> np.ndarray:
+        """DISABLED: no env resets within ``step``; the ones that ended wait for the user's
+        ``reset(options={"reset_mask": ...})``.  Returns the rewards."""
+        self._state = out.state
+        self._add_step_info(info, out, terminated, None)
+        self._autoreset = terminated | truncated
         return out.reward
 
     def render(self) -> tuple[np.ndarray, ...] | None:

@@ -186,7 +186,7 @@ def test_time_limit_none_and_constructor_errors():
         ({"num_envs": 0}, "num_envs"),
         ({"max_episode_steps": 0}, "max_episode_steps"),
         ({"render_mode": "human"}, "render_mode"),
-        ({"autoreset_mode": "disabled"}, "autoreset_mode"),
+        ({"autoreset_mode": "bogus"}, "autoreset_mode"),
         ({"slope_deg": 60.0}, "slope_deg"),
         ({"num_envs": 2, "render_envs": 3}, "render_envs"),
     ]:
