@@ -1,0 +1,59 @@
+"""Model cards (training/cards.py): one per committed run, current with the committed
+comparisons, and their two loading snippets run and reproduce the card's first episode."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from wedge_env.training import cards
+
+ROOT = Path(__file__).resolve().parents[2]
+MODELS = ROOT / "results" / "models"
+
+
+@pytest.fixture(scope="module")
+def docs() -> dict:
+    results = ROOT / "results"
+    return {
+        "default": cards.read_json(results / "comparison.json"),
+        "randomised": cards.read_json(results / "randomised" / "comparison.json"),
+    }
+
+
+def test_every_committed_run_has_its_current_card(docs, monkeypatch):
+    monkeypatch.chdir(ROOT)  # the cards name their folders relative to the checkout
+    folders = sorted(p.parent for p in MODELS.glob("*/model.zip"))
+    assert len(folders) == 10
+    for folder in folders:
+        text = cards.card(folder.relative_to(ROOT), docs)
+        assert (folder / cards.CARD).read_text(encoding="utf-8") == text, (
+            f"{folder}/README.md is stale: run {cards.COMMAND}"
+        )
+        row = docs["default"]["policies"][folder.name]
+        assert f"| **{folder.name}** | {cards.fmt(row['return_mean'])} ± " in text
+
+
+def test_a_run_missing_from_the_comparison_is_refused(docs, tmp_path):
+    folder = tmp_path / "elsewhere"
+    folder.mkdir()
+    (folder / "config.yaml").write_text((MODELS / "ppo_s0" / "config.yaml").read_text())
+    with pytest.raises(cards.UserError, match="not in the comparison"):
+        cards.card(folder, docs)
+
+
+def test_the_cards_loading_snippets_score_the_cards_first_episode(docs, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    text = (MODELS / "ppo_s0" / cards.CARD).read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 2 and "load_run" in blocks[0] and "PPO.load" in blocks[1]
+    first = docs["default"]["policies"]["ppo_s0"]["returns"][0]  # seed 1000, 3 decimals
+    for code in blocks:
+        scope: dict = {}
+        exec(compile(code, "card", "exec"), scope)
+        assert scope["episode_return"] == pytest.approx(first, abs=2e-3)
+    assert first > 100  # the good path: a bare PPO.load without the statistics scores -7.3

@@ -1,0 +1,208 @@
+"""Model cards: a README.md in each committed run folder (``results/models/*``).
+
+Each card says what the model is (from the folder's config.yaml and evaluations.npz), what it
+scored (rows copied by this command from the committed ``results/comparison.json`` and
+``results/randomised/comparison.json``: no figure is typed by hand) and how to load it, with
+:func:`wedge_env.agents.load_run` and with SB3 alone.  The card is not listed in the folder's
+SHA256SUMS: no tool reads it.  Regenerate after the comparisons::
+
+    python -m wedge_env.training.cards
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wedge_env.agents.run import CONFIG, read_yaml
+from wedge_env.training.cli import UserError, run_cli
+from wedge_env.training.figures import read_json
+from wedge_env.training.report import fmt, markdown_table, write_text
+
+COMMAND = "python -m wedge_env.training.cards"
+CARD = "README.md"
+#: The reference rows beside each run's own in its score table.
+REFERENCES = ("textbook", "fitted", "random")
+ALGOS = {"ppo": "PPO", "sac": "SAC", "td3": "TD3"}
+#: Units of a comparison's task entries (evaluate's ``task_of``: degrees, m/s, m).
+UNITS = {"slope": "°", "target_speed": " m/s", "target_amplitude": "°", "target_turn_length": " m"}
+
+
+@dataclasses.dataclass
+class Args:
+    """Write a model card (README.md) into every run folder under --models."""
+
+    models: Path = Path("results/models")
+    """the folder of committed run folders"""
+    comparison: Path = Path("results/comparison.json")
+    """the comparison that scored them (the evaluate command of results/README.md)"""
+    randomised: Path = Path("results/randomised/comparison.json")
+    """the same policies on randomised tasks (left out of the cards if missing)"""
+
+
+def group_of(name: str, rows: dict[str, Any]) -> str | None:
+    return next((g for g, r in rows.items() if name in r.get("members", ())), None)
+
+
+def score_rows(name: str, rows: dict[str, Any]) -> list[list[Any]]:
+    """The run's row, its group's and the references', as the comparison holds them."""
+    names = [name, group_of(name, rows), *REFERENCES]
+    out = []
+    for n in (n for n in names if n in rows):
+        r = rows[n]
+        iqm, p = r["iqm"], r.get("p_improvement")
+        out.append([
+            f"**{n}**" if n == name else n,
+            f"{fmt(r['return_mean'])} ± {fmt(r['return_std'])}",
+            f"{fmt(iqm[0])} [{fmt(iqm[1])}, {fmt(iqm[2])}]",
+            "–" if not p or p[0] is None else fmt(p[0]),
+            fmt(r["turns_mean"]), fmt(r["turn_dx_median"]), fmt(r["speed_rmse"]),
+            fmt(r["valid_share"]),
+        ])  # fmt: skip
+    return out
+
+
+HEADER = ("policy", "return (mean ± std)", "IQM [95 % CI]", "P(> textbook)", "turns",
+          "Δx per turn [m]", "speed RMSE [m/s]", "valid steps")  # fmt: skip
+
+
+def what_it_is(folder: Path, config: dict[str, Any]) -> str:
+    """The card's first section: algorithm, env, training and provenance."""
+    hp, algo = config.get("hyperparams") or {}, config["algo"]
+    arch = (hp.get("policy_kwargs") or {}).get("net_arch")
+    evaluations = np.load(folder / "evaluations.npz", allow_pickle=False)
+    means = evaluations["results"].mean(axis=1)
+    best = int(np.argmax(means))
+    norm = config.get("normalize") or {}
+    versions = ", ".join(f"{k} {v}" for k, v in (config.get("versions") or {}).items())
+    rows = [
+        ["algorithm", f"Stable-Baselines3 {ALGOS.get(algo, algo)}, {hp.get('policy', '?')}"
+                      + (f" {arch}" if arch else "")],
+        ["env", f"`{config['env_id']}`, kwargs `{json.dumps(config.get('env_kwargs') or {})}`"],
+        ["seed", config["seed"]],
+        ["trained", f"{config['n_timesteps']:,} steps on {config['n_envs']} {config['vec']} envs"],
+        ["model kept", f"the best of its {len(means)} periodic evaluations: at step "
+                       f"{int(evaluations['timesteps'][best]):,} (of its own env), mean return "
+                       f"{fmt(float(means[best]))} on {evaluations['results'].shape[1]} episodes"],
+        ["observations", "normalised by VecNormalize (frozen statistics in `vecnormalize.npz`)"
+                         if norm.get("norm_obs") else "raw"],
+        ["hyper-parameters", f"`{config.get('hyperparams_file')}` (as run: `config.yaml`)"],
+        ["made with", f"wedge-env {config.get('wedge_env_version')}, commit "
+                      f"`{config.get('git_commit')}`, {versions}"],
+    ]  # fmt: skip
+    return markdown_table(["", ""], rows, "ll")
+
+
+def how_to_load(folder: Path, config: dict[str, Any]) -> str:
+    """The card's last section: load_run, then SB3 alone."""
+    algo, kwargs = ALGOS.get(config["algo"], config["algo"]), config.get("env_kwargs") or {}
+    env_kwargs = "".join(f", {k}={v!r}" for k, v in kwargs.items())
+    norm = (config.get("normalize") or {}).get("norm_obs")
+    stats = 'venv = stats_from_npz((run / "vecnormalize.npz").read_bytes(), venv, run)\n'
+    stats, raw = (stats, "venv.get_original_reward()") if norm else ("", "reward")
+    needs = "needs the frozen observation statistics" if norm else "takes raw observations"
+    return f"""With wedge-env (checks `SHA256SUMS`, unpickles nothing, applies the statistics):
+
+```python
+from wedge_env.agents import load_run
+
+policy = load_run("{folder.as_posix()}")
+env = policy.make_env()  # {config["env_id"]} with the run's kwargs, from config.yaml
+obs, info = env.reset(seed=1000)
+episode_return, done = 0.0, False
+while not done:
+    obs, reward, terminated, truncated, info = env.step(policy.predict(obs)[0])
+    episode_return, done = episode_return + reward, terminated or truncated
+```
+
+With Stable-Baselines3 alone: `{algo}.load` unpickles `model.zip`'s entries (only for a file you
+trust; nothing checks the sums), and the policy {needs}:
+
+```python
+from pathlib import Path
+
+import gymnasium as gym
+from stable_baselines3 import {algo}
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import wedge_env  # registers the ids
+from wedge_env.agents.run import stats_from_npz
+
+run = Path("{folder.as_posix()}")
+venv = DummyVecEnv([lambda: gym.make("{config["env_id"]}"{env_kwargs})])
+{stats}model = {algo}.load(run / "model.zip", env=venv, device="cpu")
+venv.seed(1000)
+obs, episode_return, done = venv.reset(), 0.0, False
+while not done:
+    obs, reward, dones, infos = venv.step(model.predict(obs, deterministic=True)[0])
+    episode_return, done = episode_return + float({raw}[0]), bool(dones[0])
+```
+"""
+
+
+def decided(row: dict[str, Any]) -> str:
+    k = row.get("decision_interval", 1)
+    return f"; trained at a longer dt, it acts there every {k} steps of 0.02 s" if k > 1 else ""
+
+
+def card(folder: Path, docs: dict[str, dict[str, Any] | None]) -> str:
+    """The model card of the run folder ``folder`` (its name is its name in the comparisons)."""
+    config = read_yaml(folder / CONFIG, "config.yaml")
+    name, main = folder.name, docs["default"]
+    assert main is not None
+    rows = main["policies"]
+    if name not in rows:
+        raise UserError(f"{folder}: not in the comparison (its --run names: "
+                        f"{[n for n, r in rows.items() if r['kind'] == 'run']})")  # fmt: skip
+    algo = ALGOS.get(config["algo"], config["algo"])
+    seeds = main["seeds"]
+    parts = [
+        f"# {name}: {algo} on {config['env_id']}, seed {config['seed']}",
+        f"Generated by `{COMMAND}` from this folder's `config.yaml` and `evaluations.npz` and "
+        "from the committed comparisons; do not edit it by hand.",
+        "## What it is",
+        what_it_is(folder, config),
+        "## Measured score",
+        f"From `results/comparison.json`: {len(seeds)} episodes of the default task (seeds "
+        f"{seeds[0]}..{seeds[-1]}, never used for model selection), beside its group of seeds "
+        "and the references (IQM and CI by rliable; P(> textbook) on the same episodes).",
+        markdown_table(HEADER, score_rows(name, rows)),
+    ]
+    beat = (rows[name].get("time_to_beat") or {}).get("textbook") or {}
+    if beat.get("steps") is not None:
+        parts.append(f"Its periodic evaluation first beat the textbook after "
+                     f"{int(beat['steps']):,} steps of 0.02 s ({fmt(beat['wall_s'])} s of "
+                     "training).")  # fmt: skip
+    randomised = docs["randomised"]
+    if randomised is not None and name in randomised["policies"]:
+        drawn = {k: v for k, v in randomised["task"].items() if isinstance(v, list)}
+        ranges = ", ".join(f"{k} {lo:g}–{hi:g}{UNITS.get(k, '')}" for k, (lo, hi) in drawn.items())
+        parts += [f"On randomised tasks (`results/randomised/comparison.json`; drawn per "
+                  f"episode: {ranges}):",
+                  markdown_table(HEADER, score_rows(name, randomised["policies"]))]  # fmt: skip
+    parts += ["## How to load it", how_to_load(folder, config)]
+    return "\n\n".join(p.strip() for p in parts) + "\n"
+
+
+def main(args: Args) -> list[Path]:
+    docs = {"default": read_json(args.comparison), "randomised": read_json(args.randomised)}
+    if docs["default"] is None:
+        raise UserError(f"--comparison {args.comparison}: no such file (run evaluate first)")
+    folders = sorted(p.parent for p in args.models.glob(f"*/{CONFIG}"))
+    if not folders:
+        raise UserError(f"--models {args.models}: no run folder (*/{CONFIG}) in it")
+    written = [write_text(folder / CARD, card(folder, docs)) for folder in folders]
+    print("\n".join(f"wrote {path}" for path in written))
+    return written
+
+
+def cli() -> None:
+    run_cli(main, Args, COMMAND)
+
+
+if __name__ == "__main__":
+    cli()
