@@ -23,10 +23,12 @@ HOW = {
     "cleanrl_ppo.py": ["--total-timesteps", "2048", "--num-envs", "4", "--num-steps", "64", *TINY],
 }
 HELPERS = {"score.py"}  # imported by the examples, not run
+#: the examples that need the [jax] extra, and their arguments for seconds of running
+JAX = {"jax_rollout.py": ["--num-envs", "4", "--steps", "50"]}
 
 
 def test_every_example_has_a_way_to_run() -> None:
-    assert {p.name for p in EXAMPLES.glob("*.py")} == set(HOW) | HELPERS
+    assert {p.name for p in EXAMPLES.glob("*.py")} == set(HOW) | HELPERS | set(JAX)
 
 
 @pytest.mark.parametrize("name", sorted(HOW))
@@ -39,6 +41,19 @@ def test_example_runs(name: str, tmp_path: Path) -> None:
     assert res.returncode == 0, res.stderr[-3000:]
     assert "2 episodes (seeds 1000..1001)" in res.stdout and "textbook  IQM" in res.stdout
     assert list(tmp_path.iterdir()) == []  # writes nothing where it runs
+
+
+@pytest.mark.parametrize("name", sorted(JAX))
+def test_jax_example_runs(name: str, tmp_path: Path) -> None:
+    pytest.importorskip("jax", reason="the [jax] extra")
+    pytest.importorskip("gymnax", reason="the [jax] extra")
+    script = EXAMPLES / name
+    assert "python examples/" + name in script.read_text().split('"""')[1]
+    res = subprocess.run([sys.executable, str(script), *JAX[name]], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "WedgeTurn-v1 (JAX" in res.stdout and "4 envs x 50 steps under jit + vmap" in res.stdout
+    assert "env-steps/s" in res.stdout and list(tmp_path.iterdir()) == []
 
 
 def test_the_readme_controller_beats_the_paper_textbook(monkeypatch) -> None:

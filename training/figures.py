@@ -59,11 +59,13 @@ FAINT = {"alpha": 0.3, "lw": 0.8}
 
 
 def colors(names: list[str]) -> dict[str, Any]:
-    """One colour per name, no two alike: the textbook black, then the qualitative cycle, then
-    tab20's light shades, then evenly spaced hues."""
+    """One colour per name, no two alike: the textbook black, then the qualitative cycle (less
+    its grey, which reads as the textbook's black or the paper's dashed grey), then tab20's
+    light shades, then evenly spaced hues."""
     import matplotlib
 
-    pool = list(SERIES_COLORS) + [matplotlib.colormaps["tab20"](i) for i in range(1, 20, 2)]
+    pool = [c for c in SERIES_COLORS if c != "tab:gray"]
+    pool += [matplotlib.colormaps["tab20"](i) for i in range(1, 20, 2)]
     others = [n for n in names if n != "textbook"]
     hues = matplotlib.colormaps["hsv"](np.linspace(0, 1, max(len(others) - len(pool), 0) + 1))
     pool += list(hues[:-1])
@@ -225,7 +227,7 @@ def figure_control_functions(doc: dict[str, Any], episodes: dict[str, list], pat
                                color=(LEFT_TURN_COLOR, RIGHT_TURN_COLOR)[col])  # fmt: skip
         axes[-1, col].set_xlabel("β the policy acted on [°]")
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center",
-               ncols=len(shown) + 1, fontsize=8)  # fmt: skip
+               ncols=min(len(shown) + 1, 6), fontsize=8)  # rows of 6: the legend fits  # fmt: skip
     save_figure(fig, path)
 
 
