@@ -2,8 +2,11 @@
 (γ_w, κ) from :func:`wedge_env.fit.fit_textbook` per episode, and a speed trim of κ.
 
 The fit (:mod:`wedge_env.fit`) makes one reference turn that starts at V* end at V* and
-advance Δx = L*.  Where no fit exists within the action limits, the policy uses the
-nearest feasible parameters the fit returns, with its speed trim.
+advance Δx = L*.  At the paper's β* and A_0 it is read from the shipped table
+(:mod:`wedge_env.fit_table`, interpolated: a new task costs no root finding) where that
+answers, and solved otherwise (another β* or A_0, off the table, at an action limit).
+Where no fit exists within the action limits, the policy uses the nearest feasible
+parameters the fit returns, with its speed trim.
 
 ## Zero drift is neutral: the speed trim
 
@@ -58,6 +61,7 @@ from scipy.optimize import brentq
 
 from wedge_env.agents.textbook import TextbookPolicy, as_batch, env_task_params
 from wedge_env.fit import FitLimits, FitTarget, TextbookFit, fit_textbook
+from wedge_env.fit_table import fitted
 from wedge_env.params import PAPER, ControlParams, a_m
 from wedge_env.physics import SkiControls
 from wedge_env.task import TaskParams, obs_entry
@@ -107,6 +111,7 @@ class FittedTextbookPolicy(TextbookPolicy):
             without ``target_turn_length``); None reads the observation.
         speed_gain: gain of the speed trim κ_eff = κ (1 + gain e); 0 switches it off (the
             untrimmed fitted controls).
+        table: read fits from the shipped table where it answers (False: always solve).
     """
 
     def __init__(
@@ -116,6 +121,7 @@ class FittedTextbookPolicy(TextbookPolicy):
         transition: str = "lookahead",
         turn_length: float | None = None,
         speed_gain: float = SPEED_GAIN,
+        table: bool = True,
     ) -> None:
         params = env_task_params(params)  # an env or its TaskParams
         if params.action_mode != "physical":
@@ -140,11 +146,13 @@ class FittedTextbookPolicy(TextbookPolicy):
                 )
         self.turn_length = turn_length
         self.speed_gain = float(speed_gain)
+        self.table = bool(table)
         self._fitted: dict[tuple[float, ...], ControlParams] = {}
         self._trims: dict[tuple[float, ControlParams], _Trim] = {}
 
     def fit(self, slope: float, amplitude: float, speed: float, length: float) -> TextbookFit:
-        """The fit for one observation's (α [rad], β* [rad], V* [m/s], L* [m])."""
+        """The fit for one observation's (α [rad], β* [rad], V* [m/s], L* [m]): from the
+        shipped table (:mod:`wedge_env.fit_table`) where it answers, else solved."""
         target = FitTarget(
             round(max(math.degrees(slope), 0.1), KEY_DECIMALS),
             round(max(speed, 0.1), KEY_DECIMALS),
@@ -152,7 +160,7 @@ class FittedTextbookPolicy(TextbookPolicy):
             round(min(max(math.degrees(amplitude), 0.1), 89.9), KEY_DECIMALS),
             self.control.a0,
         )
-        return fit_textbook(target, self.limits)
+        return fitted(target, self.limits) if self.table else fit_textbook(target, self.limits)
 
     def trimmed_kappa(self, obs: np.ndarray) -> np.ndarray:
         """κ_eff of each row of ``obs`` (N, n): κ_fit (1 + gain e), e the speed error

@@ -42,6 +42,7 @@ import numpy as np
 import tyro
 
 import wedge_env
+from wedge_env import grid
 from wedge_env.agents import BUILTIN, builtin_policy
 from wedge_env.training.cli import (
     UserError,
@@ -94,6 +95,9 @@ class Args:
     episodes: int = 20
     seed0: int = 1000
     """episode i is reset with seed seed0 + i"""
+    grid: bool = False
+    """run every policy over the fixed evaluation grid (wedge_env.grid: its tasks × seeds, set
+    by reset options) instead of --episodes/--seed0"""
     env_id: str | None = None
     """env of every policy; None: the default task for the built-ins, its own env for a run"""
     env_kwargs: str = "{}"
@@ -320,16 +324,20 @@ def dry_step(policies: list[Policy], seed: int) -> None:
             raise UserError(f"{p.name} cannot act in {p.env_id}: {exc}") from None
 
 
-def rollout(agent: Any, env_id: str, kwargs: dict[str, Any], seeds: Sequence[int]) -> list[dict]:
+def rollout(agent: Any, env_id: str, kwargs: dict[str, Any], seeds: Sequence[int],
+            options: dict[str, Any] | None = None) -> list[dict]:  # fmt: skip
     """One episode per seed, side by side on the native vector env (env i reset with
-    ``seeds[i]``: the scalar env's episode of that seed), one batched ``predict`` per step.
-    A finished env keeps its last row in the batch, so a stateful policy's rows stay aligned."""
+    ``seeds[i]`` and ``options``, whose arrays hold one value per env: the scalar env's
+    episode of that seed and options), one batched ``predict`` per step.  A finished env
+    keeps its last row in the batch, so a stateful policy's rows stay aligned."""
     n = len(seeds)
     venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
-    obs, seen = venv.reset(seed=list(seeds))
+    obs, seen = venv.reset(seed=list(seeds), options=options)
     target_speed = seen["target_speed"]
     eps = [{"seed": s, "return": 0.0, "slope": float(seen["slope"][i]),
-            "amplitude": float(seen["target_amplitude"][i]), **{k: [] for k in STEP_KEYS}}
+            "amplitude": float(seen["target_amplitude"][i]),
+            "target_speed": float(target_speed[i]),
+            "turn_length": float(seen["target_turn_length"][i]), **{k: [] for k in STEP_KEYS}}
            for i, s in enumerate(seeds)]  # fmt: skip
     running, start = np.ones(n, dtype=bool), np.ones(n, dtype=bool)
     while running.any():
@@ -382,22 +390,27 @@ def summarize(episodes: Sequence[dict]) -> dict[str, Any]:
 
 
 def interval_estimates(scores: dict[str, Any], metric: str, reps: int) -> dict[str, list[float]]:
-    """[point, CI low, CI high] per entry: rliable's 95 % stratified-bootstrap interval, seeded.
-    ``metric`` "iqm" takes (runs × tasks) return matrices; "poi" (X, Y) pairs, for P(X > Y)."""
+    """[point, CI low, CI high] per entry: rliable's 95 % stratified-bootstrap interval, seeded
+    per entry (an entry's interval does not depend on the others beside it).  ``metric``
+    "iqm" takes (runs × tasks) return matrices; "poi" (X, Y) pairs, for P(X > Y)."""
     from rliable import library, metrics  # imports pandas and arch: only for the statistics
 
     fn = metrics.probability_of_improvement if metric == "poi" else metrics.aggregate_iqm
-    with warnings.catch_warnings(), seeded_numpy(0):  # arch deprecates rliable's RandomState
-        warnings.simplefilter("ignore", FutureWarning)
-        point, ci = library.get_interval_estimates(
-            scores, lambda *x: np.array([fn(*x)]), reps=reps, random_state=np.random.RandomState(0)
-        )
-    return {k: [float(np.ravel(point[k])[0]), *map(float, np.ravel(ci[k]))] for k in scores}
+    out = {}
+    for key, value in scores.items():
+        with warnings.catch_warnings(), seeded_numpy(0):  # arch deprecates rliable's RandomState
+            warnings.simplefilter("ignore", FutureWarning)
+            point, ci = library.get_interval_estimates(
+                {key: value}, lambda *x: np.array([fn(*x)]), reps=reps,
+                random_state=np.random.RandomState(0),
+            )  # fmt: skip
+        out[key] = [float(np.ravel(point[key])[0]), *map(float, np.ravel(ci[key]))]
+    return out
 
 
 def compare(policies: list[Policy], args: Args) -> tuple[dict, dict[str, list[dict]]]:
     """Roll out every policy; the comparison document and the episodes of each row."""
-    seeds = [args.seed0 + i for i in range(args.episodes)]
+    seeds, options = episode_plan(args)
     episodes, rows, groups = {}, {}, {}
     for p in policies:
         if p.kind == "run" and (match := re.fullmatch(r"(.+)_s\d+", p.name)):
@@ -409,7 +422,7 @@ def compare(policies: list[Policy], args: Args) -> tuple[dict, dict[str, list[di
     bar = progress(policies, enabled=args.progress, desc="evaluate", unit="policy")
     for p in bar:
         bar.set_postfix_str(p.name)
-        episodes[p.name] = rollout(p.agent, p.env_id, p.env_kwargs, seeds)
+        episodes[p.name] = rollout(p.agent, p.env_id, p.env_kwargs, seeds, options)
         rows[p.name] = p.row()
     for label, members in labels.items():
         rows[label] = {"kind": "group", "members": members}
@@ -430,9 +443,66 @@ def compare(policies: list[Policy], args: Args) -> tuple[dict, dict[str, list[di
         boot = {n: v for n, v in pairs.items() if n not in single}
         for name, value in interval_estimates(boot, "poi", max(args.reps // 4, 1)).items():
             rows[name]["p_improvement"] = value
+    add_scores(policies, episodes, rows, (seeds, options), args.reps)
     doc = {"seeds": seeds, "which": args.which, "reference": reference, "policies": rows}
+    if args.grid:
+        doc["grid"] = [{"task": t.name, **t.options(), "seed": s} for t, s in grid.grid_episodes()]
     doc["task"] = task_of(vars(policies[0]))  # task_of reads name, env_id, env_kwargs
     return doc, episodes
+
+
+def episode_plan(args: Args) -> tuple[list[int], dict[str, np.ndarray] | None]:
+    """The seeds (and per-env reset options) of the comparison's episodes: the fixed grid
+    (``--grid``, :mod:`wedge_env.grid`) or seeds ``seed0`` + i."""
+    if args.grid:
+        return grid.grid_reset()
+    return [args.seed0 + i for i in range(args.episodes)], None
+
+
+#: The normalised score's references: 0 for the straight wedge, 1 for the fitted textbook.
+SCORE_ZERO, SCORE_ONE = "straight", "fitted"
+
+
+def reference_returns(p: Policy, policies: list[Policy], episodes: dict[str, list[dict]],
+                      plan: tuple[list[int], Any]) -> dict[str, np.ndarray]:  # fmt: skip
+    """The straight wedge's and the fitted textbook's returns on ``p``'s env and episodes:
+    the built-in rows' where they ran on the same env, else rolled out now."""
+    out = {}
+    for name in (SCORE_ZERO, SCORE_ONE):
+        same = [q for q in policies if q.kind == "builtin" and q.name == name
+                and (q.env_id, q.env_kwargs) == (p.env_id, p.env_kwargs)]  # fmt: skip
+        if same:
+            eps = episodes[same[0].name]
+        else:
+            params = make_env(p.env_id, p.env_kwargs).unwrapped.params
+            eps = rollout(builtin_policy(name, params), p.env_id, p.env_kwargs, *plan)
+        out[name] = np.array([e["return"] for e in eps])
+    return out
+
+
+def add_scores(policies: list[Policy], episodes: dict[str, list[dict]], rows: dict[str, Any],
+               plan: tuple[list[int], Any], reps: int) -> None:  # fmt: skip
+    """Each row's normalised score per episode, ``scores``: (R − R_straight)/(R_fitted −
+    R_straight) on the same env, task and seed (0: the straight wedge, 1: the fitted
+    textbook), and its IQM with rliable's 95 % CI, ``score_iqm`` (a group: stratified over
+    its seeds, as the return's)."""
+    refs: dict[str, dict[str, np.ndarray]] = {}
+    for p in policies:
+        key = json.dumps([p.env_id, p.env_kwargs], sort_keys=True, default=str)
+        if key not in refs:
+            refs[key] = reference_returns(p, policies, episodes, plan)
+        zero, one = refs[key][SCORE_ZERO], refs[key][SCORE_ONE]
+        returns = np.array(rows[p.name]["returns"])
+        rows[p.name]["scores"] = ((returns - zero) / (one - zero)).tolist()
+    matrices = {}
+    for name, row in rows.items():
+        if row["kind"] == "group":
+            row["scores"] = [x for m in row["members"] for x in rows[m]["scores"]]
+            matrices[name] = np.reshape(row["scores"], (len(row["members"]), -1))
+        else:
+            matrices[name] = np.reshape(row["scores"], (-1, 1))
+    for name, value in interval_estimates(matrices, "iqm", reps).items():
+        rows[name]["score_iqm"] = value
 
 
 def task_of(policy: dict[str, Any]) -> dict[str, Any]:
@@ -589,8 +659,9 @@ def task_line(t: dict[str, Any]) -> str:
 
 
 def markdown(doc: dict[str, Any]) -> str:
-    ref, seeds = doc["reference"], doc["seeds"]
-    header = ["policy", "return mean ± std", "IQM [95 % CI]", f"P(> {ref})", "turns",
+    ref = doc["reference"]
+    header = ["policy", "return mean ± std", "IQM [95 % CI]", "score IQM [95 % CI]",
+              f"P(> {ref})", "turns",
               "Δx/turn [m]", "speed RMSE [m/s]", "valid", "R [m]", "R p5 [m]",
               "episodes end"]  # fmt: skip
     rows, envs = [], []  # the comparison; where each policy ran
@@ -600,7 +671,9 @@ def markdown(doc: dict[str, Any]) -> str:
         rows.append([
             f"**{name}**" if r["kind"] == "group" else name,
             f"{fmt(r['return_mean'])} ± {fmt(r['return_std'])}",
-            f"{fmt(r['iqm'][0])} [{fmt(r['iqm'][1])}, {fmt(r['iqm'][2])}]", p_cell,
+            f"{fmt(r['iqm'][0])} [{fmt(r['iqm'][1])}, {fmt(r['iqm'][2])}]",
+            f"{fmt(r['score_iqm'][0])} [{fmt(r['score_iqm'][1])}, {fmt(r['score_iqm'][2])}]",
+            p_cell,
             r["turns_mean"], r["turn_dx_median"], r["speed_rmse"],
             "–" if math.isnan(r["valid_share"]) else f"{100 * r['valid_share']:.1f} %",
             r["radius_median"], r["radius_p5"],
@@ -616,14 +689,25 @@ def markdown(doc: dict[str, Any]) -> str:
     return (
         f"# Policy comparison\n\nGenerated by `{doc['command']}`; do not edit by hand.\n\n"
         f"{task_line(doc['task'])}\n\n"
-        f"Seeds {seeds[0]}..{seeds[-1]}; runs: the {doc['which']} model, deterministic. IQM: 95 % "
+        f"{episodes_line(doc)}; runs: the {doc['which']} model, deterministic. IQM: 95 % "
         "bootstrap CI over the episodes, for a bold row (runs GROUP_sN) over the seeds within each "
-        f"episode (rliable). P(> {ref}): the chance to beat {ref} on the same episode. Δx/turn, "
+        "episode (rliable). Score: the return normalised per episode, 0 for the straight wedge "
+        "and 1 for the fitted textbook on the same task and seed. "
+        f"P(> {ref}): the chance to beat {ref} on the same episode. Δx/turn, "
         "R (turn radius, Eq. 39): medians (R p5: its 5th percentile); valid: the share of valid "
         "steps.\n\n"
         f"{markdown_table(header, rows)}{beat_table(doc)}{sweep_table(doc)}"
         f"{doc.get('notes', '')}\n## Policies\n\n{where}"
     )
+
+
+def episodes_line(doc: dict[str, Any]) -> str:
+    seeds = doc["seeds"]
+    if "grid" not in doc:
+        return f"Seeds {seeds[0]}..{seeds[-1]}"
+    tasks = list(dict.fromkeys(e["task"] for e in doc["grid"]))
+    return (f"The evaluation grid (wedge_env.grid): {len(tasks)} tasks (slope/V*/L*: "
+            f"{', '.join(tasks)}) × seeds {', '.join(map(str, sorted(set(seeds))))}")  # fmt: skip
 
 
 def check(args: Args) -> tuple[dict[str, Any], str]:
@@ -678,43 +762,46 @@ def summary(doc: dict[str, Any]) -> str:
 
 
 #: The references that :func:`score` runs beside the controller
-REFERENCES = ("textbook", "fitted", "random")
+REFERENCES = ("textbook", "fitted", "straight", "random")
+#: Task versions on which :func:`score`'s ``normalized`` is the per-episode score (IQM of
+#: (R − R_straight)/(R_fitted − R_straight)); before them (IQM − random's)/(textbook's − random's).
+EPISODE_SCORE_VERSIONS = ("v2",)
 
 
 def score(policy: Any, *, name: str | None = None, episodes: int = 20, seed0: int = 1000,
           env_id: str | None = None, env_kwargs: dict[str, Any] | None = None,
-          reps: int = 2000, progress: bool = False) -> dict[str, Any]:  # fmt: skip
+          reps: int = 2000, progress: bool = False,
+          grid: bool = False) -> dict[str, Any]:  # fmt: skip
     """Score a controller on the official protocol: the committed comparison's episodes
-    (seeds ``seed0`` + i, i < ``episodes``; the default task unless ``env_id``/``env_kwargs``)
-    beside the textbook, the fitted textbook and random on the same episodes.
+    (seeds ``seed0`` + i, i < ``episodes``; the default task unless ``env_id``/``env_kwargs``),
+    or the fixed evaluation grid (``grid``, :mod:`wedge_env.grid`), beside the textbook, the
+    fitted textbook, the straight wedge and random on the same episodes.
 
     ``policy`` is "MODULE:ATTR" (as ``--policy``), an object with ``predict(obs)``, a class
     (``cls(env)`` or ``cls()``) or a callable ``obs -> action`` (see :class:`Controller`).
     Returns ``name``, ``seeds``, ``returns`` (per episode), ``return_mean``, ``iqm`` and each
     reference's ``iqm`` ([point, 95 % CI low, high], rliable), ``p_improvement`` (P(> textbook)
-    on the same episode, with its CI), ``normalized`` ((IQM − random's) / (textbook's −
-    random's): 0 is random, 1 the textbook), ``row`` (every metric of the comparison)."""
+    on the same episode, with its CI), ``scores`` (per episode: 0 the straight wedge, 1 the
+    fitted textbook on the same task and seed) and ``score_iqm``, ``normalized`` and
+    ``row`` (every metric of the comparison).  ``normalized`` is, on WedgeTurn-v2 and later
+    (:data:`EPISODE_SCORE_VERSIONS`), the IQM of the per-episode scores (``score_iqm[0]``);
+    on v1 and v0 it keeps its earlier definition, (IQM − random's) / (textbook's − random's):
+    0 is random, 1 the textbook."""
     args = Args(policies=REFERENCES, episodes=episodes, seed0=seed0, env_id=env_id,
                 env_kwargs=json.dumps(env_kwargs or {}), reps=reps, figures=False,
-                progress=progress)  # fmt: skip
+                progress=progress, grid=grid)  # fmt: skip
     kwargs = env_kwargs_arg(args.env_kwargs)
     for flag, value, low in (("episodes", episodes, 1), ("reps", reps, 1), ("seed0", seed0, 0)):
         if value < low:
             raise UserError(f"{flag} must be >= {low}, got {value}")
-    if isinstance(policy, str):
-        mine = custom_policy(policy if name is None else f"{name}={policy}", args, kwargs)
-    else:
-        env_id = env_id or wedge_env.ENV_ID
-        label = name or getattr(policy, "__name__", type(policy).__name__)
-        agent = controller(policy, make_env(env_id, kwargs))
-        source = getattr(policy, "__qualname__", type(policy).__qualname__)
-        source = f"{getattr(policy, '__module__', type(policy).__module__)}:{source}"
-        mine = Policy(label, "custom", agent, env_id, kwargs, source)
+    mine = scored_policy(policy, name, args, kwargs)
     policies = [*builtin_policies(args, kwargs), mine]
     dry_step(policies, seed0)
     doc = compare(policies, args)[0]
     rows = doc["policies"]
     row, ref, low = rows[mine.name], rows["textbook"]["iqm"][0], rows["random"]["iqm"][0]
+    version = make_env(mine.env_id, mine.env_kwargs).unwrapped.params.version
+    per_episode = version in EPISODE_SCORE_VERSIONS
     return {
         "name": mine.name,
         "seeds": doc["seeds"],
@@ -722,12 +809,26 @@ def score(policy: Any, *, name: str | None = None, episodes: int = 20, seed0: in
         "return_mean": row["return_mean"],
         "iqm": row["iqm"],
         "p_improvement": row["p_improvement"],
-        "normalized": (row["iqm"][0] - low) / (ref - low),
+        "scores": row["scores"],
+        "score_iqm": row["score_iqm"],
+        "normalized": row["score_iqm"][0] if per_episode else (row["iqm"][0] - low) / (ref - low),
         "references": {
             n: {"return_mean": rows[n]["return_mean"], "iqm": rows[n]["iqm"]} for n in REFERENCES
         },
         "row": row,
     }
+
+
+def scored_policy(policy: Any, name: str | None, args: Args, kwargs: dict[str, Any]) -> Policy:
+    """The controller that :func:`score` scores, as a comparison's policy."""
+    if isinstance(policy, str):
+        return custom_policy(policy if name is None else f"{name}={policy}", args, kwargs)
+    env_id = args.env_id or wedge_env.ENV_ID
+    label = name or getattr(policy, "__name__", type(policy).__name__)
+    agent = controller(policy, make_env(env_id, kwargs))
+    source = getattr(policy, "__qualname__", type(policy).__qualname__)
+    source = f"{getattr(policy, '__module__', type(policy).__module__)}:{source}"
+    return Policy(label, "custom", agent, env_id, kwargs, source)
 
 
 def cli() -> None:

@@ -9,6 +9,10 @@ fitted_textbook.md, .json and .png (atomically) into DIR (default: ./results).
 
 The fit depends on α, β* and L*/V*² only (see :mod:`wedge_env.fit`); slopes run in
 parallel processes (``--jobs``), and within one slope the zero-drift curve is shared.
+
+``--table PATH`` writes instead the table of fits over slope × u = L*/V*² that the package
+ships and interpolates (:mod:`wedge_env.fit_table`; ``--table wedge_env/fit_table.json``
+regenerates the shipped one, a few minutes on two cores).
 """
 
 from __future__ import annotations
@@ -166,6 +170,9 @@ class Args:
     """target turn lengths L* [m]"""
     jobs: int = os.cpu_count() or 1
     """worker processes"""
+    table: Path | None = None
+    """write the interpolation table of wedge_env.fit_table (its slopes × unit turn lengths)
+    to this JSON file instead of the map"""
 
 
 def check(args: Args) -> None:
@@ -179,8 +186,35 @@ def check(args: Args) -> None:
     writable_folder(args.out)
 
 
+def _table_slope(slope: float, units: tuple[float, ...]) -> list[dict[str, Any]]:
+    from wedge_env.fit_table import node_fit  # scipy: not for --help
+
+    return [node_fit(slope, u) for u in units]
+
+
+def write_table(path: Path, jobs: int, slopes: tuple[float, ...] | None = None,
+                units: tuple[float, ...] | None = None) -> dict[str, Any]:  # fmt: skip
+    """The fit table of :mod:`wedge_env.fit_table` over ``slopes`` × ``units`` (default: the
+    shipped table's node axes), written to ``path``."""
+    from wedge_env.fit_table import SLOPES, UNIT_LENGTHS, table_payload
+
+    slopes, units = slopes or SLOPES, units or UNIT_LENGTHS
+    start = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=max(1, min(jobs, len(slopes)))) as pool:
+        fits = pool.map(_table_slope, slopes, [units] * len(slopes))
+        nodes = [n for ns in progress(fits, total=len(slopes), desc="fit table") for n in ns]
+    payload = {"command": f"{COMMAND} --table {path}", **table_payload(slopes, units, nodes)}
+    write_json(path, payload)
+    ok = sum(n["ok"] for n in nodes)
+    print(f"{ok}/{len(nodes)} nodes fitted in {time.perf_counter() - start:.1f} s -> {path}")
+    return payload
+
+
 def main(args: Args) -> list[dict[str, Any]]:
     check(args)
+    if args.table is not None:
+        write_table(args.table, args.jobs)
+        return []
     slopes, lengths = tuple(sorted(args.slopes)), tuple(sorted(args.lengths))
     start = time.perf_counter()
     fits = compute(slopes, lengths, args.jobs)

@@ -9,8 +9,9 @@ from __future__ import annotations
 from gymnasium.envs.registration import register, registry
 
 from wedge_env.env import WedgeTurnEnv
+from wedge_env.grid import DISTRIBUTION_ID, GRID_VERSION, distribution_kwargs
 from wedge_env.params import ControlParams, InitialState, PaperSetup, Slope
-from wedge_env.task.config import MAX_EPISODE_STEPS
+from wedge_env.task.config import MAX_EPISODE_STEPS, TASK_VERSIONS
 
 __version__ = "0.5.0"
 #: The default task.
@@ -25,8 +26,18 @@ for _version in ("v1", "v0"):
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs={"task_version": _version},
         )
+# The task distribution (wedge_env.grid): WedgeTurn-v2 drawing slope, V* and L* per episode.
+if GRID_VERSION in TASK_VERSIONS and DISTRIBUTION_ID not in registry:
+    register(
+        id=DISTRIBUTION_ID,
+        entry_point="wedge_env.env:WedgeTurnEnv",
+        vector_entry_point="wedge_env.vector:WedgeTurnVectorEnv",
+        max_episode_steps=MAX_EPISODE_STEPS,
+        kwargs=distribution_kwargs(),
+    )
 
 __all__ = [
+    "DISTRIBUTION_ID",
     "ENV_ID",
     "MAX_EPISODE_STEPS",
     "ControlParams",

@@ -148,6 +148,11 @@ class TextbookFit:
         max_lean_deg: atan(max |T|) [°], T the turning sum of Eq. 12.
         max_lateral_g: max |F| (Eq. 20), the lateral acceleration V|β̇| = g|F| in g (Eq. 12).
         v_mean: time-mean speed over the turn [m/s]; turn_time: its duration [s] (Eq. 16).
+        max_tilt_deg: atan(max hypot(T, μ_eff)) [°], the snow reaction's full tilt (T across
+            the motion, μ_eff of Eq. 37 along it): what WedgeTurn-v2's lean limit bounds.
+        min_mu_eff: smallest μ_eff (Eq. 37) in the turn: v2's cutting floor bounds it.
+        min_leg_margin_deg: smallest Ψ^(l) + Ψ^(r) − (γ^(r) − γ^(l)) [°] in the turn: the
+            paper's leg geometry (Section 3, Fig. 4; Eq. 29 with κ ≥ 1) holds where ≥ 0.
         ok: whether zero drift and Δx = L* were met within the limits.
         reason: "fitted", or which limit prevented the fit (the parameters are then the
             nearest feasible ones, see the module docstring).
@@ -167,6 +172,9 @@ class TextbookFit:
     max_lateral_g: float
     v_mean: float
     turn_time: float
+    max_tilt_deg: float
+    min_mu_eff: float
+    min_leg_margin_deg: float
     ok: bool
     reason: str
 
@@ -193,8 +201,9 @@ class TextbookFit:
         return {**asdict(self), "psi_m_deg": self.psi_m_deg}
 
 
-class _TurnStats(NamedTuple):
-    """One turn from V_start = 1 m/s; every length and time scales as in the docstring."""
+class TurnStats(NamedTuple):
+    """One turn from V_start = 1 m/s; every length and time scales as in the docstring
+    (:func:`scaled_fit` scales them to V*)."""
 
     drift: float
     dx: float
@@ -203,6 +212,9 @@ class _TurnStats(NamedTuple):
     max_lateral_g: float
     v_mean: float
     turn_time: float
+    max_tilt_deg: float
+    min_mu_eff: float
+    min_leg_margin_deg: float
 
 
 def _setup(alpha_deg: float, beta_m_deg: float, gamma_w_deg: float, kappa: float, a0: float):
@@ -225,22 +237,25 @@ def _unit_turn(
 
 def _turn_stats(
     alpha_deg: float, beta_m_deg: float, gamma_w_deg: float, kappa: float, a0: float
-) -> _TurnStats:
-    """Drift, Δx, R_min (Eq. 39), lean atan(max|T|) (Eq. 12), max |F| (Eq. 20), mean speed
-    and duration of one turn from 1 m/s; NaN where the turn cannot be solved."""
+) -> TurnStats:
+    """Drift, Δx, R_min (Eq. 39), lean atan(max|T|) (Eq. 12), max |F| (Eq. 20), mean speed,
+    duration, full tilt atan(max hypot(T, μ_eff)), min μ_eff (Eq. 37) and the leg-geometry
+    margin of one turn from 1 m/s; NaN where the turn cannot be solved."""
     try:
         sol = solve_reference(
             _setup(alpha_deg, beta_m_deg, gamma_w_deg, kappa, a0), 1, STATS_SAMPLES
         )
     except (ValueError, TurnFailedError):
-        return _TurnStats(*([math.nan] * 7))
+        return TurnStats(*([math.nan] * len(TurnStats._fields)))
     controls = SkiControls(
         *(sol[c] for c in ("load_left", "gamma_left", "gamma_right", "psi_left", "psi_right"))
     )
-    _, turn = force_coefficients(controls)
+    mu_eff, turn = force_coefficients(controls)
+    c = controls
+    margin = c.psi_left + c.psi_right - (c.gamma_right - c.gamma_left)  # ≥ 0: tips apart
     t, v = sol["t"], sol["v"]
     duration = float(t[-1] - t[0])
-    return _TurnStats(
+    return TurnStats(
         drift=float(v[-1] / v[0] - 1.0),
         dx=float(sol["x"][-1] - sol["x"][0]),
         r_min=float(np.min(sol["r"])),
@@ -248,6 +263,9 @@ def _turn_stats(
         max_lateral_g=float(np.max(np.abs(F(math.radians(alpha_deg), sol["beta"], turn)))),
         v_mean=float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t)) / duration),
         turn_time=duration,
+        max_tilt_deg=math.degrees(math.atan(float(np.max(np.hypot(turn, mu_eff))))),
+        min_mu_eff=float(np.min(mu_eff)),
+        min_leg_margin_deg=math.degrees(float(np.min(margin))),
     )
 
 
@@ -399,7 +417,7 @@ def _fit_unit(
     unit_dx: float,
     max_wedge_deg: float,
     max_edge_deg: float,
-) -> tuple[float, float, str, _TurnStats]:
+) -> tuple[float, float, str, TurnStats]:
     """(γ_w [°], κ, status, stats at 1 m/s) for a turn of Δx = ``unit_dx`` at 1 m/s
     (L*/V*², the scaling of the module docstring); status "ok", "wedge", "decay", "edge",
     "speed" or "none" (see :func:`fit_textbook`)."""
@@ -480,7 +498,7 @@ def fit_textbook(target: FitTarget, limits: FitLimits = ENV_LIMITS) -> TextbookF
     if status == "speed" and not math.isfinite(stats.drift):
         status = "none"
     reason = _reason(status, target, limits, g, stats.dx * v2, stats.drift)
-    return _scaled_fit(target, g, k, stats, status == "ok", reason)
+    return scaled_fit(target, g, k, stats, status == "ok", reason)
 
 
 def _reason(
@@ -507,8 +525,8 @@ def _reason(
     return reasons[status]
 
 
-def _scaled_fit(
-    target: FitTarget, g: float, k: float, stats: _TurnStats, ok: bool, reason: str
+def scaled_fit(
+    target: FitTarget, g: float, k: float, stats: TurnStats, ok: bool, reason: str
 ) -> TextbookFit:
     """The fit at V*: the unit-speed turn's lengths scaled by V*², times by V* (Eqs. 15–17)."""
     v = target.target_speed
@@ -528,6 +546,9 @@ def _scaled_fit(
         max_lateral_g=stats.max_lateral_g,
         v_mean=stats.v_mean * v,
         turn_time=stats.turn_time * v,
+        max_tilt_deg=stats.max_tilt_deg,
+        min_mu_eff=stats.min_mu_eff,
+        min_leg_margin_deg=stats.min_leg_margin_deg,
         ok=ok,
         reason=reason,
     )
@@ -539,6 +560,8 @@ __all__ = [
     "FitLimits",
     "FitTarget",
     "TextbookFit",
+    "TurnStats",
     "fit_textbook",
+    "scaled_fit",
     "zero_drift_kappa",
 ]

@@ -112,10 +112,6 @@ def test_the_wheel_holds_every_file_of_the_package_folders(dist):
 def test_an_unpacked_wheel_reads_its_hyperparameters_and_search_spaces(dist, tmp_path):
     """What train, demo and tune open at run time, read through their own readers from the
     unpacked wheel (outside the repo), for every algorithm the CLIs take."""
-    (wheel,) = dist.glob("*.whl")
-    site = tmp_path / "site"
-    with zipfile.ZipFile(wheel) as zf:
-        zf.extractall(site)
     script = (
         "import sys, typing, wedge_env\n"
         "from wedge_env.training.train import Algo\n"
@@ -129,12 +125,23 @@ def test_an_unpacked_wheel_reads_its_hyperparameters_and_search_spaces(dist, tmp
         "    read_space(HYPERPARAMS_DIR / 'search' / f'{algo}.yml', wedge_env.ENV_ID)\n"
         "print(' '.join(spaces))\n"
     )
+    stdout = run_in_wheel(dist, tmp_path, script)
+    searched = {Path(f).stem for f in source_files("training/hyperparams/search")}
+    assert searched and set(stdout.split()) == searched
+
+
+def run_in_wheel(dist: Path, tmp_path: Path, script: str) -> str:
+    """The stdout of ``python -c script SITE`` with only the unpacked wheel (SITE) on the
+    path, outside the repo; fails on a non-zero exit."""
+    (wheel,) = dist.glob("*.whl")
+    site = tmp_path / "site"
+    with zipfile.ZipFile(wheel) as zf:
+        zf.extractall(site)
     env = {**os.environ, "PYTHONPATH": str(site)}
     res = subprocess.run([sys.executable, "-c", script, str(site)], capture_output=True,
                          text=True, timeout=120, cwd=tmp_path, env=env)  # fmt: skip
     assert res.returncode == 0, res.stderr[-2000:]
-    searched = {Path(f).stem for f in source_files("training/hyperparams/search")}
-    assert searched and set(res.stdout.split()) == searched
+    return res.stdout
 
 
 def test_sdist_carries_the_sources_tests_and_docs(dist):
@@ -222,3 +229,16 @@ def test_citation_changelog_and_readme_bibtex_agree_with_the_version():
     committed = {v: d for v, d in dates.items() if v in set_on}  # a bump may be uncommitted yet
     assert committed == {v: set_on[v] for v in committed}
     assert set(dates) - set(committed) <= {wedge_env.__version__}
+
+
+def test_an_unpacked_wheel_interpolates_its_fit_table(dist, tmp_path):
+    """The fitted textbook's table (wedge_env/fit_table.json) is package data: read from the
+    unpacked wheel, it answers the paper's task without a solve."""
+    script = (
+        "import sys, wedge_env.fit_table as t\n"
+        "from wedge_env.fit import ENV_LIMITS, FitTarget\n"
+        "assert t.__file__.startswith(sys.argv[1]), t.__file__\n"
+        "fit = t.shipped_table().lookup(FitTarget(7.0, 3.0, 4.5), ENV_LIMITS)\n"
+        "print(fit.reason, round(fit.gamma_w_deg, 2))\n"
+    )
+    assert run_in_wheel(dist, tmp_path, script).split() == ["fitted", "(table)", "21.1"]

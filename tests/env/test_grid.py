@@ -1,0 +1,89 @@
+"""The task distribution and the fixed evaluation grid (wedge_env/grid.py): the registered
+id draws inside its ranges, passes both checkers with zero warnings, and the grid's batched
+reset is each scalar episode's."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import wedge_env
+from wedge_env import grid
+from wedge_env.task import TASK_VERSIONS
+
+#: The distribution's version where it exists, else the latest (development before v2).
+VERSION = grid.GRID_VERSION if grid.GRID_VERSION in TASK_VERSIONS else TASK_VERSIONS[-1]
+KWARGS = {**grid.distribution_kwargs(), "task_version": VERSION}
+
+
+def _make(**extra):
+    if VERSION == grid.GRID_VERSION:
+        return gym.make(wedge_env.DISTRIBUTION_ID, **extra)
+    return gym.make(f"WedgeTurn-{VERSION}", **KWARGS, **extra)
+
+
+def test_the_grid_holds_the_audit_tasks_inside_the_ranges():
+    tasks = {(t.slope_deg, t.target_speed, t.target_turn_length) for t in grid.GRID}
+    assert {(7.0, 3.0, 4.5), (5.0, 2.5, 4.0), (10.0, 3.5, 5.0)} <= tasks
+    assert grid.PAPER_TASK in grid.GRID and len(tasks) == len(grid.GRID)
+    assert all(grid.in_ranges(t) for t in grid.GRID)
+    seeds, options = grid.grid_reset()
+    assert len(seeds) == len(grid.GRID) * len(grid.GRID_SEEDS)
+    assert all(v.shape == (len(seeds),) for v in options.values())
+    assert set(options) == set(grid.RANGES)
+
+
+def test_the_distribution_is_registered_on_its_version():
+    if grid.GRID_VERSION in TASK_VERSIONS:
+        spec = gym.spec(wedge_env.DISTRIBUTION_ID)
+        assert spec.kwargs == grid.distribution_kwargs()
+        assert spec.vector_entry_point == "wedge_env.vector:WedgeTurnVectorEnv"
+    else:
+        assert wedge_env.DISTRIBUTION_ID not in gym.registry
+
+
+def test_episodes_draw_slope_speed_and_size_inside_the_ranges():
+    env = _make()
+    drawn = []
+    for seed in range(20):
+        _, info = env.reset(seed=seed)
+        drawn.append([np.degrees(info["slope"]), info["target_speed"], info["target_turn_length"]])
+    drawn = np.array(drawn)
+    for col, (lo, hi) in enumerate(grid.RANGES.values()):
+        assert lo <= drawn[:, col].min() < drawn[:, col].max() <= hi
+    # A reset option overrides the draw (the grid's way to set a task).
+    _, info = env.reset(seed=0, options=grid.PAPER_TASK.options())
+    assert info["target_speed"] == 3.0 and info["target_turn_length"] == 4.5
+
+
+def test_the_distribution_passes_both_checkers_with_zero_warnings():
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(_make().unwrapped, skip_render_check=True)
+        sb3_check_env(_make().unwrapped)
+    assert [str(w.message) for w in caught] == []
+
+
+def test_the_grids_batched_reset_is_each_scalar_episode():
+    seeds, options = grid.grid_reset()
+    venv = gym.make_vec(f"WedgeTurn-{VERSION}", num_envs=len(seeds),
+                        vectorization_mode="vector_entry_point", **KWARGS)  # fmt: skip
+    obs, _ = venv.reset(seed=seeds, options=options)
+    env = _make()
+    for i in (0, 13, len(seeds) - 1):
+        task, seed = grid.grid_episodes()[i]
+        scalar, _ = env.reset(seed=seed, options=task.options())
+        np.testing.assert_array_equal(obs[i], scalar)
+
+
+@pytest.mark.parametrize("task", [grid.GRID[0], grid.GRID[-1]], ids=lambda t: t.name)
+def test_a_grid_task_sets_what_the_observation_shows(task):
+    obs, info = _make().reset(seed=0, options=task.options())
+    assert np.degrees(info["slope"]) == pytest.approx(task.slope_deg)
+    assert info["target_speed"] == task.target_speed
+    assert obs.dtype == np.float32
