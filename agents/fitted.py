@@ -64,7 +64,7 @@ from wedge_env.fit import FitLimits, FitTarget, TextbookFit, fit_textbook
 from wedge_env.fit_table import fitted
 from wedge_env.params import PAPER, ControlParams, a_m
 from wedge_env.physics import SkiControls
-from wedge_env.task import TaskParams, obs_entry
+from wedge_env.task import TaskParams, obs_entry, physical_obs
 
 #: Decimals of the policy's cache keys: the observation is float32 (≈ 1e-7 relative).
 KEY_DECIMALS = 3
@@ -163,9 +163,11 @@ class FittedTextbookPolicy(TextbookPolicy):
         return fitted(target, self.limits) if self.table else fit_textbook(target, self.limits)
 
     def trimmed_kappa(self, obs: np.ndarray) -> np.ndarray:
-        """κ_eff of each row of ``obs`` (N, n): κ_fit (1 + gain e), e the speed error
-        against the fitted turn's profile, clipped to the bounds of the module docstring."""
+        """κ_eff of each row of ``obs`` (N, n, as the env gives it): κ_fit (1 + gain e), e the
+        speed error against the fitted turn's profile, clipped to the module docstring's
+        bounds."""
         obs, _ = as_batch(obs, len(self.obs_names))
+        obs = physical_obs(obs, self.params)  # v2 observes scaled entries
         keys = self._group_keys(obs)
         return np.array(
             [

@@ -10,7 +10,7 @@ from __future__ import annotations
 from gymnasium.envs.registration import register, registry
 
 from wedge_env.env import WedgeTurnEnv
-from wedge_env.grid import DISTRIBUTION_ID, GRID_VERSION, distribution_kwargs
+from wedge_env.grid import DISTRIBUTION_ID, GRID_VERSION, REWARD_THRESHOLDS, distribution_kwargs
 from wedge_env.params import ControlParams, InitialState, PaperSetup, Slope
 from wedge_env.task.config import MAX_EPISODE_STEPS, TASK_VERSIONS
 
@@ -26,6 +26,7 @@ for _version in ("v2", "v1", "v0"):
             vector_entry_point="wedge_env.vector:WedgeTurnVectorEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs={"task_version": _version},
+            reward_threshold=REWARD_THRESHOLDS.get(f"WedgeTurn-{_version}"),
         )
 # The task distribution (wedge_env.grid): WedgeTurn-v2 drawing slope, V* and L* per episode.
 if GRID_VERSION in TASK_VERSIONS and DISTRIBUTION_ID not in registry:
@@ -35,6 +36,7 @@ if GRID_VERSION in TASK_VERSIONS and DISTRIBUTION_ID not in registry:
         vector_entry_point="wedge_env.vector:WedgeTurnVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
         kwargs=distribution_kwargs(),
+        reward_threshold=REWARD_THRESHOLDS.get(DISTRIBUTION_ID),
     )
 
 __all__ = [

@@ -84,6 +84,13 @@ GRID: tuple[GridTask, ...] = tuple(
 )
 #: Seeds of every grid task (the official protocol's first seeds, never used for tuning).
 GRID_SEEDS: tuple[int, ...] = (1000, 1001, 1002)
+#: ``reward_threshold`` of the v2 specs: the fitted textbook's mean return, rounded down to an
+#: integer, over the grid's episodes on WedgeTurn-v2 (the distribution id: all of them;
+#: WedgeTurn-v2: those of :data:`PAPER_TASK`), as measured in results/grid/comparison.json
+#: (results/README.md names the command; tests/env/test_grid.py checks these against it).
+#: A policy solves the task when its mean return over the same episodes reaches it: it
+#: skis as well as the paper's control functions fitted to each task.
+REWARD_THRESHOLDS: dict[str, float] = {DISTRIBUTION_ID: 88, "WedgeTurn-v2": 112}
 
 
 def distribution_kwargs() -> dict[str, Any]:
@@ -120,6 +127,7 @@ __all__ = [
     "LEVELS",
     "PAPER_TASK",
     "RANGES",
+    "REWARD_THRESHOLDS",
     "GridTask",
     "distribution_kwargs",
     "grid_episodes",

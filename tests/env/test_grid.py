@@ -87,3 +87,28 @@ def test_a_grid_task_sets_what_the_observation_shows(task):
     assert np.degrees(info["slope"]) == pytest.approx(task.slope_deg)
     assert info["target_speed"] == task.target_speed
     assert obs.dtype == np.float32
+
+
+def test_reward_thresholds_are_the_fitted_textbooks_measured_returns():
+    """grid.REWARD_THRESHOLDS = floor(the fitted textbook's mean return) over the committed
+    grid comparison (results/grid/comparison.json, on WedgeTurn-v2), and the specs carry them."""
+    import json
+    import math
+    from pathlib import Path
+
+    doc = json.loads((Path(__file__).parents[2] / "results/grid/comparison.json").read_text())
+    fitted = doc["policies"]["fitted"]
+    assert fitted["env_id"] == f"WedgeTurn-{grid.GRID_VERSION}" and fitted["env_kwargs"] == {}
+    assert [(e["task"], e["seed"]) for e in doc["grid"]] == [
+        (t.name, s) for t, s in grid.grid_episodes()
+    ]
+    returns = np.array(fitted["returns"])
+    paper = [e["task"] == grid.PAPER_TASK.name for e in doc["grid"]]
+    expected = {
+        wedge_env.DISTRIBUTION_ID: math.floor(returns.mean()),
+        f"WedgeTurn-{grid.GRID_VERSION}": math.floor(returns[paper].mean()),
+    }
+    assert grid.REWARD_THRESHOLDS == expected
+    for env_id, threshold in expected.items():
+        assert gym.spec(env_id).reward_threshold == threshold
+    assert gym.spec("WedgeTurn-v1").reward_threshold is None  # v1, v0: as registered before
