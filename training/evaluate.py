@@ -466,7 +466,8 @@ SCORE_ZERO, SCORE_ONE = "straight", "fitted"
 def reference_returns(p: Policy, policies: list[Policy], episodes: dict[str, list[dict]],
                       plan: tuple[list[int], Any]) -> dict[str, np.ndarray]:  # fmt: skip
     """The straight wedge's and the fitted textbook's returns on ``p``'s env and episodes:
-    the built-in rows' where they ran on the same env, else rolled out now."""
+    the built-in rows' where they ran on the same env, else rolled out now; NaN where a
+    reference cannot act there (the fitted textbook in ``action_mode="paper"``)."""
     out = {}
     for name in (SCORE_ZERO, SCORE_ONE):
         same = [q for q in policies if q.kind == "builtin" and q.name == name
@@ -475,7 +476,11 @@ def reference_returns(p: Policy, policies: list[Policy], episodes: dict[str, lis
             eps = episodes[same[0].name]
         else:
             params = make_env(p.env_id, p.env_kwargs).unwrapped.params
-            eps = rollout(builtin_policy(name, params), p.env_id, p.env_kwargs, *plan)
+            try:
+                agent = builtin_policy(name, params)
+            except ValueError:
+                return {n: np.full(len(plan[0]), math.nan) for n in (SCORE_ZERO, SCORE_ONE)}
+            eps = rollout(agent, p.env_id, p.env_kwargs, *plan)
         out[name] = np.array([e["return"] for e in eps])
     return out
 
@@ -501,7 +506,10 @@ def add_scores(policies: list[Policy], episodes: dict[str, list[dict]], rows: di
             matrices[name] = np.reshape(row["scores"], (len(row["members"]), -1))
         else:
             matrices[name] = np.reshape(row["scores"], (-1, 1))
-    for name, value in interval_estimates(matrices, "iqm", reps).items():
+    scored = {n: m for n, m in matrices.items() if np.isfinite(m).all()}
+    for name in matrices:
+        rows[name]["score_iqm"] = [math.nan] * 3
+    for name, value in interval_estimates(scored, "iqm", reps).items():
         rows[name]["score_iqm"] = value
 
 
@@ -813,7 +821,7 @@ def score(policy: Any, *, name: str | None = None, episodes: int = 20, seed0: in
         "score_iqm": row["score_iqm"],
         "normalized": row["score_iqm"][0] if per_episode else (row["iqm"][0] - low) / (ref - low),
         "references": {
-            n: {"return_mean": rows[n]["return_mean"], "iqm": rows[n]["iqm"]} for n in REFERENCES
+            n: {k: rows[n][k] for k in ("return_mean", "iqm", "score_iqm")} for n in REFERENCES
         },
         "row": row,
     }

@@ -82,6 +82,9 @@ LEVELS = {
 GRID: tuple[GridTask, ...] = tuple(
     GridTask(*levels) for levels in itertools.product(*LEVELS.values())
 )
+#: The grid tasks at which comparisons quote single-task figures (the audit's best-known
+#: returns): the paper's task and the two opposite corners of the ranges.
+AUDIT_TASKS: tuple[GridTask, ...] = (PAPER_TASK, GridTask(5.0, 2.5, 4.0), GridTask(10.0, 3.5, 5.0))
 #: Seeds of every grid task (the official protocol's first seeds, never used for tuning).
 GRID_SEEDS: tuple[int, ...] = (1000, 1001, 1002)
 #: ``reward_threshold`` of the v2 specs: the fitted textbook's mean return, rounded down to an
@@ -120,6 +123,7 @@ def in_ranges(task: GridTask) -> bool:
 
 
 __all__ = [
+    "AUDIT_TASKS",
     "DISTRIBUTION_ID",
     "GRID",
     "GRID_SEEDS",

@@ -13,7 +13,8 @@ import pytest
 
 import wedge_env  # noqa: F401  (registers the envs)
 from wedge_env.agents import FittedTextbookPolicy
-from wedge_env.fit import FitTarget, fit_textbook
+from wedge_env.fit import ENV_LIMITS, FitTarget, fit_textbook
+from wedge_env.fit_table import fitted
 from wedge_env.params import PAPER, TURN_END_FRACTION
 from wedge_env.task import OBS_NAMES, obs_names
 
@@ -79,7 +80,8 @@ def test_policy_reads_the_target_turn_length():
     control = policy._fitted[key]
     fit = fit_textbook(FitTarget(7.0, 3.0, 4.5))
     assert math.degrees(control.gamma_w) == pytest.approx(fit.gamma_w_deg)
-    assert control.kappa == fit.kappa
+    # From the shipped table (wedge_env/fit_table.py): the solve's κ to its tolerance.
+    assert control.kappa == pytest.approx(fit.kappa, rel=1e-6)
     shorter = obs.copy()
     shorter[OBS_NAMES.index("target_turn_length")] = 4.0
     policy.predict(np.stack([obs, shorter]))
@@ -122,7 +124,7 @@ def test_speed_gain_zero_reproduces_the_untrimmed_actions(v1_policies):
 
     params, trimmed, untrimmed = v1_policies
     rows, *_ = _v1_rows(trimmed, seed=3, n_steps=300)
-    fit = fit_textbook(FitTarget(7.0, 3.0, 4.5))
+    fit = fitted(FitTarget(7.0, 3.0, 4.5), ENV_LIMITS)  # the policy's: the table
     # The untrimmed fitted textbook: TextbookPolicy with the fitted (γ_w, κ).
     plain = TextbookPolicy(params, None, fit.gamma_w_deg, fit.a0, fit.kappa)
     np.testing.assert_array_equal(untrimmed.predict(rows)[0], plain.predict(rows)[0])
@@ -152,7 +154,7 @@ def test_trim_brakes_when_fast_and_stays_inside_the_limits(v1_policies):
 
     params, _, _ = v1_policies
     policy = FittedTextbookPolicy(params, speed_gain=100.0)  # to reach both clips
-    fit = fit_textbook(FitTarget(7.0, 3.0, 4.5))
+    fit = fitted(FitTarget(7.0, 3.0, 4.5), ENV_LIMITS)  # the policy's: the table
     env = gym.make("WedgeTurn-v1")
     obs, _ = env.reset(seed=0)
     names = obs_names(params)

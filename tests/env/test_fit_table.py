@@ -22,7 +22,7 @@ from wedge_env.fit_table import (
 )
 from wedge_env.params import PAPER, PaperSetup
 from wedge_env.reference import solve_reference
-from wedge_env.task import TaskParams
+from wedge_env.task import TaskParams, make_task_params
 
 #: Goal of issue 19: drift ≤ 0.1 % per turn at the target size over the feasible map.
 DRIFT_GOAL = 1e-3
@@ -37,9 +37,9 @@ def table() -> FitTable:
 
 def _feasible_points(table: FitTable, n: int, seed: int) -> list[tuple[float, float, float]]:
     """``n`` (α, V*, L*) drawn over the distribution's box, off the table's nodes, where the
-    fit is feasible within the default env's limits."""
+    fit is feasible within the grid version's limits (the distribution's)."""
     rng, out = np.random.default_rng(seed), []
-    params = TaskParams()
+    params = make_task_params(task_version=grid.GRID_VERSION)
     while len(out) < n:
         s, v, L = (float(rng.uniform(lo, hi)) for lo, hi in grid.RANGES.values())
         if feasibility(table.interpolate(s, L / v**2), params) == "ok":

@@ -29,7 +29,9 @@ def _make(**extra):
 
 def test_the_grid_holds_the_audit_tasks_inside_the_ranges():
     tasks = {(t.slope_deg, t.target_speed, t.target_turn_length) for t in grid.GRID}
-    assert {(7.0, 3.0, 4.5), (5.0, 2.5, 4.0), (10.0, 3.5, 5.0)} <= tasks
+    audit = {(7.0, 3.0, 4.5), (5.0, 2.5, 4.0), (10.0, 3.5, 5.0)}
+    assert audit <= tasks
+    assert {(t.slope_deg, t.target_speed, t.target_turn_length) for t in grid.AUDIT_TASKS} == audit
     assert grid.PAPER_TASK in grid.GRID and len(tasks) == len(grid.GRID)
     assert all(grid.in_ranges(t) for t in grid.GRID)
     seeds, options = grid.grid_reset()

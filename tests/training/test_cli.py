@@ -17,8 +17,8 @@ import pytest
 
 from wedge_env.training.cli import progress
 
-CLIS = ["train", "tune", "evaluate", "demo", "collect", "watch", "fit_map", "fidelity",
-        "reproduce_paper", "benchmark"]  # fmt: skip
+CLIS = ["train", "tune", "evaluate", "demo", "collect", "watch", "fit_map", "feasibility",
+        "fidelity", "reproduce_paper", "benchmark"]  # fmt: skip
 HEAVY = ("torch", "stable_baselines3", "matplotlib", "scipy.optimize", "rliable", "optuna")
 MODEL = str(Path(__file__).parents[2] / "results" / "models" / "ppo_s0")
 
@@ -55,6 +55,7 @@ def test_a_bad_flag_is_one_line_and_exit_2(name):
         ("demo", ["--episodes", "0", "--runs", "{tmp}/runs", "--out", "{tmp}"], "--episodes"),
         ("reproduce_paper", ["--out", "{file}/x"], "--out"),
         ("fidelity", ["--out", "{file}/x"], "--out"),
+        ("feasibility", ["--out", "{file}/x"], "--out"),
         ("benchmark", ["--out", "{file}/x"], "--out"),
         ("evaluate", ["--out", "{file}/x"], "--out"),
         ("evaluate", ["--sweep-slopes", "99", "--out", "{tmp}"], "slope_deg"),

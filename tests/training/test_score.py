@@ -82,13 +82,15 @@ def test_score_a_class_and_a_function_from_python(user_module):
     assert mine["seeds"] == stop["seeds"] == [1000, 1001]  # the committed comparison's seeds
     textbook = mine["references"]["textbook"]
     assert mine["returns"] == mine["row"]["returns"] and len(mine["returns"]) == 2
-    assert mine["iqm"] == textbook["iqm"] and mine["normalized"] == 1.0  # the textbook inside
+    assert mine["iqm"] == textbook["iqm"]  # the textbook inside
+    assert mine["score_iqm"] == textbook["score_iqm"]
     assert stop["name"] == "brake" and text["name"] == "OneAtATime"
     assert stop["references"] == mine["references"]  # the same episodes for every policy
     assert stop["iqm"][1] <= stop["iqm"][0] <= stop["iqm"][2]
-    random = mine["references"]["random"]["iqm"][0]
-    expected = (stop["iqm"][0] - random) / (textbook["iqm"][0] - random)
-    assert stop["normalized"] == pytest.approx(expected)
+    # The default task is v2: normalized is the IQM of the per-episode score (0 straight
+    # wedge, 1 fitted textbook); tests/training/test_grid_score.py covers v1's definition.
+    assert mine["references"]["fitted"]["score_iqm"][0] == pytest.approx(1.0)
+    assert stop["normalized"] == stop["score_iqm"][0] and len(stop["scores"]) == 2
     assert 0.0 <= stop["p_improvement"][0] <= 1.0
     assert my_controllers.OneAtATime.calls > 2  # one row at a time (it asserts so)
 
