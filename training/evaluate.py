@@ -20,7 +20,11 @@ callable ``obs -> action``; see :class:`Controller` for how batches reach it.
 
 Statistics (rliable): the IQM of the returns, 95 % bootstrap CI over the episodes; a row
 "GROUP (N seeds)" pools the runs GROUP_sN, its CI resampling the seeds within each episode
-(stratified); P(> reference) on the same episode.
+(stratified); P(> reference) on the same episode.  Beside the return, the normalised score
+per episode, (R − R_straight)/(R_fitted − R_straight) on the same env, task and seed (0: the
+straight wedge, 1: the fitted textbook; both are rolled out where they are not among the
+policies), and its IQM.  ``--grid`` runs the fixed evaluation grid of :mod:`wedge_env.grid`
+(its tasks × seeds as reset options, one batched rollout per policy) instead of seeds.
 """
 
 from __future__ import annotations
