@@ -64,6 +64,8 @@ import wedge_env
 from wedge_env.training.cli import UserError, env_kwargs_arg, import_gym_packages, one_line, run_cli
 from wedge_env.training.hyperparams import (
     HYPERPARAMS_DIR,
+    MAX_ENVS,
+    check_limits,
     model_kwargs,
     normalize_kwargs,
     read_hyperparams,
@@ -76,7 +78,7 @@ Vec = Literal["native", "dummy", "subproc"]
 #: comparison seeds (1000..), so that choosing the best model never sees them.
 EVAL_SEED_OFFSET = 500_000
 #: The most envs a resumed config.yaml may ask for (a tampered 10**8 would exhaust memory).
-MAX_RESUMED_ENVS = 4096
+MAX_RESUMED_ENVS = MAX_ENVS
 
 
 @dataclass
@@ -147,7 +149,9 @@ def check_args(args: TrainArgs) -> dict[str, Any]:
         value = getattr(args, name)
         if value is not None and value < low:
             raise UserError(f"--{name.replace('_', '-')} must be >= {low}, got {value}")
-    if args.name is not None and (Path(args.name).name != args.name or args.name == ".."):
+    if args.n_envs is not None and args.n_envs > MAX_ENVS:
+        raise UserError(f"--n-envs must be <= {MAX_ENVS}, got {args.n_envs}")
+    if args.name is not None and (Path(args.name).name != args.name or args.name in ("", "..")):
         raise UserError(f"--name must be a plain folder name, got {args.name!r}")
     return env_kwargs_arg(args.env_kwargs)
 
@@ -273,6 +277,7 @@ def hyperparameters(args: TrainArgs, env_kwargs: dict[str, Any]) -> Experiment:
     hp.update({"env_kwargs": env_kwargs} if env_kwargs else {})
     if not hp["n_timesteps"]:
         raise UserError(f"{where}: no n_timesteps; add it or pass --n-timesteps")
+    check_limits(hp, where + " with the command line's values")
     exp = Experiment(spec, path, hp, env_kwargs, n_envs, norm, vec=args.vec or "")
     exp.vec = exp.vec or ("native" if exp.wedge else "dummy")
     return exp
@@ -500,6 +505,7 @@ def resume_config(args: TrainArgs, norm: dict[str, Any] | None) -> dict[str, Any
         raise UserError(
             f"--resume {folder}: n_envs must be in [1, {MAX_RESUMED_ENVS}], got {n_envs!r}"
         )
+    check_limits(saved.get("hyperparams") or {}, f"--resume {folder / 'config.yaml'}")
     if args.n_envs not in (None, n_envs):
         raise UserError(f"--resume {folder}: the run used n_envs {saved.get('n_envs')}")
     if bool(saved.get("normalize")) != (norm is not None):

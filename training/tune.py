@@ -27,6 +27,9 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import json
+import os
+import socket
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +37,7 @@ import yaml
 
 import wedge_env
 from wedge_env.training.cli import UserError, one_line, run_cli
-from wedge_env.training.hyperparams import HYPERPARAMS_DIR, read_file
+from wedge_env.training.hyperparams import HYPERPARAMS_DIR, check_limits, read_file
 from wedge_env.training.report import fmt, markdown_table, writable_folder, write_json, write_text
 from wedge_env.training.train import Algo, TrainArgs
 
@@ -63,14 +66,50 @@ class TuneArgs:
     """Write the best trial's hyper-parameters here (YAML, keyed by env id)."""
     report: Path | None = None
     """Write every trial as a Markdown table here (and as JSON, same name, .json)."""
+    heartbeat: int = 60
+    """Seconds between a running trial's heartbeats in the storage: a trial silent for
+    3 × this (its worker killed) is failed and queued again, up to 3 times; 0: off."""
 
 
 def read_space(path: Path, env_id: str) -> dict[str, Any]:
+    """The search-space entry of ``env_id`` in ``path``, its form checked, and the trial at
+    each end of every search range (each choice) within the hyper-parameter limits."""
     content = read_file(path, "search space")
     entry = content.get(env_id) if isinstance(content, dict) else None
     if not isinstance(entry, dict) or not {"fixed", "search"} <= set(entry):
         raise UserError(f"{path}: needs an entry {env_id} with 'fixed' and 'search' mappings")
+    fixed, search, trial = entry["fixed"], entry["search"], entry.get("trial", {})
+    if not all(isinstance(part, dict) for part in (fixed, search, trial)):
+        raise UserError(f"{path} [{env_id}]: fixed, search and trial must be mappings")
+    for key, value in trial.items():
+        if key not in TRIAL_KEYS or not isinstance(value, int) or value < 1:
+            raise UserError(f"{path} [{env_id}]: trial: {key} must be one of {TRIAL_KEYS}, >= 1")
+    minibatches = search_values(search.get("n_minibatches", {"choices": [1]}), "n_minibatches")
+    if "n_minibatches" in search and (
+        not {"n_envs", "n_steps"} <= set(fixed)
+        or not all(isinstance(v, int) and v >= 1 for v in minibatches)
+    ):
+        raise UserError(
+            f"{path} [{env_id}]: n_minibatches needs fixed n_envs and n_steps, and integers >= 1"
+        )
+    for key, spec in search.items():
+        for value in search_values(spec, f"{path} [{env_id}]: search: {key}"):
+            check_limits(hyperparams_of(fixed, {key: value}), f"{path} [{env_id}] ({key}={value})")
     return entry
+
+
+TRIAL_KEYS = ("eval_freq", "eval_episodes", "objective_evals", "startup_trials")
+
+
+def search_values(spec: Any, where: str) -> list[Any]:
+    """The choices of a search key, or the ends of its range; UserError for another form."""
+    if isinstance(spec, dict) and isinstance(spec.get("choices"), list) and spec["choices"]:
+        return spec["choices"]
+    ends = [spec.get("low"), spec.get("high")] if isinstance(spec, dict) else []
+    if len(ends) == 2 and all(isinstance(v, int | float) and not isinstance(v, bool) for v in ends):
+        if ends[0] <= ends[1] and (ends[0] > 0 or not spec.get("log")):
+            return ends
+    raise UserError(f"{where}: expected {{low, high[, log]}} (low <= high) or {{choices: [...]}}")
 
 
 def suggest(trial: Any, name: str, spec: dict[str, Any]) -> Any:
@@ -108,8 +147,8 @@ def main(args: TuneArgs) -> Any:
     space = read_space(space_path, args.env_id)
     name, storage = check(args)
     study = open_study(args, name, storage, space.get("trial", {}))
-    study.set_user_attr("space", {"file": str(space_path), **space})
     if args.n_trials:
+        same_space(study, {"file": str(space_path), **space}, space_path)
         objective = make_objective(args, space, args.out / name, storage)
         study.optimize(objective, n_trials=args.n_trials, timeout=args.timeout, catch=())
     if args.best is not None:
@@ -127,8 +166,11 @@ def check(args: TuneArgs) -> tuple[str, str]:
     folder = args.out / name
     if Path(name).name != name or name in ("", ".", ".."):
         raise UserError(f"--study-name must be a plain name, got {name!r}")
-    if args.n_trials < 0 or not 0 <= args.seed < 2**32 or (args.timeout or 1) <= 0:
-        raise UserError("--n-trials must be >= 0, --seed in [0, 2**32) and --timeout > 0")
+    timeout_ok = args.timeout is None or 0 < args.timeout < float("inf")
+    if args.n_trials < 0 or not 0 <= args.seed < 2**32 or not timeout_ok or args.heartbeat < 0:
+        raise UserError(
+            "--n-trials and --heartbeat must be >= 0, --seed in [0, 2**32) and --timeout > 0"
+        )
     writable_folder(folder, "--out")
     for flag, path in (("--best", args.best), ("--report", args.report)):
         if path is not None:
@@ -145,16 +187,68 @@ def open_study(args: TuneArgs, name: str, storage: str, trial_opts: dict[str, An
     sampler = optuna.samplers.TPESampler(seed=args.seed, n_startup_trials=startup)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=startup, n_warmup_steps=2)
     try:
+        rdb = rdb_storage(storage, args.heartbeat)
         if not args.n_trials:  # only --best/--report: the study must exist
-            return optuna.load_study(study_name=name, storage=storage, sampler=sampler)
+            study = optuna.load_study(study_name=name, storage=rdb, sampler=sampler)
+            fail_stale_trials(study)  # a killed worker's trial: FAIL (and queued again)
+            return study
         return optuna.create_study(
-            study_name=name, storage=storage, sampler=sampler, pruner=pruner,
+            study_name=name, storage=rdb, sampler=sampler, pruner=pruner,
             direction="maximize", load_if_exists=True,
         )  # fmt: skip
     except KeyError:
         raise UserError(f"--n-trials 0: there is no study {name!r} in {storage}") from None
     except Exception as exc:  # an unusable URL or database: SQLAlchemy raises many kinds
         raise UserError(f"--storage {storage}: {type(exc).__name__}: {one_line(exc)}") from None
+
+
+#: How often a trial whose worker died (its heartbeat stopped) is queued again.
+MAX_RETRIES = 3
+
+
+def rdb_storage(url: str, heartbeat: int) -> Any:
+    """Optuna's RDB storage of ``url`` with heartbeats every ``heartbeat`` s (0: none): a
+    RUNNING trial without one for 3 × that is failed by the next worker that starts a trial
+    (or by ``--n-trials 0``), and RetryHeartbeatStaleTrialCallback (Optuna 5's name of
+    RetryFailedTrialCallback) queues a copy with the same values."""
+    import optuna
+
+    if not heartbeat:
+        return optuna.storages.RDBStorage(url)
+    with warnings.catch_warnings():  # heartbeat_interval is marked experimental
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        if hasattr(optuna.storages, "RetryHeartbeatStaleTrialCallback"):  # Optuna >= 4.9
+            retry = optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRIES)
+            callback = {"heartbeat_stale_trial_callback": retry}
+        else:
+            retry = optuna.storages.RetryFailedTrialCallback(max_retry=MAX_RETRIES)
+            callback = {"failed_trial_callback": retry}
+        return optuna.storages.RDBStorage(
+            url, heartbeat_interval=heartbeat, grace_period=3 * heartbeat, **callback
+        )
+
+
+def fail_stale_trials(study: Any) -> None:
+    import optuna
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)
+
+
+def same_space(study: Any, space: dict[str, Any], path: Path) -> None:
+    """Store the search space in a new study; refuse another one for an existing study (its
+    trials' values would not fit it, nor --best)."""
+    stored = study.user_attrs.get("space")
+    if stored is None:
+        study.set_user_attr("space", space)
+    elif {k: v for k, v in stored.items() if k != "file"} != json.loads(
+        json.dumps({k: v for k, v in space.items() if k != "file"})
+    ):
+        raise UserError(
+            f"--space {path}: study {study.study_name!r} was made with another search space "
+            f"({stored.get('file')}); use that one or another --study-name"
+        )
 
 
 def make_objective(args: TuneArgs, space: dict[str, Any], folder: Path, storage: str) -> Any:
@@ -170,6 +264,7 @@ def make_objective(args: TuneArgs, space: dict[str, Any], folder: Path, storage:
     keep = int(trial_opts.get("objective_evals", 2))
 
     def objective(trial: optuna.Trial) -> float:
+        trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
         values = {key: suggest(trial, key, spec) for key, spec in space["search"].items()}
         hp = hyperparams_of(space["fixed"], values)
         run_name = f"trial_{trial.number:03d}"
@@ -178,8 +273,9 @@ def make_objective(args: TuneArgs, space: dict[str, Any], folder: Path, storage:
             algo=args.algo, env_id=args.env_id, seed=args.seed, hyperparams=hp_file,
             out=folder, name=run_name, eval_freq=int(trial_opts.get("eval_freq", 100_000)),
             eval_episodes=int(trial_opts.get("eval_episodes", 5)), tensorboard=False,
-            progress_bar=False,
+            progress_bar=False, save_freq=0,  # a killed trial is run again, not resumed
         )  # fmt: skip
+        trial.set_user_attr("hyperparams", hp)
         pruning = Pruning(trial)
         status = train(train_args, after_eval=pruning)
         config = read_config(folder / run_name)
@@ -200,9 +296,15 @@ def make_objective(args: TuneArgs, space: dict[str, Any], folder: Path, storage:
 
 
 def best_hyperparams(study: Any) -> dict[str, Any]:
-    """The full hyper-parameter entry of the study's best trial."""
-    space = study.user_attrs["space"]
-    params = study.best_trial.params
+    """The full hyper-parameter entry of the study's best trial (as its trial stored it; in an
+    older study, rebuilt from the study's search space)."""
+    best = study.best_trial
+    if isinstance(best.user_attrs.get("hyperparams"), dict):
+        return best.user_attrs["hyperparams"]
+    space = study.user_attrs.get("space") or {}
+    params = best.params
+    if not isinstance(space.get("search"), dict) or not set(space["search"]) <= set(params):
+        raise UserError(f"--best: study {study.study_name!r} holds no search space of its trials")
     values = {}
     for key, spec in space["search"].items():
         value = params[key]
@@ -212,7 +314,8 @@ def best_hyperparams(study: Any) -> dict[str, Any]:
 
 
 def write_best(study: Any, env_id: str, path: Path) -> None:
-    best, space_file = study.best_trial, Path(study.user_attrs["space"]["file"])
+    best = study.best_trial
+    space_file = Path((study.user_attrs.get("space") or {}).get("file", "?"))
     with contextlib.suppress(ValueError):  # the path as the repo names it, where it can
         space_file = space_file.relative_to(Path.cwd())
     header = (
