@@ -141,6 +141,8 @@ def read_config(folder: str | Path) -> dict[str, Any]:
         raise ValueError(f"{path}: {exc}") from None
     if not isinstance(config.get("env_kwargs") or {}, dict):
         raise ValueError(f"{path}: env_kwargs must be a mapping, got {config['env_kwargs']!r}")
+    if not isinstance(config.get("normalize") or {}, dict | bool):
+        raise ValueError(f"{path}: normalize must be a mapping, got {config['normalize']!r}")
     return config
 
 

@@ -5,10 +5,13 @@ extra in one line, ``--gym-packages`` and progress bars."""
 from __future__ import annotations
 
 import contextlib
+import errno
 import importlib
 import io
 import json
+import signal
 import sys
+import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
@@ -37,7 +40,7 @@ def parse_args(args_type: Any, prog: str, **kwargs: Any) -> Any:
             sys.stderr.write(text)
             raise
         lines = [line.strip(" │╭╮╰╯─┃━") for line in text.splitlines()]
-        useful = [ln for ln in lines if ln and not ln.startswith("For full helptext")]
+        useful = [ln for ln in lines if set(ln) - set("-") and not ln.startswith("For full help")]
         message = "; ".join(dict.fromkeys(useful[1:] or useful))  # skip the box title
         print(f"{prog}: error: {' '.join(message.split())}", file=sys.stderr)
         raise SystemExit(2) from None
@@ -62,6 +65,28 @@ def run_cli(main: Any, args_type: Any, prog: str, *, check: Any = None,
     except UserError as exc:
         print(f"{prog}: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(exc.exit_code) from None
+    except OSError as exc:
+        if exc.errno not in OUTPUT_ERRNOS:
+            raise
+        where = f" ({exc.filename})" if exc.filename else ""
+        print(f"{prog}: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+        warnings.filterwarnings("ignore")  # the teardown's (a video writer's "unable to save")
+        raise SystemExit(2) from None
+    except KeyboardInterrupt:
+        quiet_exit(130)
+
+
+#: A write that failed for the output's place, not for the program: a full disk or quota, a
+#: file over RLIMIT_FSIZE, a read-only file system.
+OUTPUT_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS)
+
+
+def quiet_exit(code: int) -> None:
+    """Exit with ``code`` and no traceback, ignoring further SIGINT/SIGTERM (a Ctrl-C storm)."""
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(ValueError):  # not the main thread
+            signal.signal(signum, signal.SIG_IGN)
+    raise SystemExit(code) from None
 
 
 def invoked(prog: str) -> str:

@@ -71,9 +71,16 @@ def copy_model(source: Path, dest: Path) -> None:
     """Copy an SB3 model zip without the optimizers' moments (half its size); SB3 loads it as is."""
     import torch  # only here: --help imports no torch
 
-    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+    try:
+        zin = zipfile.ZipFile(source)
+    except (zipfile.BadZipFile, EOFError) as exc:
+        raise ValueError(f"{source}: not a model zip ({exc})") from None
+    with zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
         for item in zin.infolist():
-            payload = zin.read(item.filename)
+            try:
+                payload = zin.read(item.filename)
+            except (zipfile.BadZipFile, EOFError, OSError) as exc:
+                raise ValueError(f"{source}: {item.filename} is corrupt ({exc})") from None
             if item.filename.endswith("optimizer.pth"):
                 state = torch.load(io.BytesIO(payload), map_location="cpu", weights_only=True)
                 torch.save({**state, "state": {}}, buffer := io.BytesIO())
@@ -195,9 +202,9 @@ def main(args: Args) -> Path:
     config, files = checked_sources(args)
     if args.zoo is not None:
         return export_zoo(args, config, files)
-    name = args.name or f"{config['algo']}_s{config.get('seed', 0)}"
+    name = f"{config['algo']}_s{config.get('seed', 0)}" if args.name is None else args.name
     if Path(name).name != name or name.startswith(".") or name in ("", ".."):
-        raise UserError(f"need a plain folder --name, got {name!r}")
+        raise UserError(f"--name: need a plain folder name, got {name!r}")
     dest = args.dest.resolve()  # no "..": moving the old copy aside must not move a path
     target = dest / name
     staging = dest / f".{name}.{os.getpid()}.{secrets.token_hex(4)}.new"

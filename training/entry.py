@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import os
 import sys
 from typing import Any
 
-from wedge_env.training.cli import missing_extra
+from wedge_env.training.cli import missing_extra, quiet_exit
 
 #: script: (module, the extra that installs its needs, the modules it needs)
 NEEDS = {
@@ -28,6 +29,13 @@ def fail(prog: str, message: str) -> None:
 
 
 def run(script: str) -> None:
+    try:
+        start(script)
+    except KeyboardInterrupt:  # Ctrl-C while the command is imported
+        quiet_exit(130)
+
+
+def start(script: str) -> None:
     module, extra, needs = NEEDS[script]
     for name in needs:  # before the command's work: rliable is only imported after rollouts
         try:
@@ -53,6 +61,9 @@ def explain_missing_extras() -> None:
     previous = sys.excepthook
 
     def hook(kind: type[BaseException], exc: BaseException, tb: Any) -> None:
+        if isinstance(exc, KeyboardInterrupt):  # Ctrl-C before the command's own handling
+            sys.stderr.flush()
+            os._exit(130)
         if (message := missing_extra(exc, extra)) is None:
             previous(kind, exc, tb)
         else:

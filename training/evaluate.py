@@ -476,17 +476,24 @@ def sweep(policies: list[Policy], args: Args, rows: dict[str, Any]) -> dict[str,
 
 
 def learning_curve(path: str) -> dict[str, np.ndarray] | None:
-    """A run's periodic evaluations (RUN/evaluations.npz: EvalCallback's format plus wall_s)."""
+    """A run's periodic evaluations (RUN/evaluations.npz: EvalCallback's format plus wall_s),
+    checked against RUN/SHA256SUMS; None (with a line saying why) for a missing, unlisted,
+    tampered or corrupt one."""
+    import zipfile
+
+    from wedge_env.agents.run import verify_files
+
     npz = Path(path, "evaluations.npz")
     try:  # no pickles: allow_pickle=False
+        verify_files(path, [npz.name])
         with np.load(npz, allow_pickle=False) as data:
             steps, results = data["timesteps"], data["results"]
             curve = {"steps": steps, "returns": results.reshape(len(steps), -1).mean(axis=1)}
             if "wall_s" in data:
                 curve["wall_s"] = data["wall_s"]
             return curve
-    except (OSError, ValueError, KeyError) as exc:
-        print(f"{npz}: no learning curve ({exc})")
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        print(f"{npz}: no learning curve ({' '.join(str(exc).split())})")
         return None
 
 
