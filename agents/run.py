@@ -497,6 +497,17 @@ def interval_of(env_id: str, env_kwargs: dict[str, Any]) -> tuple[int, dict[str,
     return k, {key: v for key, v in env_kwargs.items() if k == 1 or key not in INTERVAL_KWARGS}
 
 
+def best_folder(run: str | Path) -> Path:
+    """RUN/best, or where a training killed between the two renames of its staged save
+    (``wedge_env.training.callbacks.save_staged``) left the previous best: the newest
+    complete ``RUN/.best.PID.old`` (one with a SHA256SUMS) when RUN/best is missing."""
+    best = Path(run) / "best"
+    if best.exists():
+        return best
+    stranded = [p for p in Path(run).glob(".best.*.old") if (p / CHECKSUMS).is_file()]
+    return max(stranded, key=lambda p: p.stat().st_mtime) if stranded else best
+
+
 def load_run(path: str | Path, which: str = "final", device: str = "cpu",
              trust_pickle: bool = False) -> RunPolicy:  # fmt: skip
     """Load the ``final`` (RUN/) or ``best`` (RUN/best/) model of a run folder.
@@ -510,7 +521,7 @@ def load_run(path: str | Path, which: str = "final", device: str = "cpu",
 
     if which not in ("final", "best"):
         raise ValueError(f"which must be 'final' or 'best', got {which!r}")
-    folder = Path(path) if which == "final" else Path(path) / "best"
+    folder = Path(path) if which == "final" else best_folder(path)
     if not (folder / MODEL).is_file():
         raise FileNotFoundError(f"{folder / MODEL}: no such model")
     verify_files(folder, [CONFIG], trust_pickle)
@@ -558,6 +569,7 @@ __all__ = [
     "DecisionInterval",
     "RunPolicy",
     "algorithm",
+    "best_folder",
     "check_env_id",
     "constructor_kwargs",
     "interval_of",

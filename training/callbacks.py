@@ -77,6 +77,11 @@ def save_staged(model: BaseAlgorithm, folder: Path, config_text: str,
     or the new one, each complete."""
     staging = folder.with_name(f".{folder.name}.{os.getpid()}.tmp")
     old = staging.with_suffix(".old")
+    stranded = sorted(folder.parent.glob(f".{folder.name}.*.old"), key=os.path.getmtime)
+    if stranded and not folder.exists():  # a training killed between its renames
+        os.replace(stranded.pop(), folder)
+    for path in stranded:  # older copies than the one in place
+        shutil.rmtree(path, ignore_errors=True)
     shutil.rmtree(staging, ignore_errors=True)
     save_model(model, staging, config_text, replay_buffer)
     if folder.exists():

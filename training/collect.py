@@ -91,9 +91,17 @@ def copy_model(source: Path, dest: Path) -> None:
 def checked_sources(args: Args) -> tuple[dict[str, Any], dict[str, Path]]:
     """RUN's config and the files to copy (config, model, stats, curve), each checked against
     its folder's SHA256SUMS; UserError naming the file otherwise."""
-    from wedge_env.agents.run import CONFIG, MODEL, PICKLED_STATS, STATS, read_config, verify_files
+    from wedge_env.agents.run import (
+        CONFIG,
+        MODEL,
+        PICKLED_STATS,
+        STATS,
+        best_folder,
+        read_config,
+        verify_files,
+    )
 
-    source = args.run / "best" if args.which == "best" else args.run
+    source = best_folder(args.run) if args.which == "best" else args.run
     trust = args.trust_pickle
     try:
         if not (source / MODEL).is_file():
