@@ -132,6 +132,8 @@ CASES = [
     ("fit_map", ["--jobs", "0", "--out", "{tmp}/f"], "--jobs"),
     ("reproduce_paper", ["--turns", "0", "--out", "{tmp}/p"], "turns"),
     ("figures", ["--policies", "nosuch", "--results", "{tmp}"], "comparison.json"),
+    ("fuzz", ["--steps", "0"], "--steps"),
+    ("fuzz", ["--steps", "1", "--out", "{file}/x.json"], "--out"),
     # missing files
     ("train", ["--hyperparams", "{missing}", *SMALL_TRAIN, "--out", "{tmp}/out"], "cannot read"),
     ("train", ["--resume", "{missing}", *SMALL_TRAIN, "--out", "{tmp}/out"], "--resume"),

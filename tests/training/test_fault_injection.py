@@ -9,6 +9,7 @@ recorded, and collect's previous copy."""
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import signal
 import subprocess
@@ -26,7 +27,7 @@ from wedge_env.agents.run import CHECKSUMS, MODEL, load_run, verify_checksums
 HERE = Path(__file__).resolve().parent
 COMMITTED = HERE.parents[1] / "results" / "models" / "ppo_s0"
 HP = {"WedgeTurn-v1": {
-    "n_timesteps": 1536, "policy": "MlpPolicy", "n_envs": 2, "n_steps": 64, "batch_size": 64,
+    "n_timesteps": 1024, "policy": "MlpPolicy", "n_envs": 2, "n_steps": 64, "batch_size": 64,
     "n_epochs": 1, "normalize": {"norm_obs": True, "norm_reward": True},
     "policy_kwargs": {"net_arch": [8]}, "env_kwargs": {"max_episode_steps": 60},
 }}  # fmt: skip
@@ -132,7 +133,7 @@ def test_kills_of_collect_keep_the_previous_copy(worker, tmp_path):
 
 def test_kills_of_tune_leave_a_loadable_study_and_trial_folders(worker, tmp_path):
     optuna = pytest.importorskip("optuna")
-    fixed = {**HP["WedgeTurn-v1"], "n_timesteps": 512}
+    fixed = {**HP["WedgeTurn-v1"], "n_timesteps": 256}
     space = {"WedgeTurn-v1": {"fixed": fixed, "search": {"learning_rate": {"low": 1e-4,
              "high": 1e-3}}, "trial": {"eval_freq": 128, "eval_episodes": 1,
              "startup_trials": 99}}}  # fmt: skip
@@ -151,3 +152,38 @@ def test_kills_of_tune_leave_a_loadable_study_and_trial_folders(worker, tmp_path
         for folder in (tmp_path / "t" / "s").glob("trial_*"):
             if folder.is_dir():
                 check_run(folder)
+
+
+def test_a_best_left_between_the_two_renames_is_found_and_put_back(tmp_path):
+    """A kill after save_staged moved best/ aside and before it renamed the new one in: the
+    readers find RUN/.best.PID.old, and the next save puts it back before replacing it."""
+    from wedge_env.agents.run import best_folder
+    from wedge_env.training.callbacks import save_staged
+
+    run = tmp_path / "run"
+    shutil.copytree(COMMITTED, run)
+    shutil.copytree(COMMITTED, run / ".best.4242.old")
+    assert best_folder(run) == run / ".best.4242.old"
+    load_run(run, which="best")
+    policy = load_run(run)
+
+    class Model:  # what save_staged asks of a model, from the loaded run
+        def __getattr__(self, name):
+            return getattr(policy.model, name)
+
+        def get_vec_normalize_env(self):
+            return policy.obs_stats
+
+    moved = []
+    real = os.replace
+
+    def replace(src, dst):
+        moved.append((Path(src).name, Path(dst).name))
+        real(src, dst)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(os, "replace", replace)
+        save_staged(Model(), run / "best", (run / "config.yaml").read_text())
+    assert moved[0] == (".best.4242.old", "best")  # the stranded copy was put back first
+    assert not list(run.glob(".best.*")) and best_folder(run) == run / "best"
+    load_run(run, which="best")

@@ -87,6 +87,7 @@ def check_study(tmp: Path, storage: str) -> None:
     assert retried[0].params == study.trials[killed].params
     finished = [t for t in study.trials if t.state.name == "COMPLETE"]
     assert len(finished) >= 3  # the survivor's 2, the retry (and the killed worker's earlier)
+    assert not list((tmp / "out" / "s").glob("trial_*/checkpoints"))  # no periodic saves
     listed = json.loads(report.with_suffix(".json").read_text())["trials"]
     assert {t["trial"]: t["state"].upper() for t in listed} == states
     assert read_hyperparams(best, "WedgeTurn-v1") == study.best_trial.user_attrs["hyperparams"]
