@@ -35,8 +35,11 @@ reproduce: $(STAMP)
 demo: $(STAMP)
 	$(PY) -m wedge_env.training.demo
 
+# The task audit: every built-in policy on seeds 0-4 (comparison.md), then the CMA-ES search of
+# the rule families' ceiling and the table of every rule on seeds 1000-1019 (audit.md).
 audit: $(STAMP)
 	$(PY) -m wedge_env.training.evaluate --policies all --episodes 5 --seed0 0 --out results/audit
+	$(PY) -m wedge_env.training.audit --out results/audit
 
 benchmark: $(STAMP)
 	$(PY) -m wedge_env.training.benchmark

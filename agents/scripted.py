@@ -204,6 +204,25 @@ EXPLOITS: dict[str, dict[str, Any]] = {
 }
 
 
+#: The turning rules of the env tests (tests/_policies.py), as RulePolicy keyword arguments:
+#: 80 % of the load on the outside ski at 20° attack, the inside ski at 4° attack and 3° edge,
+#: the outside edge held by a speed term of 0.5 rad per m/s (or none: the speed runs away).
+_TURNER: dict[str, Any] = {
+    "outside_load": 0.8,
+    "outside_attack_deg": 20.0,
+    "inside_attack_deg": 4.0,
+    "inside_edge_deg": 3.0,
+    "outside_edge_deg": 22.0,
+    "speed_gain": math.degrees(0.5),
+}
+TEST_RULES: dict[str, dict[str, Any]] = {
+    "speed_holding_turner": _TURNER,
+    # reverses by itself at half the target amplitude (20° of 40°)
+    "half_turn_wiggler": _TURNER | {"reverse_at": 0.5},
+    "drifting_turner": _TURNER | {"outside_edge_deg": 20.0, "speed_gain": 0.0},
+}
+
+
 def exploit(name: str, params: TaskParams) -> RulePolicy:
     """The :data:`EXPLOITS` rule ``name`` for an env's parameters."""
     if name not in EXPLOITS:
@@ -213,6 +232,7 @@ def exploit(name: str, params: TaskParams) -> RulePolicy:
 
 __all__ = [
     "EXPLOITS",
+    "TEST_RULES",
     "NeutralPolicy",
     "RandomPolicy",
     "RulePolicy",
