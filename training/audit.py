@@ -464,20 +464,34 @@ def markdown(doc: dict[str, Any], best: dict[str, Any], meta: dict[str, Any]) ->
         docs = "; ".join(f"{k}: {r.doc}, {fmt(r.low)}..{fmt(r.high)}" for k, r in ranges.items())
         parts += [f"## The best {family} parameters\n", f"{docs}.\n",
                   param_table(best, list(doc), family)]  # fmt: skip
-    parts.append(search_note(meta))
+    parts.append(search_note(meta, best))
     return "\n".join(parts)
 
 
-def search_note(meta: dict[str, Any]) -> str:
+def search_note(meta: dict[str, Any], best: dict[str, Any]) -> str:
+    """What the search behind the table's parameters cost: this run's, and in all."""
     s = meta.get("search")
-    if not s:
-        return "The parameters are the committed ones (`--no-search`).\n"
-    return (f"## Search\n\nCMA-ES (Optuna {s['optuna']} CmaEsSampler, cmaes {s['cmaes']}): "
+    lines = ["## Search\n"]
+    if s:
+        lines.append(
+            f"This run: CMA-ES (Optuna {s['optuna']} CmaEsSampler, cmaes {s['cmaes']}), "
             f"{s['generations']} generations of {s['popsize']} per family and task after the "
             f"start point, {s['search_seeds']} seeds per candidate, families "
             f"{', '.join(s['families'])}, tasks {', '.join(s['tasks'])}, versions "
             f"{', '.join(s['versions'])}: {s['episodes']} episodes in {s['wall_s']:.0f} s "
-            f"(table: {meta['table_wall_s']:.0f} s).\n")  # fmt: skip
+            f"(the table: {meta['table_wall_s']:.0f} s).\n"
+        )
+    else:
+        lines.append(f"This run searched nothing (`--no-search`; the table: "
+                     f"{meta['table_wall_s']:.0f} s).\n")  # fmt: skip
+    rows = [[version, family, key, e.get("rounds", 1), e["trials"], e.get("wall_s", math.nan)]
+            for version, fams in best.items() for family, tasks in fams.items()
+            for key, e in tasks.items()]  # fmt: skip
+    lines.append("The committed parameters (agents/best_known.json), over all rounds of the "
+                 "search (wall time: each round with every family and task):\n")  # fmt: skip
+    header = ["version", "family", "task", "rounds", "trials", "wall [s]"]
+    lines.append(markdown_table(header, rows))
+    return "\n".join(lines)
 
 
 def check(args: Args) -> None:
