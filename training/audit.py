@@ -111,6 +111,8 @@ class Args:
     start: Literal["committed", "default"] = "committed"
     """where each search starts: the committed best of its family, task and version (where
     there is one), or the family's default start (the module docstring)"""
+    table: bool = True
+    """tabulate every rule after the search (--no-table: search only)"""
     best_known: Path = BEST_KNOWN_PATH
     """where the search writes (and the table reads) the best parameters"""
     progress_bar: bool = True
@@ -531,6 +533,8 @@ def main(args: Args) -> dict[str, Any]:
                           "wall_s": time.perf_counter() - start, "episodes": episodes,
                           **{k: getattr(args, k) for k in ("generations", "popsize",
                              "search_seeds", "families", "tasks", "versions")}}  # fmt: skip
+    if not args.table:
+        return {"meta": meta, "best_known": best}
     start = time.perf_counter()
     doc = tabulate(args, best)
     meta["table_wall_s"] = time.perf_counter() - start
