@@ -125,3 +125,18 @@ def test_best_known_names_the_searched_tasks():
             assert set(tasks) == {t.key for t in audit.TASKS.values()}, (version, family)
             for entry in tasks.values():
                 assert set(entry["params"]) == set(FAMILIES[family])
+
+
+def test_v2_reports_the_projection_and_both_validity_measures():
+    p = TaskParams(version="v2")
+    info = {"speed": np.array([3.0, 3.0]), "gamma_left": np.array([-0.2, -0.2]),
+            "gamma_right": np.array([0.2, 0.2]), "psi_left": np.array([0.3, 0.3]),
+            "psi_right": np.array([0.3, 0.3]), "valid": np.array([False, True]),
+            "geometry_projected": np.array([True, False]),
+            "turn_radius": np.array([2.0, 1.0]), "reversed_slip_path": np.array([0.0, 0.0]),
+            "turn_direction": np.array([1.0, -1.0]), "load_left": np.array([0.3, 0.3]),
+            "load_right": np.array([0.7, 0.7]), "beta": np.array([0.0, 0.0])}  # fmt: skip
+    m = audit._step_metrics(info, p)
+    np.testing.assert_array_equal(m["geometry"], [1.0, 0.0])  # the env's projection flag
+    np.testing.assert_array_equal(m["valid_v2"], [0.0, 1.0])  # own yaw: the env's valid
+    np.testing.assert_array_equal(m["valid_v1"], [1.0, 0.0])  # path rate: R < L_s fails
