@@ -43,6 +43,7 @@ import numpy as np
 from wedge_env.agents import BUILTIN, builtin_policy
 from wedge_env.agents.families import BEST_KNOWN_FILE, FAMILIES, family_policy, task_key
 from wedge_env.agents.scripted import TEST_RULES, RulePolicy
+from wedge_env.params import TURN_END_FRACTION
 from wedge_env.training.cli import invoked, progress, run_cli
 from wedge_env.training.report import (
     fmt,
@@ -115,6 +116,8 @@ class Args:
     """tabulate every rule after the search (--no-table: search only)"""
     best_known: Path = BEST_KNOWN_PATH
     """where the search writes (and the table reads) the best parameters"""
+    render: bool = False
+    """only rewrite audit.md from --out's audit.json (no rollouts)"""
     progress_bar: bool = True
     """show a progress bar (on a terminal)"""
 
@@ -367,11 +370,14 @@ def evaluate_rules(env_id: str, task: Task, policies: dict[str, Any], n_seeds: i
 
 
 def switch_deg(family: str, params: dict[str, float], task: Task) -> float:
-    """|β| [°] where the family's best switches to the next turn, at β* = 40°."""
+    """|β| [°] where the family's best starts the next turn: its own switching angle, or the
+    env's turn end at 0.9999 β* where that comes first (the rule then follows the env's d)."""
     amp = math.degrees(_task_params("WedgeTurn-v1", task).target_amplitude)
     if family == "bang_bang":
-        return amp - params["margin_deg"]
-    return 0.9999 * (amp + params["beta_m_offset_deg"])  # TURN_END_FRACTION·β_m
+        own = amp - params["margin_deg"]
+    else:
+        own = TURN_END_FRACTION * (amp + params["beta_m_offset_deg"])  # 0.9999 β_m
+    return min(own, TURN_END_FRACTION * amp)
 
 
 def tabulate(args: Args, best: dict[str, Any]) -> dict[str, Any]:
@@ -514,6 +520,12 @@ def check(args: Args) -> None:
 
 def main(args: Args) -> dict[str, Any]:
     check(args)
+    if args.render:
+        # rounded() writes NaN (a quantity not measured) as null
+        payload = json.loads((args.out / "audit.json").read_text(), object_hook=_nan_for_null)
+        write_text(args.out / "audit.md", markdown(*(payload[k] for k in
+                   ("results", "best_known", "meta"))))  # fmt: skip
+        return payload
     meta: dict[str, Any] = {"command": invoked(COMMAND), "eval_seeds": args.eval_seeds,
                             "search_seeds": args.search_seeds}  # fmt: skip
     best = json.loads(args.best_known.read_text()) if args.best_known.exists() else {}
@@ -543,6 +555,10 @@ def main(args: Args) -> dict[str, Any]:
     write_text(args.out / "audit.md", markdown(doc, best, meta))
     print(summary(doc, best))
     return payload
+
+
+def _nan_for_null(obj: dict[str, Any]) -> dict[str, Any]:
+    return {k: math.nan if v is None else v for k, v in obj.items()}
 
 
 def summary(doc: dict[str, Any], best: dict[str, Any]) -> str:
