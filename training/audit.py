@@ -32,6 +32,7 @@ import dataclasses
 import json
 import math
 import time
+import warnings
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -91,7 +92,7 @@ class Args:
 
     out: Path = Path("results/audit")
     """output folder for audit.md / audit.json"""
-    versions: tuple[str, ...] = ("v1",)
+    versions: tuple[str, ...] = ("v1", "v2")
     """task versions (WedgeTurn-<version>) to search and tabulate"""
     families: tuple[str, ...] = tuple(FAMILIES)
     """rule families to search"""
@@ -99,8 +100,8 @@ class Args:
     """tasks (names of TASKS) to search"""
     search: bool = True
     """run the search (--no-search: tabulate the committed parameters)"""
-    generations: int = 14
-    """CMA-ES generations per family and task"""
+    generations: int = 8
+    """CMA-ES generations per family and task (each run continues from the committed best)"""
     popsize: int = 9
     """CMA-ES population size"""
     search_seeds: int = 2
@@ -193,7 +194,9 @@ def run_groups(
     seeds = [s for g in groups for s in g.seeds]
     n = len(seeds)
     mode = "vector_entry_point"
-    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode=mode, **(kwargs or {}))
+    with warnings.catch_warnings():  # the audit runs the superseded versions on purpose
+        warnings.filterwarnings("ignore", message=".*is out of date", category=DeprecationWarning)
+        venv = gym.make_vec(env_id, num_envs=n, vectorization_mode=mode, **(kwargs or {}))
     params = venv.unwrapped.params
     obs, _ = venv.reset(seed=seeds, options=_reset_options(groups))
     bounds = np.cumsum([0, *(len(g.seeds) for g in groups)])
