@@ -277,7 +277,7 @@ class _Search:
         before = self.previous or {}
         return {"params": params, "search_return": float(t.value), "start": self.start,
                 "trials": len(self.study.trials) + before.get("trials", 0),
-                "rounds": before.get("rounds", 0) + 1}  # fmt: skip
+                "rounds": before.get("rounds", 1 if before else 0) + 1}  # fmt: skip
 
 
 def _generation(env_id: str, searches: list[_Search], n: int, seeds: list[int]) -> None:
