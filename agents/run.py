@@ -495,20 +495,45 @@ def interval_of(env_id: str, env_kwargs: dict[str, Any]) -> tuple[int, dict[str,
     return k, {key: v for key, v in env_kwargs.items() if k == 1 or key not in INTERVAL_KWARGS}
 
 
+def load_rejax_run(folder: Path, config: dict[str, Any], trust_pickle: bool = False) -> RunPolicy:
+    """The rejax run in ``folder`` (``training.jax_train``; its config.yaml read): its
+    ``policy.npz`` checked against SHA256SUMS, then read without pickles
+    (:mod:`wedge_env.agents.jax_policy`, NumPy only), its network checked against the env."""
+    from wedge_env.agents.jax_policy import POLICY, policy_from_npz
+
+    path = folder / POLICY
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such policy")
+    verify_files(folder, [POLICY], trust_pickle)
+    model, stats = policy_from_npz(path.read_bytes(), path)
+    run = RunPolicy(model, stats, config)
+    env = run.make_env()
+    env.close()
+    n_obs, n_act = model.sizes
+    if (n_obs, n_act) != (env.observation_space.shape[0], env.action_space.shape[0]):
+        raise ValueError(f"{path}: its network ({n_obs} → {n_act}) does not fit {run.env_id}")
+    return run
+
+
 def load_run(path: str | Path, which: str = "final", device: str = "cpu",
              trust_pickle: bool = False) -> RunPolicy:  # fmt: skip
-    """Load the ``final`` (RUN/) or ``best`` (RUN/best/) model of a run folder.
+    """Load the ``final`` (RUN/) or ``best`` (RUN/best/) model of a run folder (an SB3 run of
+    ``training.train``, or a rejax run of ``training.jax_train``: config.yaml's ``library:
+    rejax``, read by :func:`load_rejax_run`).
 
     Its config.yaml, model.zip and (runs that normalise) vecnormalize.npz are checked against
     the folder's SHA256SUMS, then read without unpickling anything (see the module
     docstring; ``trust_pickle`` for runs made elsewhere in the old format).  Raises
     ValueError (or FileNotFoundError) naming the file for a missing, inconsistent or
     tampered run."""
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
     if which not in ("final", "best"):
         raise ValueError(f"which must be 'final' or 'best', got {which!r}")
     folder = Path(path) if which == "final" else Path(path) / "best"
+    if (folder / CONFIG).is_file() and not (folder / MODEL).is_file():
+        verify_files(folder, [CONFIG], trust_pickle)
+        config = read_config(folder)
+        if config.get("library") == "rejax":  # python -m wedge_env.training.jax_train
+            return load_rejax_run(folder, config, trust_pickle)
     if not (folder / MODEL).is_file():
         raise FileNotFoundError(f"{folder / MODEL}: no such model")
     verify_files(folder, [CONFIG], trust_pickle)
@@ -534,6 +559,8 @@ def load_run(path: str | Path, which: str = "final", device: str = "cpu",
         raise
     stats = None
     if normalized and stats_file == STATS:
+        from stable_baselines3.common.vec_env import DummyVecEnv
+
         venv = DummyVecEnv([lambda: env])
         stats = stats_from_npz((folder / STATS).read_bytes(), venv, folder / STATS)
     elif normalized:

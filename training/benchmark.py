@@ -8,11 +8,22 @@ profile of one native step; memory per env at a large N (peak-RSS growth ÷ N, f
 SB3 PPO env-steps/s with the native adapter and with a DummyVecEnv.  The sides of a comparison
 run interleaved in one process and each figure is the best of a few repeats, because the
 machine may be shared.  ``--quick`` runs small sizes.
+
+With the ``[jax]`` extra (``--jax``, on by default where JAX is installed): env-steps/s of
+the NumPy native env beside :class:`wedge_env.jax_env.WedgeTurnJax` under ``jit`` + ``vmap``
+in float32 and float64 (its bare ``step_env`` and gymnax's ``step`` with the same-step
+autoreset) at 1k–16k envs, in a fresh process pinned to one core; the training env-steps/s
+of SB3 PPO and SAC and of rejax PPO and SAC (``training.jax_train``); and the time rejax
+PPO takes to beat the paper textbook and the fitted textbook (its mean returns on the
+comparison's seeds 1000..1019), in training wall and CPU seconds, with the compile on its
+own.  ``--beat-seeds N`` times N seeds of PPO, ``--beat-sac`` rejax SAC's time to beat the
+paper textbook too (up to its 600k steps: minutes).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import math
 import os
 import platform
@@ -20,7 +31,7 @@ import subprocess
 import sys
 import time
 import timeit
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -30,8 +41,8 @@ import numpy as np
 
 from wedge_env import ENV_ID
 from wedge_env.training.cli import run_cli
-from wedge_env.training.report import markdown_table as table
 from wedge_env.training.report import (
+    fmt,
     new_figure,
     rounded,
     save_figure,
@@ -39,6 +50,7 @@ from wedge_env.training.report import (
     write_json,
     write_text,
 )
+from wedge_env.training.report import markdown_table as table
 
 COMMAND = "python -m wedge_env.training.benchmark"
 SINGLE_IDS = (ENV_ID, "WedgeTurn-v0", "Pendulum-v1")
@@ -69,6 +81,12 @@ class Args:
     """short run at small sizes"""
     ppo: bool = True
     """measure SB3 PPO throughput (imports torch)"""
+    jax: bool = True
+    """measure the JAX env and rejax training (where the [jax] extra is installed)"""
+    beat_seeds: int = 1
+    """seeds of rejax PPO's time to beat the textbooks (0: none)"""
+    beat_sac: bool = False
+    """also time rejax SAC to beat the paper textbook (minutes)"""
 
 
 def best_of(runs: dict[Any, Callable[[], float]], repeats: int) -> dict[Any, int]:
@@ -210,6 +228,232 @@ def bench_ppo(size: Sizes) -> dict[str, Any]:
     return {"n_envs": n, "hyperparameters": hp, "steps_per_s": rates, "native_over_dummy": ratio}
 
 
+JAX_ENVS = (1024, 4096, 16384)
+JAX_SCAN = 16  # env steps per jitted call (a lax.scan), as a training rollout runs them
+
+
+def jax_env_child(dtype: str, sizes: list[int], seconds: float, repeats: int) -> None:
+    """Run by :func:`bench_jax_env` in a fresh process pinned to one core: prints, as JSON,
+    env-steps/s of WedgeTurnJax's bare ``step_env`` and of gymnax's ``step`` (with the
+    same-step autoreset and a key split per step) under jit + vmap, each call a ``lax.scan``
+    of :data:`JAX_SCAN` steps, the first call's seconds (its compile), and (float32) the
+    NumPy native env at the same sizes."""
+    import json
+
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+    import jax
+
+    jax.config.update("jax_enable_x64", dtype == "float64")
+    from wedge_env.jax_env import WedgeTurnJax
+
+    env = WedgeTurnJax(dtype=dtype)
+    params, out = env.default_params, {"dtype": dtype, "rows": []}
+    for n in sizes:
+        runs, compile_s = jax_env_runs(env, params, n)
+        row = {"num_envs": n, **best_of(runs, repeats)}
+        if dtype == "float32":
+            row["numpy"] = best_of(
+                {"numpy": partial(step_rate, gym.make_vec(ENV_ID, n), seconds)}, repeats
+            )["numpy"]
+        out["rows"].append({**row, "compile_s": compile_s})
+    print(json.dumps(out))
+
+
+def jax_env_runs(env: Any, params: Any, n: int) -> tuple[dict[str, Any], dict[str, float]]:
+    """The timed calls of :func:`jax_env_child` at ``n`` envs (compiled and run once)."""
+    import jax
+
+    keys = jax.random.split(jax.random.PRNGKey(0), n)
+    _, state = jax.vmap(env.reset, in_axes=(0, None))(keys, params)
+    shape = (JAX_SCAN, n, env.num_actions)
+    actions = jax.random.uniform(jax.random.PRNGKey(1), shape, env.dtype, -1.0, 1.0)
+    step_env = jax.vmap(env.step_env, in_axes=(0, 0, 0, None))
+    step = jax.vmap(env.step, in_axes=(0, 0, 0, None))
+
+    def bare(s: Any) -> Any:
+        return jax.lax.scan(lambda s, a: (step_env(keys, s, a, params)[1], None), s, actions)[0]
+
+    def autoreset(s: Any, key: Any) -> Any:
+        def one(carry: Any, a: Any) -> Any:
+            s, key = carry
+            key, sub = jax.random.split(key)
+            return (step(jax.random.split(sub, n), s, a, params)[1], key), None
+
+        return jax.lax.scan(one, (s, key), actions)[0]
+
+    calls = {
+        "step_env": (jax.jit(bare), (state,)),
+        "step_autoreset": (jax.jit(autoreset), (state, jax.random.PRNGKey(2))),
+    }
+    compile_s = {}
+    for name, (fn, args) in calls.items():
+        start = time.perf_counter()
+        jax.block_until_ready(fn(*args))
+        compile_s[name] = time.perf_counter() - start
+
+    def rate(fn: Any, args: tuple) -> float:
+        start, steps = time.perf_counter(), 0
+        while time.perf_counter() - start < 0.5:
+            jax.block_until_ready(fn(*args))
+            steps += JAX_SCAN * n
+        return steps / (time.perf_counter() - start)
+
+    return {name: partial(rate, *call) for name, call in calls.items()}, compile_s
+
+
+def bench_jax_env(size: Sizes, sizes: tuple[int, ...]) -> dict[str, Any]:
+    """:func:`jax_env_child` in float32 and float64, each in a fresh process."""
+    import json
+
+    out = {}
+    for dtype in ("float32", "float64"):
+        code = (
+            "from wedge_env.training.benchmark import jax_env_child; "
+            f"jax_env_child({dtype!r}, {list(sizes)}, {size.seconds}, {size.repeats})"
+        )
+        run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+        if run.returncode:
+            raise RuntimeError(f"the {dtype} JAX env benchmark failed: {run.stderr[-2000:]}")
+        out[dtype] = json.loads(run.stdout.strip().splitlines()[-1])["rows"]
+        print(f"  JAX {dtype}: {out[dtype]}", flush=True)
+    return out
+
+
+def bench_sac(size: Sizes) -> dict[str, Any]:
+    """Env-steps/s of SB3 SAC's ``learn`` on the native adapter (8 envs, one gradient step of
+    512 per 8 env steps as the tuned entry, updates from the start), one torch thread."""
+    import torch
+    from stable_baselines3 import SAC
+
+    from wedge_env.agents.sb3 import make_sb3_vec_env
+
+    hp = {
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "batch_size": 512,
+        "learning_starts": 512,
+        "policy_kwargs": {"net_arch": [128, 128]},
+        "seed": 0,
+    }
+    steps = 8 * max(size.ppo_steps // 8, 1024)
+
+    def rate() -> float:
+        model = SAC("MlpPolicy", make_sb3_vec_env(ENV_ID, 8), device="cpu", **hp)
+        model.learn(total_timesteps=512)  # the buffer past learning_starts
+        start = time.perf_counter()
+        model.learn(total_timesteps=steps, reset_num_timesteps=False)
+        return steps / (time.perf_counter() - start)
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        steps_per_s = best_of({"native": rate}, max(size.repeats // 2, 1))["native"]
+    finally:
+        torch.set_num_threads(threads)
+    return {"n_envs": 8, "steps": steps, "hyperparameters": hp, "steps_per_s": steps_per_s}
+
+
+def textbook_targets() -> dict[str, float]:
+    """The paper and fitted textbooks' mean returns on the comparison's episodes (seeds
+    1000..1019 of the default task): the levels a run must beat."""
+    from wedge_env.agents import builtin_policy
+    from wedge_env.training.evaluate import rollout
+
+    params = gym.make(ENV_ID).unwrapped.params
+    seeds = list(range(1000, 1020))
+    return {
+        name: float(
+            np.mean([e["return"] for e in rollout(builtin_policy(name, params), ENV_ID, {}, seeds)])
+        )
+        for name in ("textbook", "fitted")
+    }
+
+
+def jax_run(algo: str, seed: int, extra: Sequence[str], folder: Path) -> dict[str, Any]:
+    """One ``training.jax_train`` run in a fresh process: its result, evaluations and the
+    process's CPU seconds."""
+    cmd = [
+        sys.executable,
+        "-m",
+        "wedge_env.training.jax_train",
+        "--algo",
+        algo,
+        "--seed",
+        str(seed),
+        "--out",
+        str(folder),
+        "--name",
+        f"{algo}_s{seed}",
+        "--checkpoint-every",
+        "0",
+        *extra,
+    ]
+    before = os.times()
+    run = subprocess.run(cmd, capture_output=True, text=True)
+    after = os.times()
+    if run.returncode:
+        raise RuntimeError(f"{' '.join(cmd)} failed: {run.stderr[-2000:]}")
+    from wedge_env.agents.run import read_config
+
+    out = read_config(folder / f"{algo}_s{seed}")["result"]
+    out["process_cpu_s"] = (
+        after.children_user + after.children_system - before.children_user - before.children_system
+    )
+    with np.load(folder / f"{algo}_s{seed}" / "evaluations.npz", allow_pickle=False) as ev:
+        out["curve"] = {k: ev[k].tolist() for k in ("timesteps", "wall_s", "cpu_s")}
+        out["curve"]["returns"] = ev["results"].mean(axis=1).tolist()
+    out["steps_per_s"] = out["num_timesteps"] / out["train_s"]
+    return out
+
+
+def first_beat(run: dict[str, Any], level: float) -> dict[str, Any] | None:
+    """Steps, training wall and CPU seconds of the first evaluation above ``level``."""
+    c = run["curve"]
+    above = [i for i, r in enumerate(c["returns"]) if r > level]
+    if not above:
+        return None
+    i = above[0]
+    return {"steps": c["timesteps"][i], "train_s": c["wall_s"][i], "train_cpu_s": c["cpu_s"][i]}
+
+
+def bench_rejax(args: Args, size: Sizes) -> dict[str, Any]:
+    """rejax PPO and SAC: training env-steps/s, compile seconds and the time to beat the
+    textbooks (PPO over --beat-seeds seeds, ended at the fitted textbook; SAC with
+    --beat-sac), each run a ``training.jax_train`` process."""
+    import tempfile
+
+    targets = textbook_targets()
+    out: dict[str, Any] = {"targets": targets, "ppo": [], "sac": []}
+    quick = ["--total-timesteps", "16384", "--chunks", "2", "--eval-episodes", "2"]
+    with tempfile.TemporaryDirectory() as tmp:
+        ppo = [[*(quick if args.quick else ["--stop-at", str(targets["fitted"])])]] * max(
+            args.beat_seeds, 1
+        )
+        for seed, extra in enumerate(ppo):
+            out["ppo"].append(jax_run("ppo", seed, extra, Path(tmp)))
+        sac = (
+            ["--stop-at", str(targets["textbook"])]
+            if args.beat_sac
+            else [
+                "--total-timesteps",
+                "4096" if args.quick else "40000",
+                "--chunks",
+                "2",
+                "--eval-episodes",
+                "2",
+            ]
+        )
+        out["sac"].append(jax_run("sac", 0, sac, Path(tmp)))
+    for run in out["ppo"] + out["sac"]:
+        run["beat"] = {name: first_beat(run, level) for name, level in targets.items()}
+        print(
+            f"  rejax: {run['steps_per_s']:.0f} steps/s, compile {run['compile_s']:.1f} s, "
+            f"beat {run['beat']}",
+            flush=True,
+        )
+    return out
+
+
 def machine() -> dict[str, Any]:
     info = Path("/proc/cpuinfo").read_text() if sys.platform == "linux" else ""
     cpus = [s.split(":", 1)[1].strip() for s in info.splitlines() if s.startswith("model name")]
@@ -253,7 +497,90 @@ def markdown(res: dict[str, Any]) -> str:
             + table(["VecEnv", "steps/s"], list(p["steps_per_s"].items()))
             + f"\nnative / DummyVecEnv = {p['native_over_dummy']:.3g}"
         )
+    if "jax_env" in res:
+        text += jax_markdown(res)
     return "\n\n".join(t.rstrip() for t in text) + "\n"
+
+
+def jax_markdown(res: dict[str, Any]) -> list[str]:
+    """The sections of the JAX env and of rejax training."""
+    env, rj, sac = res["jax_env"], res["rejax"], res["sac"]
+    f32, f64 = env["float32"], env["float64"]
+    head = [
+        "num_envs",
+        "NumPy native",
+        "JAX f32 step_env",
+        "JAX f32 step (autoreset)",
+        "JAX f64 step_env",
+        "JAX f64 step (autoreset)",
+        "f32 first call [s]",
+    ]
+    rows = [
+        [
+            a["num_envs"],
+            a["numpy"],
+            a["step_env"],
+            a["step_autoreset"],
+            b["step_env"],
+            b["step_autoreset"],
+            round(a["compile_s"]["step_env"], 1),
+        ]
+        for a, b in zip(f32, f64, strict=True)
+    ]
+    ppo_sb3 = res.get("ppo", {}).get("steps_per_s", {}).get("native")
+    train = [
+        ["SB3 PPO (native adapter, above)", ppo_sb3],
+        [
+            f"SB3 SAC ({sac['n_envs']} envs, native adapter, 1 gradient step per 8 env steps)",
+            sac["steps_per_s"],
+        ],
+    ] + [
+        [f"rejax {name.upper()} seed {i} (hyperparams/rejax_{name}.yml)", round(r["steps_per_s"])]
+        for name in ("ppo", "sac")
+        for i, r in enumerate(rj[name])
+    ]
+    return [
+        f"## NumPy and JAX env (env-steps/s, one core)\n\nA fresh process per dtype, pinned to "
+        f"one core (`sched_setaffinity`). JAX: `jit(vmap(...))`, each call a `lax.scan` of "
+        f"{JAX_SCAN} steps over random actions; *step_env* is WedgeTurnJax's step alone, *step* "
+        f"gymnax's with the same-step autoreset (a reset drawn every step) and a key split per "
+        f"step. NumPy: `WedgeTurnVectorEnv.step` as above. The first call's seconds are its "
+        f"compile.\n\n" + table(head, rows),
+        "## Training env-steps/s\n\nEnv steps of training divided by its seconds (rejax: "
+        "training chunks only, compile and the evaluations between chunks excluded).\n\n"
+        + table(["trainer", "env-steps/s"], train),
+        beat_markdown(rj),
+    ]
+
+
+def beat_markdown(rj: dict[str, Any]) -> str:
+    t = rj["targets"]
+
+    def cell(b: dict[str, Any] | None, key: str) -> Any:
+        return "never" if b is None else fmt(round(b[key], 1))
+
+    head = ["run", "compile [s]", "compile CPU [s]"] + [
+        f"{w} to beat {n} ({t[n]:.1f})" for n in t for w in ("steps", "train s", "train CPU s")
+    ]
+    rows = [
+        [
+            f"rejax {name.upper()} seed {i}",
+            fmt(round(r["compile_s"], 1)),
+            fmt(round(r["compile_cpu_s"], 1)),
+        ]
+        + [cell(r["beat"][n], k) for n in t for k in ("steps", "train_s", "train_cpu_s")]
+        for name in ("ppo", "sac")
+        for i, r in enumerate(rj[name])
+    ]
+    return (
+        "## Time to beat the textbooks (rejax)\n\nThe first evaluation after a training chunk "
+        "(deterministic episodes of the native env on the training run's evaluation seeds, "
+        "`training.jax_train`) whose mean return exceeds the textbook's mean return on the "
+        "comparison's seeds 1000..1019 (recomputed here). *train s*: seconds of the training "
+        "chunks up to it (wall; compile and evaluations excluded), *train CPU s* the process's "
+        "CPU seconds of the same (all threads); the compile is on its own. PPO runs end at "
+        "the fitted textbook or its total steps.\n\n" + table(head, rows)
+    )
 
 
 def plot_scaling(rows: list[dict[str, Any]], path: Path) -> None:
@@ -284,6 +611,10 @@ def main(args: Args) -> dict[str, Any]:
     res["memory"] = bench_memory(size.memory_envs)
     if args.ppo:
         res["ppo"] = bench_ppo(size)
+    if args.jax and importlib.util.find_spec("rejax") is not None:
+        res["jax_env"] = bench_jax_env(size, size.num_envs[-1:] if args.quick else JAX_ENVS)
+        res["sac"] = bench_sac(size)
+        res["rejax"] = bench_rejax(args, size)
     res["elapsed_s"] = time.perf_counter() - start
     write_json(args.out / "benchmarks.json", rounded(res))
     write_text(args.out / "benchmarks.md", markdown(res))

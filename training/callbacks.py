@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import os
-import shutil
 import signal
 import threading
 import time
@@ -42,7 +40,7 @@ from wedge_env.agents.run import (
 )
 from wedge_env.task import TERMINATION_REASONS
 from wedge_env.training.cli import UserError
-from wedge_env.training.report import atomic_write_bytes, write_text
+from wedge_env.training.report import atomic_write_bytes, write_staged, write_text
 
 
 def _saved(save: Callable[[io.BytesIO], None]) -> bytes:
@@ -75,14 +73,7 @@ def save_staged(model: BaseAlgorithm, folder: Path, config_text: str,
     """:func:`save_model` into ``.NAME.PID.tmp`` beside ``folder``, then renamed to ``folder``
     (the previous one moved aside first, then removed): a reader finds the previous folder
     or the new one, each complete."""
-    staging = folder.with_name(f".{folder.name}.{os.getpid()}.tmp")
-    old = staging.with_suffix(".old")
-    shutil.rmtree(staging, ignore_errors=True)
-    save_model(model, staging, config_text, replay_buffer)
-    if folder.exists():
-        os.replace(folder, old)
-    os.replace(staging, folder)
-    shutil.rmtree(old, ignore_errors=True)
+    write_staged(folder, lambda staging: save_model(model, staging, config_text, replay_buffer))
 
 
 class Interrupted(UserError):

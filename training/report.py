@@ -16,9 +16,10 @@ import json
 import math
 import os
 import secrets
+import shutil
 import tempfile
 import textwrap
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +45,22 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def write_staged(folder: Path, write: Callable[[Path], None]) -> Path:
+    """``write(staging)`` fills ``.NAME.PID.tmp`` beside ``folder``, which is then renamed to
+    ``folder`` (the previous one moved aside first, then removed): a reader finds the
+    previous folder or the new one, each complete."""
+    staging = folder.with_name(f".{folder.name}.{os.getpid()}.tmp")
+    old = staging.with_suffix(".old")
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir(parents=True)
+    write(staging)
+    if folder.exists():
+        os.replace(folder, old)
+    os.replace(staging, folder)
+    shutil.rmtree(old, ignore_errors=True)
+    return folder
 
 
 def writable_folder(path: Path, flag: str = "--out") -> Path:

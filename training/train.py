@@ -176,10 +176,11 @@ def git_commit() -> str | None:
     return out.stdout.decode().strip() if out.returncode == 0 else None
 
 
-def main(args: TrainArgs, after_eval: Any = None) -> int:
+def main(args: TrainArgs, after_eval: Any = None, extra_callbacks: Sequence[Any] = ()) -> int:
     """Train as ``args`` says; returns the exit status (0, or 128 + the signal that stopped it).
     ``after_eval`` (an SB3 callback) runs after each evaluation, with the evaluation callback
     as its ``parent``; returning False ends training (how ``training.tune`` prunes).
+    ``extra_callbacks`` run at every step after the others (``training.tune``'s budget).
 
     Raises ``UserError`` for bad input (``Interrupted`` for a signal before training), and
     re-raises an error inside learn after saving the model and its statistics."""
@@ -194,6 +195,7 @@ def main(args: TrainArgs, after_eval: Any = None) -> int:
     stop = StopOnSignal()
     with stop.installed(), contextlib.ExitStack() as envs:
         model, callbacks, config = setup(args, env_kwargs, run, stop, envs, after_eval)
+        callbacks.extend(extra_callbacks)
         stop.training = True
         error = learn_and_save(args, model, callbacks, config, run, stop)
     print(f"saved {run / MODEL} after {model.num_timesteps} steps")
@@ -412,6 +414,22 @@ def make_eval_env(args: TrainArgs, exp: Experiment) -> tuple[Any, int]:
         k, kwargs = interval_of(args.env_id, exp.env_kwargs) if exp.wedge else (1, kwargs)
     seed, vec = args.seed + EVAL_SEED_OFFSET, "dummy" if exp.vec == "subproc" else exp.vec
     return make_monitored_vec_env(args.env_id, args.eval_episodes, seed, kwargs, vec), k
+
+
+def evaluation_returns(policy: Any, seed: int, episodes: int) -> np.ndarray:
+    """Deterministic returns of a loaded run (``RunPolicy``) on ``episodes`` episodes of the
+    evaluation seeds (seed + 500000 + i), side by side, on the default task acting every k
+    steps where the run decides every k (else on its own env): the periodic evaluation's
+    episodes, for a policy outside ``learn`` (``training.tune``'s budget objective,
+    ``training.jax_train``)."""
+    from wedge_env.agents.run import DecisionInterval
+    from wedge_env.training.evaluate import rollout
+
+    agent, kwargs = policy, policy.env_kwargs
+    with contextlib.suppress(ValueError):  # a dt that is no multiple: the run's own env
+        agent, kwargs = DecisionInterval.for_default_task(policy)
+    seeds = [seed + EVAL_SEED_OFFSET + i for i in range(episodes)]
+    return np.array([e["return"] for e in rollout(agent, policy.env_id, kwargs, seeds)])
 
 
 def learn_and_save(

@@ -28,7 +28,7 @@ import contextlib
 import dataclasses
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import yaml
 
@@ -63,6 +63,12 @@ class TuneArgs:
     """Write the best trial's hyper-parameters here (YAML, keyed by env id)."""
     report: Path | None = None
     """Write every trial as a Markdown table here (and as JSON, same name, .json)."""
+    budget: tuple[Literal["wall", "cpu"], float] | None = None
+    """The budget form of the objective, e.g. --budget wall 60: each trial trains until this
+    many seconds (wall, or the process's CPU) from the start of its training have passed (or
+    its n_timesteps are done); its value is the mean return of the model it ends with on
+    objective_evals × eval_episodes episodes of the evaluation seeds.  The periodic
+    evaluations still run (pruning) and count against the budget."""
 
 
 def read_space(path: Path, env_id: str) -> dict[str, Any]:
@@ -162,8 +168,9 @@ def make_objective(args: TuneArgs, space: dict[str, Any], folder: Path, storage:
     the mean of the last ``objective_evals`` evaluations, pruned after any of them."""
     import optuna
 
-    from wedge_env.agents.run import read_config
+    from wedge_env.agents.run import load_run, read_config
     from wedge_env.training.callbacks import Pruning
+    from wedge_env.training.train import evaluation_returns
     from wedge_env.training.train import main as train
 
     trial_opts = space.get("trial", {})
@@ -181,7 +188,8 @@ def make_objective(args: TuneArgs, space: dict[str, Any], folder: Path, storage:
             progress_bar=False,
         )  # fmt: skip
         pruning = Pruning(trial)
-        status = train(train_args, after_eval=pruning)
+        budget = [] if args.budget is None else [budget_stop(*args.budget)]
+        status = train(train_args, after_eval=pruning, extra_callbacks=budget)
         config = read_config(folder / run_name)
         trial.set_user_attr("wall_time_s", config["result"]["wall_time_s"])
         trial.set_user_attr("num_timesteps", config["result"]["num_timesteps"])
@@ -192,11 +200,36 @@ def make_objective(args: TuneArgs, space: dict[str, Any], folder: Path, storage:
             raise stopped
         if pruning.pruned:
             raise optuna.TrialPruned()
+        if args.budget is not None:
+            episodes = keep * train_args.eval_episodes
+            returns = evaluation_returns(load_run(folder / run_name), args.seed, episodes)
+            value = float(returns.mean())
+            trial.set_user_attr("budget_return", value)
+            return value
         if not pruning.evaluations:
             raise UserError("no evaluation ran: n_timesteps < eval_freq in the search space")
         return sum(pruning.evaluations[-keep:]) / len(pruning.evaluations[-keep:])
 
     return objective
+
+
+def budget_stop(clock: str, seconds: float) -> Any:
+    """An SB3 callback that ends training once ``seconds`` of ``clock`` (wall, or the process's
+    CPU) have passed since training started (the budget form of the objective)."""
+    import time
+
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    now = time.perf_counter if clock == "wall" else time.process_time
+
+    class BudgetStop(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.started = now()
+
+        def _on_step(self) -> bool:
+            return now() - self.started < seconds
+
+    return BudgetStop()
 
 
 def best_hyperparams(study: Any) -> dict[str, Any]:

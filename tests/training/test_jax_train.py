@@ -1,0 +1,258 @@
+"""rejax training (``wedge_env.training.jax_train``) and its exported policy
+(``wedge_env.agents.jax_policy``), loaded by ``load_run`` like an SB3 run.
+
+The export tests build rejax-shaped parameters with NumPy and need no JAX.  The JAX tests
+(skipped without the ``[jax]`` extra) train once: a tiny PPO (8 envs × 32 steps, 3 chunks,
+50-step episodes) that a SIGTERM ends after its second chunk; the compile takes most of
+their time.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import itertools
+import json
+import os
+import signal
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from wedge_env.agents.jax_policy import POLICY, MLPPolicy, ObsStats, export_policy, policy_from_npz
+from wedge_env.agents.run import CHECKSUMS, CONFIG, checksums_text, load_run, verify_checksums
+
+HAS_JAX = all(importlib.util.find_spec(m) is not None for m in ("jax", "rejax", "gymnax"))
+needs_jax = pytest.mark.skipif(not HAS_JAX, reason="needs the [jax] extra (jax, gymnax, rejax)")
+OBS, ACT = 16, 5  # WedgeTurn-v1's observation and action sizes
+
+
+def fake_actor(algo: str, rng: np.random.Generator, hidden=(8, 8)) -> dict:
+    """rejax's actor parameter tree (GaussianPolicy / SquashedGaussianPolicy), random."""
+    sizes, features = [OBS, *hidden], {}
+    for i, (a, b) in enumerate(itertools.pairwise(sizes)):
+        features[f"Dense_{i}"] = {"kernel": rng.normal(size=(a, b)), "bias": rng.normal(size=b)}
+    head = {"kernel": rng.normal(size=(hidden[-1], ACT)), "bias": rng.normal(size=ACT)}
+    log_std = (
+        rng.normal(size=ACT)
+        if algo == "ppo"
+        else {"kernel": rng.normal(size=(hidden[-1], ACT)), "bias": rng.normal(size=ACT)}
+    )
+    return {"params": {"features": features, "action_mean": head, "action_log_std": log_std}}
+
+
+class RMS:
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.mean, self.var = rng.normal(size=OBS), rng.uniform(0.5, 2.0, size=OBS)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_export_round_trip(algo: str) -> None:
+    """policy.npz holds the network, its head and the statistics; predict is the mean action
+    of rejax's head (clipped for PPO, tanh-squashed for SAC) after rejax's normalisation."""
+    rng = np.random.default_rng(0)
+    params, rms = fake_actor(algo, rng), RMS(rng)
+    data = export_policy(algo, params, rms, "tanh", -np.ones(ACT), np.ones(ACT))
+    policy, stats = policy_from_npz(data, Path(POLICY))
+    assert isinstance(policy, MLPPolicy) and isinstance(stats, ObsStats)
+    obs = rng.normal(size=(5, OBS)).astype(np.float32)
+    x = (obs - rms.mean) / np.sqrt(rms.var + 1e-8)
+    p = params["params"]
+    for i in range(2):
+        x = np.tanh(x @ p["features"][f"Dense_{i}"]["kernel"] + p["features"][f"Dense_{i}"]["bias"])
+    mean = x @ p["action_mean"]["kernel"] + p["action_mean"]["bias"]
+    expected = np.clip(mean, -1, 1) if algo == "ppo" else np.tanh(mean)
+    action, _ = policy.predict(stats.normalize_obs(obs))
+    np.testing.assert_allclose(action, expected, rtol=1e-5, atol=1e-5)
+    assert action.dtype == np.float32 and action.shape == (5, ACT)
+    single, _ = policy.predict(stats.normalize_obs(obs[0]))
+    assert single.shape == (ACT,)
+    noisy, _ = policy.predict(stats.normalize_obs(obs), deterministic=False)
+    assert np.all(np.abs(noisy) <= 1) and not np.allclose(noisy, action)
+
+
+def test_bad_policy_file_is_refused() -> None:
+    data = export_policy(
+        "ppo",
+        fake_actor("ppo", np.random.default_rng(1)),
+        None,
+        "relu",
+        -np.ones(ACT),
+        np.ones(ACT),
+    )
+    with pytest.raises(ValueError, match="not a rejax policy"):
+        policy_from_npz(data[: len(data) // 2], Path(POLICY))
+    with pytest.raises(ValueError, match="activation"):
+        export = export_policy(
+            "ppo",
+            fake_actor("ppo", np.random.default_rng(1)),
+            None,
+            "gelu",
+            -np.ones(ACT),
+            np.ones(ACT),
+        )
+        policy_from_npz(export, Path(POLICY))
+
+
+def hand_made_run(folder: Path) -> Path:
+    """A rejax run folder as jax_train writes it, without training."""
+    folder.mkdir()
+    data = export_policy(
+        "ppo",
+        fake_actor("ppo", np.random.default_rng(2)),
+        RMS(np.random.default_rng(3)),
+        "swish",
+        -np.ones(ACT),
+        np.ones(ACT),
+    )
+    (folder / POLICY).write_bytes(data)
+    config = {"library": "rejax", "algo": "ppo", "env_id": "WedgeTurn-v1", "env_kwargs": {}}
+    (folder / CONFIG).write_text(yaml.safe_dump(config))
+    (folder / CHECKSUMS).write_text(checksums_text(folder, [CONFIG, POLICY]))
+    return folder
+
+
+def test_load_run_reads_a_rejax_run(tmp_path: Path) -> None:
+    """load_run returns the rejax run as a RunPolicy with predict; a changed policy.npz or a
+    folder without sums is refused by name."""
+    run = load_run(hand_made_run(tmp_path / "run"))
+    env = run.make_env()
+    obs, _ = env.reset(seed=0)
+    action, _ = run.predict(obs)
+    assert env.action_space.contains(action) and run.algo == "ppo"
+    env.step(action)
+    data = bytearray((tmp_path / "run" / POLICY).read_bytes())
+    data[-10] ^= 1
+    (tmp_path / "run" / POLICY).write_bytes(bytes(data))
+    with pytest.raises(ValueError, match=r"policy\.npz: SHA-256 differs"):
+        load_run(tmp_path / "run")
+    (tmp_path / "run" / CHECKSUMS).unlink()
+    with pytest.raises(ValueError, match="SHA256SUMS is missing"):
+        load_run(tmp_path / "run")
+
+
+def test_missing_jax_is_one_line(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    from wedge_env.training import jax_train
+    from wedge_env.training.cli import UserError
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda n, *a: None if n == "rejax" else real(n, *a)
+    )
+    with pytest.raises(UserError, match=r"rejax is not installed: pip install 'wedge-env\[jax\]'"):
+        jax_train.main(jax_train.JaxTrainArgs(out=tmp_path))
+    assert not any(tmp_path.iterdir())
+
+
+TINY = {
+    "num_envs": 8,
+    "num_steps": 32,
+    "num_minibatches": 2,
+    "num_epochs": 1,
+    "agent_kwargs": {"activation": "swish", "hidden_layer_sizes": [16, 16]},
+}
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    """A 3-chunk PPO run that SIGTERM stops after chunk 2 (the signal arrives between chunks,
+    as it would during one: the chunk ends, then the policy is saved)."""
+    from wedge_env.training.jax_train import JaxTrainArgs, main
+
+    out = tmp_path_factory.mktemp("jax_train")
+    args = JaxTrainArgs(
+        algo="ppo",
+        total_timesteps=3 * 256,
+        chunks=3,
+        eval_episodes=2,
+        checkpoint_every=1,
+        out=out,
+        name="run",
+        hyperparams=json.dumps(TINY),
+        env_kwargs=json.dumps({"max_episode_steps": 50}),
+    )
+    seen: dict = {}
+
+    def after(n: int, progress: object) -> None:
+        seen[n] = progress
+        if n == 2:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    status = main(args, after=after)
+    return {"status": status, "folder": out / "run", "args": args, "progress": seen[2]}
+
+
+@needs_jax
+def test_run_folder_after_sigterm(trained: dict) -> None:
+    """SIGTERM: exit 128 + 15 after the running chunk, the policy saved; config, sums,
+    evaluations, best/ and one checkpoint per chunk, each folder verified by its sums."""
+    folder = trained["folder"]
+    assert trained["status"] == 128 + signal.SIGTERM
+    config = yaml.safe_load((folder / CONFIG).read_text())
+    result = config["result"]
+    assert config["library"] == "rejax" and result["stopped_by"] == "SIGTERM"
+    assert result["num_timesteps"] == 2 * 256 and result["compile_s"] > 0 < result["train_s"]
+    verify_checksums(folder)
+    listed = (folder / CHECKSUMS).read_text()
+    assert all(name in listed for name in (CONFIG, POLICY, "evaluations.npz"))
+    with np.load(folder / "evaluations.npz", allow_pickle=False) as ev:
+        assert ev["timesteps"].tolist() == [256, 512] and ev["results"].shape == (2, 2)
+        assert np.all(np.diff(ev["wall_s"]) > 0)
+    assert sorted(p.name for p in (folder / "checkpoints").iterdir()) == ["256", "512"]
+    for sub in [folder / "best", *(folder / "checkpoints").iterdir()]:
+        verify_checksums(sub)
+        load_run(sub)
+    assert not list(folder.glob(".*"))  # no staging folder left
+
+
+@needs_jax
+def test_loaded_policy_is_rejax_mean_action(trained: dict) -> None:
+    """load_run's predict equals rejax's deterministic action (the Gaussian's mean, clipped)
+    on the trained state, normalisation included, to float32 rounding."""
+    import jax
+    import jax.numpy as jnp
+
+    from wedge_env.training.evaluate import rollout
+    from wedge_env.training.jax_train import check_args, make_algo, make_env
+
+    args = trained["args"]
+    setup = check_args(args)
+    algo, _ = make_algo(args, setup, *make_env(args.env_id, setup.env_kwargs))
+    ts = trained["progress"].ts
+    run = load_run(trained["folder"])
+    env = run.make_env()
+    obs = np.stack([env.reset(seed=s)[0] for s in range(6)])
+    x = algo.normalize_obs(ts.obs_rms_state, jnp.asarray(obs))
+    mean = algo.actor.apply(ts.actor_ts.params, x, method=lambda m, o: m._action_dist(o).mean())
+    expected = np.clip(np.asarray(jax.device_get(mean)), -1, 1)
+    np.testing.assert_allclose(run.predict(obs)[0], expected, rtol=1e-4, atol=1e-5)
+    episodes = rollout(run, run.env_id, run.env_kwargs, [1000, 1001])  # evaluate's rollout
+    assert [len(e["valid"]) for e in episodes] == [50, 50]
+
+
+@needs_jax
+def test_sac_export_matches_rejax() -> None:
+    """SAC's squashed head: the export of a fresh rejax SAC actor acts as its mean action."""
+    import jax
+    import jax.numpy as jnp
+    import rejax
+
+    from wedge_env.jax_env import WedgeTurnJax
+    from wedge_env.training.jax_train import exported
+
+    env = WedgeTurnJax()
+    algo = rejax.SAC.create(
+        env=env,
+        env_params=env.default_params,
+        hidden_layer_sizes=(16,),
+        normalize_observations=True,
+    )
+    ts = algo.init_state(jax.random.PRNGKey(0))
+    policy, stats = policy_from_npz(exported("sac", "relu", algo, ts), Path(POLICY))
+    obs = np.random.default_rng(0).normal(size=(4, OBS)).astype(np.float32)
+    x = algo.normalize_obs(ts.obs_rms_state, jnp.asarray(obs))
+    mean = algo.actor.apply(ts.actor_ts.params, x, method=lambda m, o: m._action_dist(o).mean())
+    np.testing.assert_allclose(
+        policy.predict(stats.normalize_obs(obs))[0], np.tanh(mean), rtol=1e-4, atol=1e-5
+    )

@@ -1,0 +1,28 @@
+# rejax PPO hyper-parameters, keyed by env id, for
+#   python -m wedge_env.training.jax_train --algo ppo
+# rejax 0.1.3's config keys (rejax.PPO.create), plus total_timesteps, env_kwargs (the
+# WedgeTurn env's arguments), log_std_init and action_mean_scale (set in the initial train
+# state: rejax starts the Gaussian at std 1 and every layer with flax's default init).
+# hidden_layer_sizes and activation (a flax.linen function name: swish, relu, tanh, elu) go
+# inside agent_kwargs.  num_envs × num_steps must split evenly into num_minibatches.  rejax has
+# no learning-rate schedule, and it treats the time limit as a termination.
+# WedgeTurn-v1: SB3's tuned entry (hyperparams/ppo.yml) in rejax's terms.
+WedgeTurn-v1:
+  total_timesteps: 2000000
+  num_envs: 32
+  num_steps: 128
+  num_minibatches: 8
+  num_epochs: 2
+  learning_rate: 0.0017
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_eps: 0.1
+  ent_coef: 0.001
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  normalize_observations: true
+  normalize_rewards: true
+  reward_normalization_discount: 0.98
+  log_std_init: -1.07
+  action_mean_scale: 0.01
+  agent_kwargs: {activation: tanh, hidden_layer_sizes: [64, 64]}

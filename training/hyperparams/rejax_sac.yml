@@ -1,0 +1,21 @@
+# rejax SAC hyper-parameters, keyed by env id, for
+#   python -m wedge_env.training.jax_train --algo sac
+# rejax 0.1.3's config keys (rejax.SAC.create), plus total_timesteps and env_kwargs (the
+# WedgeTurn env's arguments).  SAC takes hidden_layer_sizes at the top and the activation in
+# agent_kwargs; num_epochs is the gradient steps per iteration of num_envs env steps; polyak is
+# 1 - SB3's tau.  As SB3's tuned SAC (hyperparams/sac.yml), it decides every 0.08 s; the
+# evaluation acts on the default task every 4 steps.
+WedgeTurn-v1:
+  total_timesteps: 600000
+  num_envs: 8
+  num_epochs: 1
+  buffer_size: 300000
+  fill_buffer: 10000
+  batch_size: 512
+  learning_rate: 0.00106
+  gamma: 0.95
+  polyak: 0.995
+  normalize_observations: true
+  hidden_layer_sizes: [128, 128]
+  agent_kwargs: {activation: relu}
+  env_kwargs: {dt: 0.08, n_substeps: 4, max_episode_steps: 375}

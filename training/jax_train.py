@@ -1,0 +1,514 @@
+"""Train rejax's PPO or SAC on the JAX env (the ``[jax]`` extra) into a run folder that
+``evaluate``, ``watch`` and the comparison load like an SB3 run.
+
+    python -m wedge_env.training.jax_train --algo ppo --seed 0
+    python -m wedge_env.training.jax_train --algo sac --total-timesteps 400000
+    python -m wedge_env.training.jax_train --algo ppo --hyperparams '{"num_envs": 256}'
+
+The env is :class:`wedge_env.jax_env.WedgeTurnJax` with the run's env id and env kwargs
+(``max_episode_steps`` becomes its ``max_steps_in_episode``).  Hyper-parameters are plain YAML
+keyed by env id (``training/hyperparams/rejax_{algo}.yml``): rejax's own config keys
+(``PPO.create``/``SAC.create``; PPO takes ``hidden_layer_sizes`` and ``activation`` inside
+``agent_kwargs``, SAC ``hidden_layer_sizes`` at the top), plus ``total_timesteps`` and
+``env_kwargs``; ``--hyperparams`` is a JSON object over the file's entry.
+
+Training runs as ``--chunks`` calls of rejax's jitted ``train``, each continuing the last
+one's train state.  It is compiled once, ahead of time, and its compile time is measured on
+its own.  After each chunk the policy is exported (:mod:`wedge_env.agents.jax_policy`: NumPy
+weights with rejax's observation statistics inside) and evaluated deterministically on
+``--eval-episodes`` episodes of the native vector env, side by side (episode i reset with
+seed + 500000 + i, as ``training.train`` does; a run with a longer control interval acts on
+the default task every k steps).  rejax's own in-training evaluation is switched off.
+
+The run folder OUT/NAME/ (every file written atomically; folders staged, then renamed):
+
+    config.yaml       library: rejax, algo, env, seed, hyper-parameters, versions, and the
+                      result: steps, stop reason, compile_s, train_s, train_cpu_s, eval_s
+    policy.npz        the final policy (plain arrays; no pickle)
+    evaluations.npz   timesteps, results (EvalCallback's format: one row per evaluation, a
+                      return per episode) and wall_s:
+                      training seconds at each evaluation (compile and evaluations excluded),
+                      cpu_s (the same in process CPU seconds) and compile_s
+    SHA256SUMS        of the three files above (written last; every reader checks it)
+    best/             the best evaluation's policy: a run folder
+    checkpoints/STEPS/  the policy every --checkpoint-every chunks: a run folder
+
+SIGINT or SIGTERM ends training after the chunk that runs (a jitted call cannot be cut
+short): the policy is saved, and the exit status is 128 + the signal.  An error in training
+saves the last policy too (exit 1).  Bad input exits 2 with one line.
+
+--device cpu|gpu: the JAX backend that trains (``jax.devices(DEVICE)[0]``).  A GPU needs
+JAX's CUDA wheels (``pip install -U "jax[cuda12]"``, same version as jax); evaluation always
+runs on the NumPy env.  Not done: resuming a run (the checkpoints hold the policy only, not
+rejax's optimiser state or replay buffer).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import io
+import json
+import math
+import platform
+import signal
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import gymnasium as gym
+import numpy as np
+import tyro
+import yaml
+
+import wedge_env
+from wedge_env.training.cli import UserError, env_kwargs_arg, one_line, run_cli
+from wedge_env.training.hyperparams import HYPERPARAMS_DIR, read_hyperparams
+from wedge_env.training.report import atomic_write_bytes, write_staged, write_text
+
+PROG = "python -m wedge_env.training.jax_train"
+JSON = Annotated[
+    str, tyro.conf.arg(constructor=str, metavar="JSON", help_behavior_hint="(default: {})")
+]
+#: Entry keys that are not rejax config keys.  rejax fixes PPO's initial log-std at 0 and
+#: initialises every layer alike (flax's default); ``log_std_init`` and ``action_mean_scale``
+#: (a factor on the initial ``action_mean`` kernel, as SB3's orthogonal gain of 0.01 that
+#: starts the policy near the zero action) set them in the initial train state.
+RUN_KEYS = ("total_timesteps", "env_kwargs", "log_std_init", "action_mean_scale")
+#: The activation rejax uses when ``agent_kwargs`` names none.
+DEFAULT_ACTIVATION = {"ppo": "swish", "sac": "relu"}
+
+
+@dataclasses.dataclass
+class JaxTrainArgs:
+    """Train rejax PPO or SAC on WedgeTurnJax into a new run folder."""
+
+    algo: Literal["ppo", "sac"] = "ppo"
+    env_id: str = wedge_env.ENV_ID
+    """A WedgeTurn id; its entry of the hyper-parameter file is used."""
+    seed: int = 0
+    """Seed of rejax's PRNG key (init, env draws, sampling); evaluation env i: seed + 500000 + i."""
+    total_timesteps: int | None = None
+    """Env steps to train, all envs together; None: the file's."""
+    hyperparams: JSON = "{}"
+    """JSON object of rejax config keys over the file's entry."""
+    hyperparams_file: Path | None = None
+    """Hyper-parameter YAML keyed by env id; None: the packaged hyperparams/rejax_{algo}.yml."""
+    env_kwargs: JSON = "{}"
+    """JSON object of env arguments over the file's env_kwargs; [low, high]: drawn per episode."""
+    chunks: int = 20
+    """Training runs as this many jitted calls; after each: evaluation, checkpoint, signals."""
+    eval_episodes: int = 20
+    """Deterministic episodes per evaluation (0: none)."""
+    checkpoint_every: int = 5
+    """Write checkpoints/STEPS/ every this many chunks; 0: never."""
+    stop_at: float | None = None
+    """End training at the first evaluation whose mean return exceeds this."""
+    out: Path = Path("runs")
+    """Parent folder of the run folder."""
+    name: str | None = None
+    """Run folder name; None: {env_id}_rejax-{algo}_s{seed}_{YYYYmmdd-HHMMSS}."""
+    device: Literal["cpu", "gpu"] = "cpu"
+    """JAX backend to train on (gpu: JAX's CUDA wheels)."""
+
+
+@dataclasses.dataclass
+class Setup:
+    """What :func:`prepare` resolves: the env, the hyper-parameter entry, rejax's config and
+    the run's config.yaml content."""
+
+    path: Path  # the hyper-parameter file
+    env_kwargs: dict[str, Any]
+    hp: dict[str, Any]  # its entry, with total_timesteps and env_kwargs as resolved
+    rejax_config: dict[str, Any]  # the entry without them: rejax's create() arguments
+    activation: str
+    config: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    @property
+    def total(self) -> int:
+        return int(self.hp["total_timesteps"])
+
+
+def check_args(args: JaxTrainArgs) -> Setup:
+    """Refuse bad arguments before JAX is imported: the merged hyper-parameters and env."""
+    import importlib.util
+
+    for module in ("jax", "rejax", "gymnax"):
+        if importlib.util.find_spec(module) is None:
+            raise UserError(f"{module} is not installed: pip install 'wedge-env[jax]'")
+    if not 0 <= args.seed < 2**32:
+        raise UserError(f"--seed must be in [0, 2**32), got {args.seed}")
+    for flag, value, low in (
+        ("chunks", args.chunks, 1),
+        ("eval-episodes", args.eval_episodes, 0),
+        ("checkpoint-every", args.checkpoint_every, 0),
+        ("total-timesteps", args.total_timesteps or 1, 1),
+    ):
+        if value < low:
+            raise UserError(f"--{flag} must be >= {low}, got {value}")
+    if args.name is not None and (Path(args.name).name != args.name or args.name == ".."):
+        raise UserError(f"--name must be a plain folder name, got {args.name!r}")
+    try:
+        spec = gym.spec(args.env_id)
+    except gym.error.Error as exc:
+        raise UserError(f"--env-id {args.env_id}: {one_line(exc)}") from None
+    if not str(spec.entry_point).startswith("wedge_env."):
+        raise UserError(f"--env-id {args.env_id}: not a WedgeTurn env (WedgeTurnJax runs those)")
+    path = args.hyperparams_file or HYPERPARAMS_DIR / f"rejax_{args.algo}.yml"
+    hp = {**read_hyperparams(path, args.env_id), **env_kwargs_arg(args.hyperparams)}
+    env_kwargs = {**(hp.get("env_kwargs") or {}), **env_kwargs_arg(args.env_kwargs)}
+    total = int(args.total_timesteps or hp.get("total_timesteps") or 0)
+    if total < 1:
+        raise UserError(f"{path} [{args.env_id}]: no total_timesteps; pass --total-timesteps")
+    rejax_config = {k: v for k, v in hp.items() if k not in RUN_KEYS}
+    agent_kwargs = rejax_config.get("agent_kwargs") or {}
+    if not isinstance(agent_kwargs, dict):
+        raise UserError(f"{path} [{args.env_id}]: agent_kwargs must be a mapping")
+    activation = agent_kwargs.get("activation", DEFAULT_ACTIVATION[args.algo])
+    from wedge_env.agents.jax_policy import ACTIVATIONS
+
+    if activation not in ACTIVATIONS:
+        raise UserError(f"agent_kwargs.activation must be one of {', '.join(ACTIVATIONS)}")
+    hp.update(total_timesteps=total, env_kwargs=env_kwargs)
+    return Setup(path, env_kwargs, hp, rejax_config, activation)
+
+
+def make_env(env_id: str, env_kwargs: dict[str, Any]) -> tuple[Any, Any]:
+    """The WedgeTurnJax of ``env_id`` with ``env_kwargs`` and its EnvParams (the time limit
+    from ``max_episode_steps`` or the id's registration)."""
+    from wedge_env.jax_env import WedgeTurnJax
+
+    spec = gym.spec(env_id)
+    kwargs = {**spec.kwargs, **env_kwargs}
+    limit = int(kwargs.pop("max_episode_steps", spec.max_episode_steps))
+    try:
+        env = WedgeTurnJax(**kwargs)
+    except (TypeError, ValueError) as exc:
+        raise UserError(f"--env-kwargs: {env_id} refused them: {one_line(exc)}") from None
+    return env, env.default_params.replace(max_steps_in_episode=limit)
+
+
+def no_evaluation(algo: Any, ts: Any, rng: Any) -> tuple[()]:
+    """rejax's ``eval_callback`` switched off: the evaluation runs on the NumPy env instead."""
+    return ()
+
+
+def make_algo(args: JaxTrainArgs, setup: Setup, env: Any, params: Any) -> tuple[Any, int]:
+    """rejax's algorithm for one chunk (its total_timesteps), and the steps of a chunk."""
+    import rejax
+
+    cls = {"ppo": rejax.PPO, "sac": rejax.SAC}[args.algo]
+    cfg = json.loads(json.dumps(setup.rejax_config))  # a copy; lists stay lists
+    if "agent_kwargs" in cfg and "hidden_layer_sizes" in cfg["agent_kwargs"]:
+        cfg["agent_kwargs"]["hidden_layer_sizes"] = tuple(cfg["agent_kwargs"]["hidden_layer_sizes"])
+    n_envs = int(cfg.get("num_envs", 64 if args.algo == "ppo" else 1))
+    per_iteration = n_envs * int(cfg.get("num_steps", 64)) if args.algo == "ppo" else n_envs
+    chunk = per_iteration * max(1, math.ceil(setup.total / args.chunks / per_iteration))
+    try:
+        algo = cls.create(env=env, env_params=params, **cfg)
+        algo = algo.replace(
+            total_timesteps=chunk,
+            eval_freq=chunk,
+            skip_initial_evaluation=True,
+            eval_callback=no_evaluation,
+        )
+        if args.algo == "ppo":
+            _ = algo.minibatch_size  # rejax asserts the batch splits evenly
+    except (TypeError, ValueError, AssertionError, AttributeError) as exc:
+        raise UserError(f"{setup.path}: rejax {args.algo} refused it: {one_line(exc)}") from None
+    return algo, chunk
+
+
+def device_of(name: str) -> Any:
+    import jax
+
+    try:
+        return jax.devices(name)[0]
+    except RuntimeError as exc:
+        raise UserError(f"--device {name}: no such JAX backend here ({one_line(exc)})") from None
+
+
+@dataclasses.dataclass
+class Clock:
+    """Seconds of each kind, wall and process CPU (all of JAX's threads)."""
+
+    compile_s: float = 0.0
+    compile_cpu_s: float = 0.0
+    train_s: float = 0.0
+    train_cpu_s: float = 0.0
+    eval_s: float = 0.0
+
+    @contextlib.contextmanager
+    def timing(self, kind: str) -> Any:
+        wall, cpu = time.perf_counter(), time.process_time()
+        try:
+            yield
+        finally:
+            setattr(self, f"{kind}_s", getattr(self, f"{kind}_s") + time.perf_counter() - wall)
+            if kind != "eval":
+                cpu_key = f"{kind}_cpu_s"
+                setattr(self, cpu_key, getattr(self, cpu_key) + time.process_time() - cpu)
+
+
+def initial_actor(ts: Any, hp: dict[str, Any]) -> Any:
+    """``ts`` with the entry's ``log_std_init`` (PPO's ``action_log_std``) and
+    ``action_mean_scale`` (times the ``action_mean`` kernel) applied; unchanged without them."""
+    import jax.numpy as jnp
+
+    params = ts.actor_ts.params
+    inner = {**params["params"]}
+    if hp.get("log_std_init") is not None:
+        inner["action_log_std"] = jnp.full_like(inner["action_log_std"], hp["log_std_init"])
+    if hp.get("action_mean_scale") is not None:
+        head = inner["action_mean"]
+        inner["action_mean"] = {**head, "kernel": head["kernel"] * hp["action_mean_scale"]}
+    return ts.replace(actor_ts=ts.actor_ts.replace(params={**params, "params": inner}))
+
+
+def compile_training(
+    algo: Any, seed: int, clock: Clock, hp: dict[str, Any]
+) -> tuple[Any, Callable[[Any], Any]]:
+    """The initial train state and the compiled chunk (``ts -> ts``), both timed as compile
+    (the init state's own compile and run are a small part)."""
+    import jax
+
+    def train(ts: Any) -> Any:
+        return algo.train(train_state=ts)[0]
+
+    with clock.timing("compile"):
+        ts = initial_actor(jax.jit(algo.init_state)(jax.random.PRNGKey(seed)), hp)
+        # A chunk's output is its next input: cast the initial state's leaves to the output's
+        # types (rejax starts some, such as the reward statistics, as Python scalars).
+        shapes = jax.eval_shape(train, ts)
+        ts = jax.block_until_ready(jax.tree.map(lambda x, s: x.astype(s.dtype), ts, shapes))
+        compiled = jax.jit(train, donate_argnums=0).lower(ts).compile()
+    return ts, compiled
+
+
+def exported(algo_name: str, activation: str, algo: Any, ts: Any) -> bytes:
+    """The policy of train state ``ts`` as ``policy.npz`` bytes."""
+    import jax
+
+    from wedge_env.agents.jax_policy import export_policy
+
+    rms = jax.device_get(ts.obs_rms_state) if algo.normalize_observations else None
+    space = algo.env.action_space(algo.env_params)
+    return export_policy(
+        algo_name,
+        jax.device_get(ts.actor_ts.params),
+        rms,
+        activation,
+        np.asarray(space.low),
+        np.asarray(space.high),
+    )
+
+
+def evaluate_policy(policy: bytes, config: dict[str, Any], seed: int, episodes: int) -> Any:
+    """Deterministic returns of ``policy`` (policy.npz bytes) on the periodic evaluation's
+    episodes (:func:`wedge_env.training.train.evaluation_returns`)."""
+    from wedge_env.agents.jax_policy import policy_from_npz
+    from wedge_env.agents.run import RunPolicy
+    from wedge_env.training.train import evaluation_returns
+
+    model, stats = policy_from_npz(policy, Path("policy.npz"))
+    return evaluation_returns(RunPolicy(model, stats, config), seed, episodes)
+
+
+def save_policy(
+    folder: Path, config: dict[str, Any], policy: bytes, extra: Sequence[str] = ()
+) -> None:
+    """config.yaml, policy.npz, then the SHA256SUMS of them and of ``extra`` files present."""
+    from wedge_env.agents.jax_policy import POLICY
+    from wedge_env.agents.run import CHECKSUMS, CONFIG, checksums_text
+
+    write_text(folder / CONFIG, yaml.safe_dump(config, sort_keys=False))
+    atomic_write_bytes(folder / POLICY, policy)
+    names = [CONFIG, POLICY, *(name for name in extra if (folder / name).is_file())]
+    write_text(folder / CHECKSUMS, checksums_text(folder, names))
+
+
+def write_evaluations(path: Path, history: dict[str, list[Any]], clock: Clock) -> None:
+    out = io.BytesIO()
+    arrays = {k: np.asarray(v) for k, v in history.items()}
+    np.savez(out, **arrays, compile_s=np.array(clock.compile_s))
+    atomic_write_bytes(path, out.getvalue())
+
+
+def run_config(args: JaxTrainArgs, setup: Setup) -> dict[str, Any]:
+    """config.yaml's content (plain data): what ``load_run`` and a rerun need."""
+    import jax
+    import rejax
+
+    from wedge_env.training.train import git_commit
+
+    hp = setup.hp
+    versions = {
+        "python": platform.python_version(),
+        "jax": jax.__version__,
+        "rejax": getattr(rejax, "__version__", "?"),
+        "gymnasium": gym.__version__,
+    }
+    config = {
+        "library": "rejax",
+        "algo": args.algo,
+        "env_id": args.env_id,
+        "env_kwargs": setup.env_kwargs,
+        "seed": args.seed,
+        "n_timesteps": setup.total,
+        "n_envs": int(hp.get("num_envs", 64 if args.algo == "ppo" else 1)),
+        "normalize": bool(hp.get("normalize_observations", False)),
+        "device": args.device,
+        "chunks": args.chunks,
+        "hyperparams_file": str(setup.path),
+        "hyperparams": hp,
+        "wedge_env_version": wedge_env.__version__,
+        "git_commit": git_commit(),
+        "versions": versions,
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    return json.loads(json.dumps(config))
+
+
+def make_run_folder(args: JaxTrainArgs) -> Path:
+    from wedge_env.training.train import TrainArgs
+    from wedge_env.training.train import make_run_folder as make
+
+    name = args.name or f"{args.env_id}_rejax-{args.algo}_s{args.seed}_" + time.strftime(
+        "%Y%m%d-%H%M%S"
+    )
+    return make(TrainArgs(out=args.out, name=name))
+
+
+@dataclasses.dataclass
+class Progress:
+    """The loop's state: the train state, the last policy, the evaluation history."""
+
+    ts: Any
+    policy: bytes = b""
+    steps: int = 0
+    best: float = -math.inf
+    history: dict[str, list[Any]] = dataclasses.field(
+        default_factory=lambda: {k: [] for k in ("timesteps", "results", "wall_s", "cpu_s")}
+    )
+
+
+def after_chunk(
+    args: JaxTrainArgs, algo: Any, run: Path, setup: Setup, p: Progress, clock: Clock, n: int
+) -> bool:
+    """Export, evaluate, keep the best, checkpoint; False when --stop-at is reached."""
+    import jax
+
+    p.policy = exported(args.algo, setup.activation, algo, p.ts)
+    p.steps = int(jax.device_get(p.ts.global_step))
+    config = setup.config
+    if args.checkpoint_every and n % args.checkpoint_every == 0:
+        target = run / "checkpoints" / str(p.steps)
+        write_staged(target, lambda folder: save_policy(folder, config, p.policy))
+    if not args.eval_episodes:
+        return True
+    with clock.timing("eval"):
+        returns = evaluate_policy(p.policy, config, args.seed, args.eval_episodes)
+    h = p.history
+    h["timesteps"].append(p.steps)
+    h["results"].append(returns)
+    h["wall_s"].append(clock.train_s)
+    h["cpu_s"].append(clock.train_cpu_s)
+    write_evaluations(run / "evaluations.npz", h, clock)
+    mean = float(returns.mean())
+    print(f"{p.steps:>10} steps  train {clock.train_s:7.1f} s  return {mean:7.2f}", flush=True)
+    if mean > p.best:
+        p.best = mean
+        write_staged(run / "best", lambda folder: save_policy(folder, config, p.policy))
+    return args.stop_at is None or mean <= args.stop_at
+
+
+def train_loop(
+    args: JaxTrainArgs,
+    algo: Any,
+    run: Path,
+    setup: Setup,
+    stop: Any,
+    clock: Clock,
+    p: Progress,
+    after: Any = None,
+) -> None:
+    """Compile, then the chunks until done, a signal, or --stop-at (``p`` holds the state
+    however it ends)."""
+    import jax
+
+    p.ts, step = compile_training(algo, args.seed, clock, setup.hp)
+    print(f"compiled in {clock.compile_s:.1f} s", flush=True)
+    p.policy = exported(args.algo, setup.activation, algo, p.ts)
+    stop.training = True
+    for n in range(1, args.chunks + 1):
+        if stop.signum:
+            break
+        with clock.timing("train"):
+            p.ts = jax.block_until_ready(step(p.ts))
+        going = after_chunk(args, algo, run, setup, p, clock, n)
+        if after is not None:
+            after(n, p)
+        if not going:
+            break
+
+
+def main(args: JaxTrainArgs, after: Any = None) -> int:
+    """Train as ``args`` says; returns the exit status (0, or 128 + the signal).  ``after(n,
+    progress)`` runs after chunk n (tests).  Bad input raises UserError (a signal during the
+    compile: ``Interrupted``); an error in training is re-raised once the last policy is
+    saved."""
+    import jax
+
+    setup = check_args(args)
+    env, params = make_env(args.env_id, setup.env_kwargs)
+    device = device_of(args.device)
+    with jax.default_device(device):
+        algo, _ = make_algo(args, setup, env, params)
+    run = make_run_folder(args)
+    print(f"run folder: {run}", flush=True)
+    from wedge_env.training.callbacks import StopOnSignal
+
+    setup.config = run_config(args, setup)
+    write_text(run / "config.yaml", yaml.safe_dump(setup.config, sort_keys=False))
+    stop, clock, progress, error = StopOnSignal(), Clock(), Progress(None), None
+    with stop.installed(), jax.default_device(device):
+        try:
+            train_loop(args, algo, run, setup, stop, clock, progress, after)
+        except Exception as exc:  # saved, then re-raised (Interrupted: before training)
+            error = exc
+        finish(run, setup, progress, clock, stop, error)
+    if error is not None:
+        raise error
+    return 128 + stop.signum if stop.signum else 0
+
+
+def finish(
+    run: Path, setup: Setup, p: Progress, clock: Clock, stop: Any, error: Exception | None
+) -> None:
+    """The final policy, config.yaml with the result and timings, and SHA256SUMS."""
+    stopped = one_line(error) if error else stop.signum and signal.Signals(stop.signum).name
+    result = {"num_timesteps": p.steps, "stopped_by": stopped}
+    result |= {k: round(v, 3) for k, v in dataclasses.asdict(clock).items()}
+    if p.history["timesteps"]:
+        result["last_eval_return"] = round(float(np.mean(p.history["results"][-1])), 3)
+    setup.config["result"] = result
+    if p.policy:
+        save_policy(run, setup.config, p.policy, extra=("evaluations.npz",))
+        print(f"saved {run / 'policy.npz'} after {p.steps} steps", flush=True)
+    else:  # stopped before the first policy: the reason, no policy to load
+        write_text(run / "config.yaml", yaml.safe_dump(setup.config, sort_keys=False))
+        write_text(run / "FAILED", f"{stopped}\n")
+
+
+def cli(argv: Sequence[str] | None = None) -> None:
+    try:
+        sys.exit(run_cli(main, JaxTrainArgs, PROG, args=argv, description=__doc__))
+    except Exception as exc:
+        print(f"{PROG}: error: {type(exc).__name__}: {one_line(exc)}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    cli()
