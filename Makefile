@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint format demo audit reproduce benchmark clean
+.PHONY: install test lint format demo audit reproduce benchmark benchmark-long clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -40,6 +40,10 @@ audit: $(STAMP)
 
 benchmark: $(STAMP)
 	$(PY) -m wedge_env.training.benchmark
+
+# rejax PPO's time to beat the textbooks over 5 seeds, and rejax SAC's (tens of minutes)
+benchmark-long: $(STAMP)
+	$(PY) -m wedge_env.training.benchmark --beat-seeds 5 --beat-sac
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .ruff_cache

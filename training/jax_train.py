@@ -98,9 +98,9 @@ class JaxTrainArgs:
     """Hyper-parameter YAML keyed by env id; None: the packaged hyperparams/rejax_{algo}.yml."""
     env_kwargs: JSON = "{}"
     """JSON object of env arguments over the file's env_kwargs; [low, high]: drawn per episode."""
-    chunks: int = 20
+    chunks: int = 25
     """Training runs as this many jitted calls; after each: evaluation, checkpoint, signals."""
-    eval_episodes: int = 20
+    eval_episodes: int = 10
     """Deterministic episodes per evaluation (0: none)."""
     checkpoint_every: int = 5
     """Write checkpoints/STEPS/ every this many chunks; 0: never."""
@@ -279,11 +279,16 @@ def compile_training(
 
     with clock.timing("compile"):
         ts = initial_actor(jax.jit(algo.init_state)(jax.random.PRNGKey(seed)), hp)
-        # A chunk's output is its next input: cast the initial state's leaves to the output's
-        # types (rejax starts some, such as the reward statistics, as Python scalars).
-        shapes = jax.eval_shape(train, ts)
-        ts = jax.block_until_ready(jax.tree.map(lambda x, s: x.astype(s.dtype), ts, shapes))
-        compiled = jax.jit(train, donate_argnums=0).lower(ts).compile()
+        if hasattr(ts, "rew_rms_state"):  # rejax starts its mean and var as Python ints
+            ts = ts.replace(rew_rms_state=jax.tree.map(lambda x: x.astype("float32"),
+                                                       ts.rew_rms_state))  # fmt: skip
+        traced = jax.jit(train, donate_argnums=0).trace(ts)
+        # A chunk's output is its next input: where a type still differs, cast and trace again.
+        if any(jax.tree.leaves(jax.tree.map(lambda x, s: x.dtype != s.dtype, ts, traced.out_info))):
+            ts = jax.tree.map(lambda x, s: x.astype(s.dtype), ts, traced.out_info)
+            traced = jax.jit(train, donate_argnums=0).trace(ts)
+        compiled = traced.lower().compile()
+        ts = jax.block_until_ready(ts)
     return ts, compiled
 
 

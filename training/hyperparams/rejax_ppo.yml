@@ -8,7 +8,7 @@
 # no learning-rate schedule, and it treats the time limit as a termination.
 # WedgeTurn-v1: SB3's tuned entry (hyperparams/ppo.yml) in rejax's terms.
 WedgeTurn-v1:
-  total_timesteps: 2000000
+  total_timesteps: 5000000
   num_envs: 32
   num_steps: 128
   num_minibatches: 8

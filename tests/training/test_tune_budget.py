@@ -1,0 +1,43 @@
+"""training.tune --budget: a trial trains until its wall or CPU budget is spent, and its value
+is the return of the model it ends with."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytest.importorskip("optuna")
+
+from wedge_env.training import tune
+
+SPACE = {
+    "WedgeTurn-v1": {
+        "fixed": {
+            "n_timesteps": 10_000_000, "policy": "MlpPolicy", "n_envs": 4, "n_steps": 64,
+            "n_epochs": 1, "normalize": {"norm_obs": True}, "policy_kwargs": {"net_arch": [8]},
+            "env_kwargs": {"max_episode_steps": 100},
+        },
+        "search": {"learning_rate": {"low": 1e-4, "high": 1e-3, "log": True}},
+        "trial": {"eval_freq": 1024, "eval_episodes": 1, "objective_evals": 2, "startup_trials": 1},
+    }
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("clock", ["wall", "cpu"])
+def test_a_budget_ends_each_trial_and_scores_its_last_model(tmp_path: Path, clock: str) -> None:
+    space = tmp_path / "space.yml"
+    space.write_text(yaml.safe_dump(SPACE))
+    args = tune.TuneArgs(space=space, n_trials=1, out=tmp_path / "out", budget=(clock, 1.0))
+    trial = tune.main(args).trials[0]
+    assert trial.state.name == "COMPLETE"
+    steps = trial.user_attrs["num_timesteps"]
+    assert 0 < steps < SPACE["WedgeTurn-v1"]["fixed"]["n_timesteps"]
+    assert trial.value == trial.user_attrs["budget_return"]
+    # the value is the final model's, on 2 x 1 episodes of the evaluation seeds
+    from wedge_env.agents.run import load_run
+    from wedge_env.training.train import evaluation_returns
+
+    run = load_run(tmp_path / "out" / "WedgeTurn-v1_ppo" / "trial_000")
+    assert trial.value == pytest.approx(evaluation_returns(run, 0, 2).mean())
