@@ -495,15 +495,17 @@ def interval_of(env_id: str, env_kwargs: dict[str, Any]) -> tuple[int, dict[str,
     return k, {key: v for key, v in env_kwargs.items() if k == 1 or key not in INTERVAL_KWARGS}
 
 
-def load_rejax_run(folder: Path, config: dict[str, Any], trust_pickle: bool = False) -> RunPolicy:
-    """The rejax run in ``folder`` (``training.jax_train``; its config.yaml read): its
-    ``policy.npz`` checked against SHA256SUMS, then read without pickles
+def load_rejax_run(folder: Path, trust_pickle: bool = False) -> RunPolicy:
+    """The rejax run in ``folder`` (``training.jax_train``: config.yaml's ``library: rejax``):
+    its config.yaml and ``policy.npz`` checked against SHA256SUMS, then read without pickles
     (:mod:`wedge_env.agents.jax_policy`, NumPy only), its network checked against the env."""
     from wedge_env.agents.jax_policy import POLICY, policy_from_npz
 
+    verify_files(folder, [CONFIG], trust_pickle)
+    config = read_config(folder)
     path = folder / POLICY
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such policy")
+    if config.get("library") != "rejax":
+        raise ValueError(f"{folder / CONFIG}: a {POLICY} without library: rejax")
     verify_files(folder, [POLICY], trust_pickle)
     model, stats = policy_from_npz(path.read_bytes(), path)
     run = RunPolicy(model, stats, config)
@@ -529,11 +531,8 @@ def load_run(path: str | Path, which: str = "final", device: str = "cpu",
     if which not in ("final", "best"):
         raise ValueError(f"which must be 'final' or 'best', got {which!r}")
     folder = Path(path) if which == "final" else Path(path) / "best"
-    if (folder / CONFIG).is_file() and not (folder / MODEL).is_file():
-        verify_files(folder, [CONFIG], trust_pickle)
-        config = read_config(folder)
-        if config.get("library") == "rejax":  # python -m wedge_env.training.jax_train
-            return load_rejax_run(folder, config, trust_pickle)
+    if (folder / "policy.npz").is_file() and not (folder / MODEL).is_file():
+        return load_rejax_run(folder, trust_pickle)
     if not (folder / MODEL).is_file():
         raise FileNotFoundError(f"{folder / MODEL}: no such model")
     verify_files(folder, [CONFIG], trust_pickle)

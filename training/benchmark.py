@@ -416,34 +416,35 @@ def first_beat(run: dict[str, Any], level: float) -> dict[str, Any] | None:
     return {"steps": c["timesteps"][i], "train_s": c["wall_s"][i], "train_cpu_s": c["cpu_s"][i]}
 
 
+#: jax_train's arguments in the benchmark: the short runs (throughput only) and the runs
+#: timed to beat the textbooks (PPO to 2M steps unless it beats the fitted textbook first;
+#: SAC, with --beat-sac, to its file's 600k unless it beats the paper textbook first).
+REJAX_SHORT = {"ppo": ["--total-timesteps", "16384"], "sac": ["--total-timesteps", "40000"]}
+REJAX_BEAT = {"ppo": ["--total-timesteps", "2000000", "--chunks", "20", "--eval-episodes", "10"],
+              "sac": ["--chunks", "15", "--eval-episodes", "10"]}  # fmt: skip
+
+
 def bench_rejax(args: Args, size: Sizes) -> dict[str, Any]:
     """rejax PPO and SAC: training env-steps/s, compile seconds and the time to beat the
-    textbooks (PPO over --beat-seeds seeds, ended at the fitted textbook; SAC with
-    --beat-sac), each run a ``training.jax_train`` process."""
+    textbooks (PPO over --beat-seeds seeds; SAC with --beat-sac), each run a
+    ``training.jax_train`` process (``--quick``: short runs of both, throughput only)."""
     import tempfile
 
     targets = textbook_targets()
     out: dict[str, Any] = {"targets": targets, "ppo": [], "sac": []}
-    quick = ["--total-timesteps", "16384", "--chunks", "2", "--eval-episodes", "2"]
+    short = ["--chunks", "2", "--eval-episodes", "2"]
+    stop = {"ppo": ["--stop-at", str(targets["fitted"])],
+            "sac": ["--stop-at", str(targets["textbook"])]}  # fmt: skip
+    beat = {"ppo": args.beat_seeds > 0 and not args.quick, "sac": args.beat_sac}
     with tempfile.TemporaryDirectory() as tmp:
-        ppo = [[*(quick if args.quick else ["--stop-at", str(targets["fitted"])])]] * max(
-            args.beat_seeds, 1
-        )
-        for seed, extra in enumerate(ppo):
-            out["ppo"].append(jax_run("ppo", seed, extra, Path(tmp)))
-        sac = (
-            ["--stop-at", str(targets["textbook"])]
-            if args.beat_sac
-            else [
-                "--total-timesteps",
-                "4096" if args.quick else "40000",
-                "--chunks",
-                "2",
-                "--eval-episodes",
-                "2",
+        for algo in ("ppo", "sac"):
+            seeds = range(max(args.beat_seeds, 1)) if beat[algo] and algo == "ppo" else [0]
+            extra = REJAX_BEAT[algo] + stop[algo] if beat[algo] else REJAX_SHORT[algo] + short
+            if args.quick and not beat[algo]:
+                extra = ["--total-timesteps", "4096", *short]
+            out[algo] = [
+                jax_run(algo, seed, extra, Path(tmp)) | {"timed": beat[algo]} for seed in seeds
             ]
-        )
-        out["sac"].append(jax_run("sac", 0, sac, Path(tmp)))
     for run in out["ppo"] + out["sac"]:
         run["beat"] = {name: first_beat(run, level) for name, level in targets.items()}
         print(
@@ -571,7 +572,10 @@ def beat_markdown(rj: dict[str, Any]) -> str:
         + [cell(r["beat"][n], k) for n in t for k in ("steps", "train_s", "train_cpu_s")]
         for name in ("ppo", "sac")
         for i, r in enumerate(rj[name])
+        if r["timed"]
     ]
+    if not rows:
+        return "## Time to beat the textbooks (rejax)\n\nNot timed in this run (--beat-seeds 0)."
     return (
         "## Time to beat the textbooks (rejax)\n\nThe first evaluation after a training chunk "
         "(deterministic episodes of the native env on the training run's evaluation seeds, "

@@ -34,8 +34,10 @@ The run folder OUT/NAME/ (every file written atomically; folders staged, then re
     checkpoints/STEPS/  the policy every --checkpoint-every chunks: a run folder
 
 SIGINT or SIGTERM ends training after the chunk that runs (a jitted call cannot be cut
-short): the policy is saved, and the exit status is 128 + the signal.  An error in training
-saves the last policy too (exit 1).  Bad input exits 2 with one line.
+short): the policy is saved, and the exit status is 128 + the signal.  One during the
+compile takes effect when the compile returns: the run ends with config.yaml and FAILED
+(the reason), no policy.  An error in training saves the last policy too (exit 1).  Bad input
+exits 2 with one line.
 
 --device cpu|gpu: the JAX backend that trains (``jax.devices(DEVICE)[0]``).  A GPU needs
 JAX's CUDA wheels (``pip install -U "jax[cuda12]"``, same version as jax); evaluation always

@@ -13,7 +13,7 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def test_quick_run_writes_positive_ratios(tmp_path: Path) -> None:
-    benchmark.main(benchmark.Args(out=tmp_path / "new", quick=True))
+    benchmark.main(benchmark.Args(out=tmp_path / "new", quick=True, jax=False))
     data = json.loads((tmp_path / "new" / "benchmarks.json").read_text())
     assert {"command", "machine", "sizes", "single", "vector", "profile", "memory", "ppo"} <= set(
         data
@@ -55,3 +55,19 @@ def test_help_is_light_and_a_bad_out_is_one_line(tmp_path: Path) -> None:
     bad = subprocess.run(cmd, capture_output=True, text=True)
     assert bad.returncode == 2
     assert len(bad.stderr.strip().splitlines()) == 1 and "error" in bad.stderr
+
+
+def test_time_to_beat_is_the_first_evaluation_above_the_level() -> None:
+    """rejax's time to beat (benchmark.first_beat, from a jax_train run's evaluations) and its
+    table: the first evaluation above the level, never where none is."""
+    curve = {"timesteps": [100, 200, 300], "wall_s": [1.0, 2.0, 3.0], "cpu_s": [1.5, 3.0, 4.5],
+             "returns": [50.0, 90.0, 120.0]}  # fmt: skip
+    run = {"curve": curve, "compile_s": 12.0, "compile_cpu_s": 11.0, "timed": True}
+    assert benchmark.first_beat(run, 80.7) == {"steps": 200, "train_s": 2.0, "train_cpu_s": 3.0}
+    assert benchmark.first_beat(run, 130.0) is None
+    targets = {"textbook": 80.7, "fitted": 111.0}
+    run["beat"] = {n: benchmark.first_beat(run, v) for n, v in targets.items()}
+    text = benchmark.beat_markdown({"targets": targets, "ppo": [run], "sac": []})
+    assert "| rejax PPO seed 0 | 12 | 11 | 200 | 2 | 3 | 300 | 3 | 4.5 |" in text
+    short = {**run, "timed": False}
+    assert "Not timed" in benchmark.beat_markdown({"targets": targets, "ppo": [short], "sac": []})

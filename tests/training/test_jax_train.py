@@ -256,3 +256,24 @@ def test_sac_export_matches_rejax() -> None:
     np.testing.assert_allclose(
         policy.predict(stats.normalize_obs(obs))[0], np.tanh(mean), rtol=1e-4, atol=1e-5
     )
+
+
+@needs_jax
+def test_bad_hyperparams_and_a_missing_device_are_one_line(tmp_path: Path) -> None:
+    """Refused before any compile or run folder: a key rejax does not know, an uneven PPO
+    batch, an activation the export cannot run, a GPU that JAX does not have."""
+    import jax
+
+    from wedge_env.training.cli import UserError
+    from wedge_env.training.jax_train import JaxTrainArgs, device_of, main
+
+    for hp, message in ((
+        {"no_such_key": 1}, "refused it"), ({"num_minibatches": 7}, "refused it"),
+        ({"agent_kwargs": {"activation": "gelu"}}, "activation must be one of"),
+    ):  # fmt: skip
+        with pytest.raises(UserError, match=message):
+            main(JaxTrainArgs(out=tmp_path, hyperparams=json.dumps(hp)))
+    assert not any(tmp_path.iterdir())
+    if not any(d.platform == "gpu" for d in jax.devices()):
+        with pytest.raises(UserError, match="--device gpu: no such JAX backend"):
+            device_of("gpu")
