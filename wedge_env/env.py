@@ -257,7 +257,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | corridor_half_width | 6.0 | w, \\|y\\| beyond it ends the episode, (0 m, 1000 m] |
     | stop_speed | 0.3 | V below it ends the episode, (0.001 m/s, 10 m/s] |
     | max_speed | 15.0 | V above it ends the episode, (stop_speed, 100 m/s] |
-    | max_lean_deg | 33.4 | balance: largest tilt of the snow reaction (v1: atan\\|T\\|, v2: atan hypot(T, μ_eff)); an assumed human limit of the order of the paper's leg angle κγ_w, not a measured one, (1°, 80°] |
+    | max_lean_deg | 33.4 | balance: largest tilt, v1 atan\\|T\\|, v2 atan hypot(T, μ_eff) (assumed), (1°, 80°] |
     | max_lateral_accel_g | 0.6 | v0 balance: limit on g\\|F\\| (Eq. 20), (0 g, 100 g] |
     | max_load_rate | 2.0 | largest \\|dA_N/dt\\|, (0 /s, 1e+06 /s] or inf |
     | max_attack_rate_deg | 75.0 | largest \\|dγ/dt\\| per ski, (0°/s, 1e+06°/s] or inf |
@@ -265,7 +265,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | min_attack_deg | 3.0 | smallest \\|γ\\| of each ski (side-slip), [0°, 10°] |
     | ski_length | 1.6 | L_s, for the validity measure, (0.5 m, 2.5 m] |
     | max_reversed_slip | 0.2 | validity: largest reversed-slip share, [0, 0.5] |
-    | min_cutting_mu | 0.04 | v2 validity: smallest μ_eff (Eq. 37), the order of ski–snow Coulomb friction, which the model neglects, [0, 1] |
+    | min_cutting_mu | 0.04 | v2 validity: smallest μ_eff (Eq. 37), ~ ski–snow friction, [0, 1] |
     | action_mode | "physical" | "physical" (5 actions) or "paper" (3) |
     | max_attack_deg | 30.0 | γ_max, physical mode, (0°, 90°) |
     | max_edge_deg | 45.0 | Ψ_max, physical mode, (0°, 80°] |

@@ -228,9 +228,7 @@ class TaskParams:
                              doc="V above it ends the episode")
     max_lean: float = param(PAPER.kappa * PAPER.gamma_w_deg, "max_lean_deg", lo=1.0, hi=80.0,
                             deg=True,
-                            doc="balance: largest tilt of the snow reaction (v1: atan|T|, v2: "
-                                "atan hypot(T, μ_eff)); an assumed human limit of the order of "
-                                "the paper's leg angle κγ_w, not a measured one")
+                            doc="balance: largest tilt, v1 atan|T|, v2 atan hypot(T, μ_eff) (assumed)")
     max_lateral_acceleration: float = param(0.6, "max_lateral_accel_g", lo=0.0, hi=100.0, unit=" g",
                                             scale=GRAVITY, doc="v0 balance: limit on g|F| (Eq. 20)")
     max_load_rate: float = param(2.0, "max_load_rate", lo=0.0, hi=1e6, unit=" /s", allow_inf=True,
@@ -246,8 +244,7 @@ class TaskParams:
     max_reversed_slip: float = param(0.2, "max_reversed_slip", lo=0.0, hi=0.5, lo_open=False,
                                      doc="validity: largest reversed-slip share")
     min_cutting_mu: float = param(0.04, "min_cutting_mu", lo=0.0, hi=1.0, lo_open=False,
-                                  doc="v2 validity: smallest μ_eff (Eq. 37), the order of ski–snow "
-                                      "Coulomb friction, which the model neglects")
+                                  doc="v2 validity: smallest μ_eff (Eq. 37), ~ ski–snow friction")
     action_mode: str = param("physical", "action_mode", choices=ACTION_MODES,
                              doc='"physical" (5 actions) or "paper" (3)')
     max_attack: float = param(30.0, "max_attack_deg", lo=0.0, hi=90.0, hi_open=True, deg=True,
