@@ -257,7 +257,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | corridor_half_width | 6.0 | w, \\|y\\| beyond it ends the episode, (0 m, 1000 m] |
     | stop_speed | 0.3 | V below it ends the episode, (0.001 m/s, 10 m/s] |
     | max_speed | 15.0 | V above it ends the episode, (stop_speed, 100 m/s] |
-    | max_lean_deg | 33.4 | balance: largest tilt, v1 atan\\|T\\|, v2 atan hypot(T, μ_eff) (assumed), (1°, 80°] |
+    | max_lean_deg | 33.4 | balance: largest tilt of the reaction (assumed), (1°, 80°] |
     | max_lateral_accel_g | 0.6 | v0 balance: limit on g\\|F\\| (Eq. 20), (0 g, 100 g] |
     | max_load_rate | 2.0 | largest \\|dA_N/dt\\|, (0 /s, 1e+06 /s] or inf |
     | max_attack_rate_deg | 75.0 | largest \\|dγ/dt\\| per ski, (0°/s, 1e+06°/s] or inf |

@@ -228,7 +228,7 @@ class TaskParams:
                              doc="V above it ends the episode")
     max_lean: float = param(PAPER.kappa * PAPER.gamma_w_deg, "max_lean_deg", lo=1.0, hi=80.0,
                             deg=True,
-                            doc="balance: largest tilt, v1 atan|T|, v2 atan hypot(T, μ_eff) (assumed)")
+                            doc="balance: largest tilt of the reaction (assumed)")
     max_lateral_acceleration: float = param(0.6, "max_lateral_accel_g", lo=0.0, hi=100.0, unit=" g",
                                             scale=GRAVITY, doc="v0 balance: limit on g|F| (Eq. 20)")
     max_load_rate: float = param(2.0, "max_load_rate", lo=0.0, hi=1e6, unit=" /s", allow_inf=True,
