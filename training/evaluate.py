@@ -76,8 +76,9 @@ STEP_KEYS = ("x", "y", "speed_error", "load_left", "gamma_left", "gamma_right", 
 @dataclasses.dataclass
 class Args:
     """Evaluate built-in policies and the runs named with --run on the same episodes, and write
-    comparison.md, comparison.json and figures/ into --out. A run's files are pickles: loading
-    one executes code from them, so name only runs you trust. No folder is scanned."""
+    comparison.md, comparison.json and figures/ into --out. A run loads without unpickling
+    anything, each file checked against its SHA256SUMS (--trust-pickle: old pickled runs, whose
+    pickles run code). No folder is scanned."""
 
     policies: tuple[str, ...] = ("textbook", "fitted", "straight", "random")
     """built-in policies: textbook, fitted, straight, neutral, random, exploit:NAME; all: every one
