@@ -81,7 +81,8 @@ def test_wheel_metadata_and_contents(dist):
     assert "WedgeTurn-v1" in meta.get_payload()  # the README is the long description
     requires = meta.get_all("Requires-Dist")
     tune = [r.split(";")[0].replace(" ", "") for r in requires if 'extra == "tune"' in r]
-    assert {r.split(">")[0] for r in tune} == {"optuna", "wedge-env[train]"}  # tune's needs
+    # tune's needs (cmaes: Optuna's CmaEsSampler, the audit's search)
+    assert {r.split(">")[0] for r in tune} == {"cmaes", "optuna", "wedge-env[train]"}
     assert any(r.startswith("wedge-env[") and "tune" in r for r in requires if '"dev"' in r)
     core = [r for r in requires if "extra ==" not in r]
     assert sorted(r.split(">")[0].split("<")[0] for r in core) == ["gymnasium", "numpy", "scipy"]
