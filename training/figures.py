@@ -264,7 +264,7 @@ def figure_aggregate(doc: dict[str, Any], path: Path) -> None:
     ax.set(xlabel=r"return $\tau$", ylabel=r"share of episodes with return $> \tau$",
            xlim=(taus[0], taus[-1]), ylim=(-0.03, 1.03),
            title="performance profiles (bands: 95 % CIs)")  # fmt: skip
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="best")  # where it hides the fewest curves
     ax, ref = axes[0, 1], doc["reference"]
     poi = [s for s in shown if "p_improvement" in rows[s.name]]
     for i, s in enumerate(poi):
@@ -276,7 +276,7 @@ def figure_aggregate(doc: dict[str, Any], path: Path) -> None:
     ax.axvline(0.5, color="0.4", ls="--", lw=1.0)
     ax.set(xlim=(-0.03, 1.03), ylim=(len(poi) - 0.4, -0.6), yticks=range(len(poi)),
            yticklabels=[s.name for s in poi],
-           title=f"probability of improvement over {ref} (bars: 95 % CIs)",
+           title=f"probability of improvement over {ref}\n(bars: 95 % CIs)",
            xlabel=f"P(return > {ref}'s on the same episode)")  # fmt: skip
     save_figure(fig, path)
 

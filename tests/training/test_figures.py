@@ -25,7 +25,7 @@ def doc() -> dict:
 def test_no_two_series_share_a_colour_and_the_textbook_is_black():
     names = ["textbook", *(f"p{i}" for i in range(40))]
     palette = figures.colors(names)
-    assert palette["textbook"] == "k" and "tab:gray" not in palette.values()
+    assert palette["textbook"] == "k" and "tab:gray" not in [str(c) for c in palette.values()]
     keys = [
         tuple(np.round(__import__("matplotlib").colors.to_rgba(c), 4)) for c in palette.values()
     ]

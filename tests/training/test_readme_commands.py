@@ -191,3 +191,40 @@ def test_demo_trains_and_compares(workdir: Path) -> None:
     names = [line.split("|")[1].strip() for line in summary.strip().splitlines()[2:]]
     assert names == ["textbook", "fitted", "straight", "random", "ppo_demo"]
     assert "it/s" not in result.stderr  # no progress bar off a terminal
+
+
+def make_recipe(target: str) -> str:
+    """The command line of a Makefile target's recipe, with $(PY) as this interpreter."""
+    text = (ROOT / "Makefile").read_text()
+    recipe = re.search(rf"^{target}:.*\n\t(.+)$", text, flags=re.M)
+    assert recipe, target
+    return recipe.group(1).replace("$(PY)", "python")
+
+
+def test_make_demo_writes_only_into_ignored_folders() -> None:
+    """``make demo`` runs the demo with its defaults: every one of its outputs is git-ignored
+    (``--out results/demo`` regenerates the committed demo only when asked)."""
+    from wedge_env.training.demo import Args
+
+    assert make_recipe("demo") == "python -m wedge_env.training.demo"
+    outputs = [str(Args().runs), str(Args().out)]
+    res = subprocess.run(["git", "-C", str(ROOT), "check-ignore", "--no-index", *outputs],
+                         capture_output=True, text=True)  # fmt: skip
+    assert res.stdout.split() == outputs, res.stdout
+
+
+def test_make_audit_rewrites_the_committed_audit_unchanged(tmp_path: Path) -> None:
+    """``make audit`` writes results/audit; run into a scratch folder, its tables equal the
+    committed ones (but for the --out its command names), so `git status` stays clean after
+    it.  The figures are drawn from the same episodes (and PNGs carry no metadata)."""
+    command = make_recipe("audit")
+    assert command.endswith(" --out results/audit")
+    result = run(command.replace("results/audit", str(tmp_path)), tmp_path, 900)
+    assert result.returncode == 0, result.stderr[-3000:]
+    committed = ROOT / "results" / "audit"
+    for name in ("comparison.json", "comparison.md"):
+        new = (tmp_path / name).read_text().replace(str(tmp_path), "results/audit")
+        assert new == (committed / name).read_text(), f"results/audit/{name} is stale: make audit"
+    assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == sorted(
+        p.name for p in (committed / "figures").iterdir()
+    )
