@@ -35,11 +35,13 @@ reproduce: $(STAMP)
 demo: $(STAMP)
 	$(PY) -m wedge_env.training.demo
 
-# The task audit: every built-in policy on seeds 0-4 (comparison.md), then the CMA-ES search of
-# the rule families' ceiling and the table of every rule on seeds 1000-1019 (audit.md).
+# The task audit: every built-in policy on seeds 0-4 (results/audit/comparison.md), then a fresh
+# CMA-ES search of the rule families' ceiling (from their default starts) and the table of every
+# rule on seeds 1000-1019, into runs/audit (git-ignored).  The committed audit.md and
+# agents/best_known.json: python -m wedge_env.training.audit --out results/audit (results/README.md).
 audit: $(STAMP)
 	$(PY) -m wedge_env.training.evaluate --policies all --episodes 5 --seed0 0 --out results/audit
-	$(PY) -m wedge_env.training.audit --out results/audit
+	$(PY) -m wedge_env.training.audit --out runs/audit --best-known runs/audit/best_known.json --start default
 
 benchmark: $(STAMP)
 	$(PY) -m wedge_env.training.benchmark
