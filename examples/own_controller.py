@@ -18,6 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 import wedge_env
+from wedge_env.task import OBS_SCALE
 
 SPEED_ERROR, TURN_DIRECTION = 1, 6  # observation columns (help(wedge_env.WedgeTurnEnv))
 
@@ -36,7 +37,9 @@ class OutsideSkiController:
         """SB3's signature, for one observation or a batch."""
         batch = np.atleast_2d(obs)
         left_turn = batch[:, TURN_DIRECTION] > 0
-        attack = np.clip(self.attack + self.speed_gain * batch[:, SPEED_ERROR], -1, 1)
+        # WedgeTurn-v2 observes V − V* divided by its scale (4 m/s; the docstring's table)
+        speed_error = batch[:, SPEED_ERROR] * OBS_SCALE[SPEED_ERROR]
+        attack = np.clip(self.attack + self.speed_gain * speed_error, -1, 1)
         action = np.empty((len(batch), 5), dtype=np.float32)
         action[:, 0] = np.where(left_turn, -self.load, self.load)  # load share of the left ski
         action[:, 1] = np.where(left_turn, -1.0, attack)  # attack, left ski

@@ -48,4 +48,6 @@ def test_the_readme_controller_beats_the_paper_textbook(monkeypatch) -> None:
     spec.loader.exec_module(module)
     result = module.main(episodes=3)
     assert result["iqm"][0] > result["references"]["textbook"]["iqm"][0]
-    assert result["row"]["valid_share"] > 0.99 and result["row"]["turns_mean"] > 10
+    # WedgeTurn-v2 counts each ski's own yaw: the rule's instant attack switches at each
+    # turn end leave about 7 % of its steps outside validity (v1's path measure: ≥ 99 %).
+    assert result["row"]["valid_share"] > 0.9 and result["row"]["turns_mean"] > 10
