@@ -528,7 +528,10 @@ def task_of(policy: dict[str, Any]) -> dict[str, Any]:
     for name, scale in (("slope", deg), ("target_speed", 1.0), ("target_amplitude", deg),
                         ("target_turn_length", 1.0)):  # fmt: skip
         task[name] = (np.asarray(p.setting(name)) * scale).tolist()  # a value or [low, high]
-    return task | {"max_reversed_slip": p.max_reversed_slip, "ski_length": p.ski_length}
+    limits = {"max_reversed_slip": p.max_reversed_slip, "ski_length": p.ski_length}
+    if p.rules.ski_yaw_validity:  # v2: each ski's own yaw, and the near-carving floor
+        limits["min_cutting_mu"] = p.min_cutting_mu
+    return task | limits
 
 
 def sweep(policies: list[Policy], args: Args, rows: dict[str, Any]) -> dict[str, Any]:
@@ -657,6 +660,13 @@ def sweep_table(doc: dict[str, Any]) -> str:
 
 
 def task_line(t: dict[str, Any]) -> str:
+    own_yaw = " (each ski's own yaw, v2)" if "min_cutting_mu" in t else ""
+    cutting = (
+        f", and its cutting braking μ_eff (Eq. 37) at least {fmt(t['min_cutting_mu'])}"
+        if "min_cutting_mu" in t
+        else ""
+    )
+
     def show(v: Any, unit: str) -> str:
         return (
             f"{fmt(v[0])}–{fmt(v[1])}{unit} (drawn per episode)"
@@ -669,12 +679,13 @@ def task_line(t: dict[str, Any]) -> str:
         f"speed V* {show(t['target_speed'], ' m/s')}, swing β* {show(t['target_amplitude'], '°')}, "
         f"turn size L* {show(t['target_turn_length'], ' m')} of x per turn; "
         f"{t['max_episode_steps']} steps of {fmt(t['dt'])} s. A step is valid when its reversed "
-        f"side-slip share is at most {fmt(t['max_reversed_slip'])} and its turn radius R at least "
-        f"the ski length "
-        f"{fmt(t['ski_length'])} m. Built-ins: textbook is the paper's control functions (Eqs. "
-        "22–34, κ 1.67, A0 0.8), fitted the same with (γ_w, κ) fitted to the task; exploit:NAME "
-        "are the scripted rules of agents/scripted.py that stand in for what an optimiser finds "
-        "(tests/training/test_exploits.py: each scores below the textbook or skis well)."
+        f"side-slip share{own_yaw} is at most {fmt(t['max_reversed_slip'])} and its turn radius R "
+        f"at least the ski length "
+        f"{fmt(t['ski_length'])} m{cutting}. Built-ins: textbook is the paper's control "
+        "functions (Eqs. 22–34, κ 1.67, A0 0.8), fitted the same with (γ_w, κ) fitted to the "
+        "task; exploit:NAME are the scripted rules of agents/scripted.py that stand in for what "
+        "an optimiser finds (tests/training/test_exploits.py: each scores below the textbook or "
+        "skis well)."
     )
 
 
