@@ -11,6 +11,29 @@
 # results/tuning/ppo.md), trained for the trial's 1M env steps. How its 5 seeds compare with
 # the textbooks: results/comparison.md. WedgeTurn-v0's values were tuned on v0
 # (results/tuning.md).
+# WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): WedgeTurn-v2's values, not
+# tuned, without observation normalisation (v2's observation is scaled by known ranges, so a
+# model needs no VecNormalize statistics for it); the first generalist trial
+# (results/generalist/) was trained with it.
+WedgeTurnRandomized-v2:
+  n_timesteps: !!float 3e6
+  policy: MlpPolicy
+  n_envs: 32
+  n_steps: 128
+  n_epochs: 2
+  gamma: 0.98
+  gae_lambda: 0.95
+  learning_rate: 0.0017105267238723216
+  clip_range: 0.1
+  ent_coef: 0.001
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  normalize: {norm_obs: false, norm_reward: true}
+  policy_kwargs:
+    log_std_init: -1.0673784542873874
+    net_arch: [64, 64]
+  batch_size: 512
+
 # WedgeTurn-v2 (the default id): v1's values, not tuned on v2 yet.
 WedgeTurn-v2:
   n_timesteps: !!float 1e6
