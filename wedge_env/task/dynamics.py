@@ -357,7 +357,7 @@ def ski_yaw_validity(
     ski–snow Coulomb friction it neglects (Section 2.1), and puts small-attack turns
     approaching pure carving outside the model (Discussion: "the bending and twisting of
     skis may become crucial ... Coulomb's friction"): a step with μ_eff (Eq. 37, the
-    cutting braking per unit weight) below ``min_cutting_mu`` (0.05, the order of gliding
+    cutting braking per unit weight) below ``min_cutting_mu`` (default 0.04, the order of gliding
     ski–snow friction coefficients) is invalid too.  The v1 measure stays in
     ``reversed_slip_path``.
     """
