@@ -42,6 +42,8 @@ class Args:
     """the comparison that scored them (the evaluate command of results/README.md)"""
     randomised: Path = Path("results/randomised/comparison.json")
     """the same policies on randomised tasks (left out of the cards if missing)"""
+    generalist: Path = Path("results/generalist/comparison.json")
+    """the grid comparison that scored the generalist runs (trained on the task distribution)"""
 
 
 def group_of(name: str, rows: dict[str, Any]) -> str | None:
@@ -70,13 +72,31 @@ HEADER = ("policy", "return (mean ± std)", "IQM [95 % CI]", "P(> textbook)", "t
           "Δx per turn [m]", "speed RMSE [m/s]", "valid steps")  # fmt: skip
 
 
+def trained(config: dict[str, Any]) -> str:
+    """The steps trained: the planned ones, or those done where a signal stopped the run."""
+    result, planned = config.get("result") or {}, config["n_timesteps"]
+    if not result.get("stopped_by"):
+        return f"{planned:,} steps"
+    return f"{result['num_timesteps']:,} steps (of {planned:,}; stopped by {result['stopped_by']})"
+
+
+def kept(folder: Path, config: dict[str, Any]) -> str:
+    """Which model the folder holds: its best periodic evaluation's, or its final one."""
+    if not (folder / "evaluations.npz").is_file():
+        steps = (config.get("result") or {}).get("num_timesteps", config["n_timesteps"])
+        return f"the final model, at step {steps:,} (no periodic evaluation)"
+    evaluations = np.load(folder / "evaluations.npz", allow_pickle=False)
+    means = evaluations["results"].mean(axis=1)
+    best = int(np.argmax(means))
+    return (f"the best of its {len(means)} periodic evaluations: at step "
+            f"{int(evaluations['timesteps'][best]):,} (of its own env), mean return "
+            f"{fmt(float(means[best]))} on {evaluations['results'].shape[1]} episodes")  # fmt: skip
+
+
 def what_it_is(folder: Path, config: dict[str, Any]) -> str:
     """The card's first section: algorithm, env, training and provenance."""
     hp, algo = config.get("hyperparams") or {}, config["algo"]
     arch = (hp.get("policy_kwargs") or {}).get("net_arch")
-    evaluations = np.load(folder / "evaluations.npz", allow_pickle=False)
-    means = evaluations["results"].mean(axis=1)
-    best = int(np.argmax(means))
     norm = config.get("normalize") or {}
     versions = ", ".join(f"{k} {v}" for k, v in (config.get("versions") or {}).items())
     rows = [
@@ -84,12 +104,11 @@ def what_it_is(folder: Path, config: dict[str, Any]) -> str:
                       + (f" {arch}" if arch else "")],
         ["env", f"`{config['env_id']}`, kwargs `{json.dumps(config.get('env_kwargs') or {})}`"],
         ["seed", config["seed"]],
-        ["trained", f"{config['n_timesteps']:,} steps on {config['n_envs']} {config['vec']} envs"],
-        ["model kept", f"the best of its {len(means)} periodic evaluations: at step "
-                       f"{int(evaluations['timesteps'][best]):,} (of its own env), mean return "
-                       f"{fmt(float(means[best]))} on {evaluations['results'].shape[1]} episodes"],
+        ["trained", f"{trained(config)} on {config['n_envs']} {config['vec']} envs"],
+        ["model kept", kept(folder, config)],
         ["observations", "normalised by VecNormalize (frozen statistics in `vecnormalize.npz`)"
-                         if norm.get("norm_obs") else "raw"],
+                         if norm.get("norm_obs") else "raw (v2's observation is scaled by known "
+                         "ranges: no VecNormalize statistics needed)"],
         ["hyper-parameters", f"`{config.get('hyperparams_file')}` (as run: `config.yaml`)"],
         ["made with", f"wedge-env {config.get('wedge_env_version')}, commit "
                       f"`{config.get('git_commit')}`, {versions}"],
@@ -104,7 +123,8 @@ def how_to_load(folder: Path, config: dict[str, Any]) -> str:
     norm = (config.get("normalize") or {}).get("norm_obs")
     stats = 'venv = stats_from_npz((run / "vecnormalize.npz").read_bytes(), venv, run)\n'
     stats, raw = (stats, "venv.get_original_reward()") if norm else ("", "reward")
-    needs = "needs the frozen observation statistics" if norm else "takes raw observations"
+    needs = ("needs the frozen observation statistics" if norm else
+             "takes raw observations (no VecNormalize needed)")  # fmt: skip
     return f"""With wedge-env (checks `SHA256SUMS`, unpickles nothing, applies the statistics):
 
 ```python
@@ -152,9 +172,11 @@ def decided(row: dict[str, Any]) -> str:
 def card(folder: Path, docs: dict[str, dict[str, Any] | None]) -> str:
     """The model card of the run folder ``folder`` (its name is its name in the comparisons)."""
     config = read_yaml(folder / CONFIG, "config.yaml")
-    name, main = folder.name, docs["default"]
+    name, main, generalist = folder.name, docs["default"], docs.get("generalist")
     assert main is not None
     rows = main["policies"]
+    if name not in rows and generalist is not None and name in generalist["policies"]:
+        return generalist_card(folder, config, generalist)
     if name not in rows:
         raise UserError(f"{folder}: not in the comparison (its --run names: "
                         f"{[n for n, r in rows.items() if r['kind'] == 'run']})")  # fmt: skip
@@ -188,8 +210,45 @@ def card(folder: Path, docs: dict[str, dict[str, Any] | None]) -> str:
     return "\n\n".join(p.strip() for p in parts) + "\n"
 
 
+GRID_HEADER = ("policy", "return IQM [95 % CI]", "score IQM [95 % CI]", "valid steps", "turns")
+#: The grid's references beside a generalist's row: the score's 1 and 0, and the paper's.
+GRID_REFERENCES = ("fitted", "straight", "textbook")
+
+
+def ci(triple: list[float]) -> str:
+    return f"{fmt(triple[0])} [{fmt(triple[1])}, {fmt(triple[2])}]"
+
+
+def generalist_card(folder: Path, config: dict[str, Any], doc: dict[str, Any]) -> str:
+    """The card of a run trained on the task distribution, scored on the evaluation grid."""
+    name, rows, algo = folder.name, doc["policies"], ALGOS.get(config["algo"], config["algo"])
+    table = [[f"**{n}**" if n == name else n, ci(rows[n]["iqm"]), ci(rows[n]["score_iqm"]),
+              fmt(rows[n]["valid_share"]), fmt(rows[n]["turns_mean"])]
+             for n in (name, *GRID_REFERENCES) if n in rows]  # fmt: skip
+    parts = [
+        f"# {name}: {algo} on {config['env_id']}, seed {config['seed']}",
+        f"Generated by `{COMMAND}` from this folder's `config.yaml` and from the committed "
+        "`results/generalist/comparison.json`; do not edit it by hand.",
+        "## What it is",
+        "The first generalist trial: one policy trained on the task distribution (slope, "
+        "target speed and turn size drawn per episode, `wedge_env.grid`) with the hyper-parameter "
+        f"entry `{config['env_id']}`, whose values were not tuned for it.",
+        what_it_is(folder, config),
+        "## Measured score",
+        f"From `results/generalist/comparison.json` (`{doc['command']}`): "
+        f"{rows[name]['episodes']} episodes of the fixed evaluation grid (its tasks × seeds). "
+        "The score is 1 for the fitted textbook and 0 for the straight wedge on each episode's "
+        "task and seed; IQM and 95 % CI by rliable.",
+        markdown_table(GRID_HEADER, table),
+        "## How to load it",
+        how_to_load(folder, config),
+    ]
+    return "\n\n".join(p.strip() for p in parts) + "\n"
+
+
 def main(args: Args) -> list[Path]:
-    docs = {"default": read_json(args.comparison), "randomised": read_json(args.randomised)}
+    docs = {"default": read_json(args.comparison), "randomised": read_json(args.randomised),
+            "generalist": read_json(args.generalist)}  # fmt: skip
     if docs["default"] is None:
         raise UserError(f"--comparison {args.comparison}: no such file (run evaluate first)")
     folders = sorted(p.parent for p in args.models.glob(f"*/{CONFIG}"))

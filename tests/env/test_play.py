@@ -56,7 +56,7 @@ def test_play_loop_runs_headless_with_scripted_keys(monkeypatch):
     keys = env.unwrapped.get_keys_to_action()
 
     def callback(prev_obs, obs, action, rew, terminated, truncated, info):
-        assert pygame.display.get_caption()[0] == "WedgeTurn-v1: python -m wedge_env.play"
+        assert pygame.display.get_caption()[0] == f"{wedge_env.ENV_ID}: python -m wedge_env.play"
         actions.append(np.asarray(action))
         frames[0] += 1
         if frames[0] == 3:

@@ -22,20 +22,29 @@ def docs() -> dict:
     return {
         "default": cards.read_json(results / "comparison.json"),
         "randomised": cards.read_json(results / "randomised" / "comparison.json"),
+        "generalist": cards.read_json(results / "generalist" / "comparison.json"),
     }
 
 
 def test_every_committed_run_has_its_current_card(docs, monkeypatch):
     monkeypatch.chdir(ROOT)  # the cards name their folders relative to the checkout
     folders = sorted(p.parent for p in MODELS.glob("*/model.zip"))
-    assert len(folders) == 10
+    assert len(folders) == 11
     for folder in folders:
         text = cards.card(folder.relative_to(ROOT), docs)
         assert (folder / cards.CARD).read_text(encoding="utf-8") == text, (
             f"{folder}/README.md is stale: run {cards.COMMAND}"
         )
-        row = docs["default"]["policies"][folder.name]
-        assert f"| **{folder.name}** | {cards.fmt(row['return_mean'])} ± " in text
+        if folder.name.startswith("gen_"):  # a generalist: scored on the grid
+            row = docs["generalist"]["policies"][folder.name]
+            assert (
+                f"| **{folder.name}** | {cards.ci(row['iqm'])} | {cards.ci(row['score_iqm'])}"
+                in text
+            )
+            assert "first generalist trial" in text and "PPO.load" in text
+        else:
+            row = docs["default"]["policies"][folder.name]
+            assert f"| **{folder.name}** | {cards.fmt(row['return_mean'])} ± " in text
 
 
 def test_a_run_missing_from_the_comparison_is_refused(docs, tmp_path):
@@ -57,3 +66,36 @@ def test_the_cards_loading_snippets_score_the_cards_first_episode(docs, monkeypa
         exec(compile(code, "card", "exec"), scope)
         assert scope["episode_return"] == pytest.approx(first, abs=2e-3)
     assert first > 100  # the good path: a bare PPO.load without the statistics scores -7.3
+
+
+def test_the_generalist_loads_with_plain_ppo_load_and_acts_as_load_run(monkeypatch):
+    """gen_ppo_s0 takes v2's raw observations: SB3's ``PPO.load`` alone, on the card's env,
+    picks the same actions as ``load_run`` (which would apply statistics, were there any)."""
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3 import PPO
+
+    from wedge_env.agents import load_run
+
+    monkeypatch.chdir(ROOT)
+    run = MODELS / "gen_ppo_s0"
+    policy = load_run(run)
+    assert policy.obs_stats is None and policy.env_id == "WedgeTurnRandomized-v2"
+    bare = PPO.load(run / "model.zip", device="cpu")
+    env = gym.make("WedgeTurnRandomized-v2")
+    obs, _ = env.reset(seed=1000)
+    for _ in range(200):
+        action = policy.predict(obs)[0]
+        np.testing.assert_array_equal(action, bare.predict(obs, deterministic=True)[0])
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    text = (run / cards.CARD).read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 2 and "stats_from_npz(" not in blocks[1]
+    returns = []
+    for code in blocks:  # both snippets run the same episode
+        scope: dict = {}
+        exec(compile(code, "card", "exec"), scope)
+        returns.append(scope["episode_return"])
+    assert returns[0] == pytest.approx(returns[1], abs=2e-3)

@@ -41,7 +41,17 @@ def test_the_references_score_zero_and_one_on_every_episode(doc):
     fitted, straight = np.array(rows["fitted"]["returns"]), np.array(rows["straight"]["returns"])
     textbook = np.array(rows["textbook"]["returns"])
     expected = (textbook - straight) / (fitted - straight)
-    np.testing.assert_allclose(rows["textbook"]["scores"], expected, rtol=1e-3, atol=1e-4)
+    # The document's returns are rounded to 6 significant digits (report.rounded), its scores
+    # come from the unrounded ones: where the references' returns are close, that rounding
+    # moves the recomputed score by up to its propagated bound (1 of 81 short episodes: 2 %).
+    ulp = [0.5 * 10.0 ** (np.floor(np.log10(np.abs(r) + 1e-300)) - 5) for r in
+           (textbook, straight, fitted)]  # fmt: skip
+    gap = np.abs(fitted - straight)
+    bound = (ulp[0] + ulp[1] + np.abs(expected) * (ulp[2] + ulp[1])) / (gap - ulp[1] - ulp[2])
+    actual = np.array(rows["textbook"]["scores"])
+    assert (np.abs(actual - expected) <= 1e-3 * np.abs(expected) + 1e-4 + bound).all(), (
+        np.abs(actual - expected) - bound
+    )
     low, high = np.percentile(expected, [25, 75])
     point, ci_low, ci_high = rows["textbook"]["score_iqm"]
     assert low <= point <= high and ci_low <= point <= ci_high

@@ -15,6 +15,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+import wedge_env
+
 ROOT = Path(__file__).resolve().parents[2]
 README = ROOT / "README.md"
 TINY_PPO = (
@@ -123,11 +125,12 @@ def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
            "normalize": {"norm_obs": True}, "policy_kwargs": {"net_arch": [8]}}  # fmt: skip
     sac = {"policy": "MlpPolicy", "n_envs": 2, "learning_starts": 64, "batch_size": 32,
            "buffer_size": 1000, "policy_kwargs": {"net_arch": [8]}}  # fmt: skip
-    (tmp / "ppo.yml").write_text(yaml.safe_dump({"WedgeTurn-v1": ppo}))
-    (tmp / "sac.yml").write_text(yaml.safe_dump({"WedgeTurn-v1": sac}))
+    ids = dict.fromkeys([wedge_env.ENV_ID, "WedgeTurn-v1"])  # the default; v1 for rl-zoo3's lines
+    (tmp / "ppo.yml").write_text(yaml.safe_dump({i: ppo for i in ids}))
+    (tmp / "sac.yml").write_text(yaml.safe_dump({i: sac for i in ids}))
     space = {"fixed": {**ppo, "n_timesteps": 256}, "search": {"n_epochs": {"low": 1, "high": 2}},
              "trial": {"eval_freq": 128, "eval_episodes": 1, "startup_trials": 1}}  # fmt: skip
-    (tmp / "space.yml").write_text(yaml.safe_dump({"WedgeTurn-v1": space}))
+    (tmp / "space.yml").write_text(yaml.safe_dump({i: space for i in ids}))
     (tmp / "my_controller.py").write_text(MY_CONTROLLER)
     return tmp
 
