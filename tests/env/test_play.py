@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import wedge_env  # noqa: F401
+import wedge_env
 
 
 def test_holding_the_turn_keys_links_turns():

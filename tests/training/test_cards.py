@@ -80,7 +80,8 @@ def test_the_generalist_loads_with_plain_ppo_load_and_acts_as_load_run(monkeypat
     monkeypatch.chdir(ROOT)
     run = MODELS / "gen_ppo_s0"
     policy = load_run(run)
-    assert policy.obs_stats is None and policy.env_id == "WedgeTurnRandomized-v2"
+    # vecnormalize.npz holds the reward statistics only: observations pass through unchanged
+    assert not policy.obs_stats.norm_obs and policy.env_id == "WedgeTurnRandomized-v2"
     bare = PPO.load(run / "model.zip", device="cpu")
     env = gym.make("WedgeTurnRandomized-v2")
     obs, _ = env.reset(seed=1000)
