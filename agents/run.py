@@ -34,8 +34,10 @@ import hashlib
 import io
 import json
 import re
+import warnings
 import zipfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -386,6 +388,15 @@ def buffer_from_npz(data: bytes, buffer: Any, where: Path) -> None:
         raise ValueError(f"{where}: not a replay buffer for this model ({exc})") from None
 
 
+@contextmanager
+def superseded_ids_allowed() -> Iterator[None]:
+    """Silence Gymnasium's "WedgeTurn-vN is out of date" for the block: a run's env id is the
+    one it was trained on, not a choice its user could upgrade."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*is out of date", category=DeprecationWarning)
+        yield
+
+
 class RunPolicy:
     """A trained SB3 model and its frozen observation statistics, as a policy.
 
@@ -414,7 +425,8 @@ class RunPolicy:
 
     def make_env(self, **overrides: Any) -> gym.Env:
         """``gym.make`` of the run's env id and kwargs (``overrides`` replace kwargs)."""
-        return gym.make(self.env_id, **{**self.env_kwargs, **overrides})
+        with superseded_ids_allowed():
+            return gym.make(self.env_id, **{**self.env_kwargs, **overrides})
 
     @functools.cached_property
     def params(self) -> Any:
@@ -489,7 +501,8 @@ def interval_of(env_id: str, env_kwargs: dict[str, Any]) -> tuple[int, dict[str,
     that of the registered env's arguments, read without building an env."""
     from wedge_env.task import make_task_params
 
-    default_dt = make_task_params(**gym.spec(env_id).kwargs).dt
+    with superseded_ids_allowed():
+        default_dt = make_task_params(**gym.spec(env_id).kwargs).dt
     dt, n_sub = env_kwargs.get("dt", default_dt), env_kwargs.get("n_substeps", 1)
     k = round(dt / default_dt)
     if k < 1 or abs(k * default_dt - dt) > 1e-9 or (k > 1 and n_sub != k):

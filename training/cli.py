@@ -100,9 +100,12 @@ def one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
-def env_kwargs_arg(value: str | dict[str, Any]) -> dict[str, Any]:
+def env_kwargs_arg(
+    value: str | dict[str, Any], flag: str = "--env-kwargs", what: str = "env arguments"
+) -> dict[str, Any]:
     """The env arguments of ``--env-kwargs`` (a JSON object, or a mapping already parsed);
-    UserError unless it is an object without ``render_mode`` (each command picks that)."""
+    UserError unless it is an object without ``render_mode`` (each command picks that).
+    ``flag`` and ``what`` name another JSON-object flag in the message."""
     try:
         kwargs = json.loads(value) if isinstance(value, str) else value
         why = ""
@@ -110,8 +113,7 @@ def env_kwargs_arg(value: str | dict[str, Any]) -> dict[str, Any]:
         kwargs, why = None, f" (not JSON: {exc})"
     if not isinstance(kwargs, dict) or "render_mode" in kwargs:
         raise UserError(
-            f"--env-kwargs: expected a JSON object of env arguments (no render_mode), "
-            f"got {value!r}{why}"
+            f"{flag}: expected a JSON object of {what} (no render_mode), got {value!r}{why}"
         )
     return dict(kwargs)
 

@@ -159,7 +159,10 @@ def check_args(args: JaxTrainArgs) -> Setup:
     if not str(spec.entry_point).startswith("wedge_env."):
         raise UserError(f"--env-id {args.env_id}: not a WedgeTurn env (WedgeTurnJax runs those)")
     path = args.hyperparams_file or HYPERPARAMS_DIR / f"rejax_{args.algo}.yml"
-    hp = {**read_hyperparams(path, args.env_id), **env_kwargs_arg(args.hyperparams)}
+    hp = {
+        **read_hyperparams(path, args.env_id),
+        **env_kwargs_arg(args.hyperparams, "--hyperparams", "rejax config keys"),
+    }
     env_kwargs = {**(hp.get("env_kwargs") or {}), **env_kwargs_arg(args.env_kwargs)}
     total = int(args.total_timesteps or hp.get("total_timesteps") or 0)
     if total < 1:
@@ -466,9 +469,9 @@ def main(args: JaxTrainArgs, after: Any = None) -> int:
     progress)`` runs after chunk n (tests).  Bad input raises UserError (a signal during the
     compile: ``Interrupted``); an error in training is re-raised once the last policy is
     saved."""
+    setup = check_args(args)  # first: without the [jax] extra, one line names it
     import jax
 
-    setup = check_args(args)
     env, params = make_env(args.env_id, setup.env_kwargs)
     device = device_of(args.device)
     with jax.default_device(device):

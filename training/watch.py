@@ -16,6 +16,7 @@ for the mp4, Pillow for the GIF).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 from pathlib import Path
@@ -89,9 +90,11 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
     kwargs = env_kwargs_arg(args.env_kwargs)
     import_gym_packages(args.gym_packages)
     env_id, folder = wedge_env.ENV_ID, run_folder(args.policy)
+    quiet = contextlib.nullcontext()
     if folder is not None:
-        from wedge_env.agents.run import load_run  # SB3 and torch, on first use: [train]
+        from wedge_env.agents.run import load_run, superseded_ids_allowed  # SB3, torch: [train]
 
+        quiet = superseded_ids_allowed()  # the run's own env id, superseded or not
         try:
             policy = load_run(folder, which=args.which, trust_pickle=args.trust_pickle)
         except Exception as exc:  # a run the user named: any failure to load it is theirs
@@ -101,7 +104,8 @@ def resolve(args: Args, render_mode: str) -> tuple[gym.Env, object]:
     if args.max_steps is not None:
         kwargs["max_episode_steps"] = args.max_steps
     try:
-        env = gym.make(env_id, render_mode=render_mode, **kwargs)
+        with quiet:
+            env = gym.make(env_id, render_mode=render_mode, **kwargs)
     except (gym.error.Error, TypeError, ValueError) as exc:
         raise UserError(f"cannot make {env_id} with {kwargs}: {exc}") from None
     if folder is None:

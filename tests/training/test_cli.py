@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from wedge_env import ENV_ID
 from wedge_env.training.cli import progress
 
 CLIS = ["train", "tune", "evaluate", "demo", "collect", "watch", "fit_map", "feasibility",
@@ -140,7 +141,9 @@ def test_gym_packages_register_the_env_of_train_evaluate_and_watch(tmp_path):
     res = cli("evaluate", *evaluate, "--run", "runs/mine", "--gym-packages", "my_envs")
     assert res.returncode == 0, res.stderr
     rows = json.loads((tmp_path / "runs/evaluation/comparison.json").read_text())["policies"]
-    assert rows["mine"]["env_id"] == "MyWedge-v0" and rows["textbook"]["env_id"] == "WedgeTurn-v1"
+    assert (
+        rows["mine"]["env_id"] == "MyWedge-v0" and rows["textbook"]["env_id"] == ENV_ID
+    )  # evaluate's default
     res = cli("evaluate", *evaluate, "--env-id", "MyWedge-v0", "--gym-packages", "my_envs")
     assert res.returncode == 0, res.stderr
     rows = json.loads((tmp_path / "runs/evaluation/comparison.json").read_text())["policies"]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import errno
 import importlib
+import importlib.util
 import os
 import shutil
 import signal
@@ -21,6 +22,7 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from wedge_env import ENV_ID
 from wedge_env.agents.run import CHECKSUMS, checksums_text
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -64,11 +66,11 @@ def files(tmp_path: Path) -> dict[str, str]:
     """The placeholders of the table: files and run folders, each broken one way."""
     (tmp_path / "a_file").write_text("")
     (tmp_path / "empty.yml").write_text("")
-    (tmp_path / "badutf.yml").write_bytes(b"WedgeTurn-v1: {n_envs: \xff\xfe}\n")
+    (tmp_path / "badutf.yml").write_bytes(ENV_ID.encode() + b": {n_envs: \xff\xfe}\n")
     (tmp_path / "list.yml").write_text("- 1\n- 2\n")
-    space = {"WedgeTurn-v1": {"fixed": {"n_envs": 2}, "search": {"learning_rate": 5}}}
+    space = {ENV_ID: {"fixed": {"n_envs": 2}, "search": {"learning_rate": 5}}}
     (tmp_path / "badspace.yml").write_text(yaml.safe_dump(space))
-    space = {"WedgeTurn-v1": {"fixed": [], "search": {}}}
+    space = {ENV_ID: {"fixed": [], "search": {}}}
     (tmp_path / "listspace.yml").write_text(yaml.safe_dump(space))
     runs = {
         "run": run_copy(tmp_path, "good"),
@@ -133,6 +135,10 @@ CASES = [
     ("reproduce_paper", ["--turns", "0", "--out", "{tmp}/p"], "turns"),
     ("figures", ["--policies", "nosuch", "--results", "{tmp}"], "comparison.json"),
     ("fuzz", ["--steps", "0"], "--steps"),
+    ("audit", ["--generations", "0", "--out", "{tmp}/a"], "--generations"),
+    ("audit", ["--versions", "v9", "--no-search", "--out", "{tmp}/a"], "WedgeTurn-v9"),
+    ("jax_train", ["--hyperparams", "[1]", "--out", "{tmp}/j"], "--hyperparams"),
+    ("jax_train", ["--env-kwargs", "[1]", "--out", "{tmp}/j"], "--env-kwargs"),
     ("fuzz", ["--steps", "1", "--out", "{file}/x.json"], "--out"),
     # missing files
     ("train", ["--hyperparams", "{missing}", *SMALL_TRAIN, "--out", "{tmp}/out"], "cannot read"),
@@ -143,6 +149,8 @@ CASES = [
     ("collect", ["{missing}", "--dest", "{tmp}/m"], "nothing"),
     ("collect", ["{nosums}", "--which", "final", "--dest", "{tmp}/m"], "SHA256SUMS is missing"),
     ("figures", ["--results", "{missing}"], "nothing"),
+    ("cards", ["--models", "{tmp}", "--comparison", "{missing}"], "no such file"),
+    ("jax_train", ["--hyperparams-file", "{missing}", "--out", "{tmp}/j"], "cannot read"),
     ("evaluate", ["--policies", "textbook", "--notes", "{missing}", "--out", "{tmp}/e"],
      "--notes"),
     # corrupt, truncated or tampered files
@@ -185,6 +193,8 @@ CASES = [
     ("watch", ["textbook", "--record", "{file}/x", "--max-steps", "1"], "--record"),
     ("fit_map", ["--out", "{file}/x"], "--out"),
     ("figures", ["--results", "{tmp}", "--out", "{file}/x"], "--out"),
+    ("feasibility", ["--out", "{file}/x"], "--out"),
+    ("jax_train", ["--out", "{file}/x"], "--out"),
 ]  # fmt: skip
 
 
@@ -195,6 +205,8 @@ def case_id(case: tuple) -> str:
 
 @pytest.mark.parametrize(("name", "argv", "says"), CASES, ids=[case_id(c) for c in CASES])
 def test_bad_input_is_one_line_and_exit_2(name, argv, says, files, monkeypatch, capsys):
+    if name == "jax_train" and importlib.util.find_spec("rejax") is None:
+        pytest.skip("jax_train checks its arguments after the [jax] extra (test_jax_train)")
     argv = [files.get(a, a) if a in files else sub(a, files) for a in argv]
     code, lines = call(name, argv, monkeypatch, capsys)
     assert code == 2 and len(lines) == 1 and "error:" in lines[0], (code, lines)
@@ -282,7 +294,7 @@ def test_tune_best_is_the_studys_own_whatever_space_is_given(files, tmp_path, mo
     pytest.importorskip("optuna")
     hp = {"n_envs": 2, "learning_rate": 1e-3}
     files["{study}"] = study_db(tmp_path, SPACE, {"hyperparams": hp})
-    (tmp_path / "other.yml").write_text(yaml.safe_dump({"WedgeTurn-v1": {
+    (tmp_path / "other.yml").write_text(yaml.safe_dump({ENV_ID: {
         "fixed": {"n_envs": 4}, "search": {"gamma": {"low": 0.9, "high": 0.99}}}}))  # fmt: skip
     argv = ["--n-trials", "0", "--space", str(tmp_path / "other.yml"), "--best",
             str(tmp_path / "b.yml"), "--study-name", "s", "--storage", files["{study}"],
@@ -291,7 +303,7 @@ def test_tune_best_is_the_studys_own_whatever_space_is_given(files, tmp_path, mo
 
     monkeypatch.setattr(sys, "argv", ["tune", *argv])
     tune.cli()
-    assert yaml.safe_load((tmp_path / "b.yml").read_text()) == {"WedgeTurn-v1": hp}
+    assert yaml.safe_load((tmp_path / "b.yml").read_text()) == {ENV_ID: hp}
     (tmp_path / "study.db").unlink()
     files["{study}"] = study_db(tmp_path, {**SPACE, "search": {"gamma": {}}}, {})
     code, lines = call("tune", argv, monkeypatch, capsys)

@@ -22,6 +22,7 @@ import yaml
 
 import wedge_env
 from wedge_env.agents import BUILTIN
+from wedge_env.agents.run import CHECKSUMS, checksums_text
 from wedge_env.training import collect, demo, evaluate
 from wedge_env.training.cli import UserError
 
@@ -254,6 +255,8 @@ def test_time_to_beat_is_the_first_evaluation_above_the_target(tmp_path: Path) -
         np.savez(folder / "evaluations.npz", timesteps=np.array([100, 200, 300]),
                  results=np.array(results, dtype=float)[:, None], ep_lengths=np.ones((3, 1)),
                  wall_s=np.array([10.0, 20.0, 30.0]))  # fmt: skip
+        # as a run folder has it: the curve is read only when SHA256SUMS verifies it
+        (folder / CHECKSUMS).write_text(checksums_text(folder, ["evaluations.npz"]))
         rows[f"ppo_s{seed}"] = {"kind": "run", "path": str(folder)}
     rows["ppo (2 seeds)"] = {"kind": "group", "members": ["ppo_s0", "ppo_s1"]}
     rows["sac"] = {"kind": "run", "path": str(tmp_path / "s1"), "decision_interval": 4}

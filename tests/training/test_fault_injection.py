@@ -22,11 +22,12 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from wedge_env import ENV_ID
 from wedge_env.agents.run import CHECKSUMS, MODEL, load_run, verify_checksums
 
 HERE = Path(__file__).resolve().parent
 COMMITTED = HERE.parents[1] / "results" / "models" / "ppo_s0"
-HP = {"WedgeTurn-v1": {
+HP = {ENV_ID: {  # the default env id, which train and tune use
     "n_timesteps": 1024, "policy": "MlpPolicy", "n_envs": 2, "n_steps": 64, "batch_size": 64,
     "n_epochs": 1, "normalize": {"norm_obs": True, "norm_reward": True},
     "policy_kwargs": {"net_arch": [8]}, "env_kwargs": {"max_episode_steps": 60},
@@ -133,8 +134,8 @@ def test_kills_of_collect_keep_the_previous_copy(worker, tmp_path):
 
 def test_kills_of_tune_leave_a_loadable_study_and_trial_folders(worker, tmp_path):
     optuna = pytest.importorskip("optuna")
-    fixed = {**HP["WedgeTurn-v1"], "n_timesteps": 256}
-    space = {"WedgeTurn-v1": {"fixed": fixed, "search": {"learning_rate": {"low": 1e-4,
+    fixed = {**HP[ENV_ID], "n_timesteps": 256}
+    space = {ENV_ID: {"fixed": fixed, "search": {"learning_rate": {"low": 1e-4,
              "high": 1e-3}}, "trial": {"eval_freq": 128, "eval_episodes": 1,
              "startup_trials": 99}}}  # fmt: skip
     (tmp_path / "space.yml").write_text(yaml.safe_dump(space))

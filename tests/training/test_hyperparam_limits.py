@@ -108,7 +108,8 @@ def test_the_command_lines_values_are_checked_too(argv, says, tmp_path, capsys):
     from wedge_env.training import train
 
     extra = {"n_steps": 4096}
-    args = ["--hyperparams", str(entry_file(tmp_path, extra)), "--out", str(tmp_path / "runs")]
+    args = ["--hyperparams", str(entry_file(tmp_path, extra)), "--out", str(tmp_path / "runs"),
+            "--env-id", "WedgeTurn-v1"]  # the file's entry  # fmt: skip
     with pytest.raises(SystemExit) as info:
         train.cli([*args, *argv])
     assert info.value.code == 2

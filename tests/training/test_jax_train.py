@@ -136,11 +136,12 @@ def test_missing_jax_is_one_line(monkeypatch: pytest.MonkeyPatch, tmp_path: Path
     from wedge_env.training import jax_train
     from wedge_env.training.cli import UserError
 
-    real = importlib.util.find_spec
+    real, extra = importlib.util.find_spec, {"jax", "rejax", "gymnax"}
     monkeypatch.setattr(
-        importlib.util, "find_spec", lambda n, *a: None if n == "rejax" else real(n, *a)
+        importlib.util, "find_spec", lambda n, *a: None if n in extra else real(n, *a)
     )
-    with pytest.raises(UserError, match=r"rejax is not installed: pip install 'wedge-env\[jax\]'"):
+    # before anything imports jax, so that this is the path with the [jax] extra or without it
+    with pytest.raises(UserError, match=r"^jax is not installed: pip install 'wedge-env\[jax\]'$"):
         jax_train.main(jax_train.JaxTrainArgs(out=tmp_path))
     assert not any(tmp_path.iterdir())
 

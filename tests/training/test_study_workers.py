@@ -19,10 +19,11 @@ import yaml
 
 optuna = pytest.importorskip("optuna")
 
+from wedge_env import ENV_ID  # noqa: E402
 from wedge_env.training.hyperparams import read_hyperparams  # noqa: E402
 
 SPACE = {
-    "WedgeTurn-v1": {
+    ENV_ID: {  # the default env id, which the workers search
         "fixed": {
             "n_timesteps": 1024, "policy": "MlpPolicy", "n_envs": 4, "n_steps": 64,
             "n_epochs": 1, "batch_size": 64, "normalize": {"norm_obs": True},
@@ -54,6 +55,8 @@ def kill_mid_trial(victim: subprocess.Popen, storage: str, limit: float = 180) -
     """SIGKILL ``victim`` once one of its trials is RUNNING; that trial's number."""
     end = time.monotonic() + limit
     while time.monotonic() < end:
+        if victim.poll() is not None:  # it ended (a bad space, say) before any trial
+            pytest.fail(f"the worker exited {victim.returncode}: {victim.stderr.read()}")
         for t in trials(storage):
             mine = t.user_attrs.get("worker", "").endswith(f":{victim.pid}")
             if mine and t.state.name == "RUNNING" and t.intermediate_values:  # mid-training
@@ -90,7 +93,7 @@ def check_study(tmp: Path, storage: str) -> None:
     assert not list((tmp / "out" / "s").glob("trial_*/checkpoints"))  # no periodic saves
     listed = json.loads(report.with_suffix(".json").read_text())["trials"]
     assert {t["trial"]: t["state"].upper() for t in listed} == states
-    assert read_hyperparams(best, "WedgeTurn-v1") == study.best_trial.user_attrs["hyperparams"]
+    assert read_hyperparams(best, ENV_ID) == study.best_trial.user_attrs["hyperparams"]
 
 
 def test_a_killed_workers_trial_is_failed_and_retried_in_sqlite(tmp_path):

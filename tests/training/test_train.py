@@ -160,7 +160,7 @@ def test_ppo_run_folder_has_the_fixed_layout(ppo_run: Path) -> None:
     assert list(evaluations["timesteps"]) == [128, 256]
     assert evaluations["results"].shape == (2, 2)
     header, columns, *rows = (ppo_run / "monitor.csv").read_text().splitlines()
-    assert '"env_id": "WedgeTurn-v1"' in header and columns == "r,l,t,turns_completed"
+    assert f'"env_id": "{ENV_ID}"' in header and columns == "r,l,t,turns_completed"
     assert rows
 
 
@@ -321,7 +321,8 @@ def test_load_run_predicts_like_the_model_with_frozen_statistics(ppo_run: Path) 
         ENV_ID,
         {"max_episode_steps": 40},
     )
-    assert isinstance(policy.params, TaskParams) and policy.params.version == "v1"
+    assert isinstance(policy.params, TaskParams)
+    assert policy.params == gym.make(ENV_ID).unwrapped.params  # the run's env id's task
     best = load_run(ppo_run, which="best")
     assert best.obs_stats.obs_rms.count < policy.obs_stats.obs_rms.count
 
@@ -488,7 +489,7 @@ def test_a_hyperparameter_file_cannot_run_code(tmp_path, capsys, key: str, value
         (["--n-timesteps", "0"], "--n-timesteps must be >= 1"),
         (["--device", "tpu9"], "--device tpu9"),
         (["--env-id", "Pendulum-v1", "--vec", "native"], "--vec native"),
-        (["--hyperparams", "LR_TYPO"], "neither a number nor lin_X"),
+        (["--hyperparams", "LR_TYPO"], "learning_rate must be a number or lin_X in (0, 1000]"),
         (["--hyperparams", "TEXT_NUMBER"], "write !!float 1e-3"),
         (["--hyperparams", "UNKNOWN_KEY"], "ppo refused it"),
     ],

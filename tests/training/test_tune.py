@@ -11,12 +11,13 @@ import yaml
 
 pytest.importorskip("optuna")
 
+from wedge_env import ENV_ID
 from wedge_env.training import tune
 from wedge_env.training.cli import UserError
 from wedge_env.training.hyperparams import HYPERPARAMS_DIR, read_hyperparams
 
 SPACE = {
-    "WedgeTurn-v1": {
+    ENV_ID: {  # the default env id, which tune searches without --env-id
         "fixed": {
             "n_timesteps": 512, "policy": "MlpPolicy", "n_envs": 4, "n_steps": 64,
             "n_epochs": 1, "normalize": {"norm_obs": True}, "policy_kwargs": {"net_arch": [8]},
@@ -43,9 +44,9 @@ def run_study(tmp_path: Path, name: str) -> tuple[object, Path]:
 
 def test_a_study_stores_trials_writes_the_best_and_reproduces(tmp_path):
     study, best = run_study(tmp_path, "a")
-    assert (tmp_path / "a" / "WedgeTurn-v1_ppo.db").is_file()
+    assert (tmp_path / "a" / f"{ENV_ID}_ppo.db").is_file()
     assert len(study.trials) == 3
-    hp = read_hyperparams(best, "WedgeTurn-v1")  # what training.train --hyperparams reads
+    hp = read_hyperparams(best, ENV_ID)  # what training.train --hyperparams reads
     params = study.best_trial.params
     assert hp["learning_rate"] == params["learning_rate"]
     assert hp["batch_size"] == 4 * 64 // params["n_minibatches"]

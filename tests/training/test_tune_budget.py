@@ -10,10 +10,11 @@ import yaml
 
 pytest.importorskip("optuna")
 
+from wedge_env import ENV_ID
 from wedge_env.training import tune
 
 SPACE = {
-    "WedgeTurn-v1": {
+    ENV_ID: {  # the default env id
         "fixed": {
             "n_timesteps": 10_000_000, "policy": "MlpPolicy", "n_envs": 4, "n_steps": 64,
             "n_epochs": 1, "normalize": {"norm_obs": True}, "policy_kwargs": {"net_arch": [8]},
@@ -33,11 +34,11 @@ def test_a_budget_ends_each_trial_and_scores_its_last_model(tmp_path: Path, cloc
     trial = tune.main(args).trials[0]
     assert trial.state.name == "COMPLETE"
     steps = trial.user_attrs["num_timesteps"]
-    assert 0 < steps < SPACE["WedgeTurn-v1"]["fixed"]["n_timesteps"]
+    assert 0 < steps < SPACE[ENV_ID]["fixed"]["n_timesteps"]
     assert trial.value == trial.user_attrs["budget_return"]
     # the value is the final model's, on 2 x 1 episodes of the evaluation seeds
     from wedge_env.agents.run import load_run
     from wedge_env.training.train import evaluation_returns
 
-    run = load_run(tmp_path / "out" / "WedgeTurn-v1_ppo" / "trial_000")
+    run = load_run(tmp_path / "out" / f"{ENV_ID}_ppo" / "trial_000")
     assert trial.value == pytest.approx(evaluation_returns(run, 0, 2).mean())

@@ -5,6 +5,22 @@
 # agent_kwargs; num_epochs is the gradient steps per iteration of num_envs env steps; polyak is
 # 1 - SB3's tau.  As SB3's tuned SAC (hyperparams/sac.yml), it decides every 0.08 s; the
 # evaluation acts on the default task every 4 steps.
+# WedgeTurn-v2 (the default id): v1's values, not tuned on v2 yet.
+WedgeTurn-v2:
+  total_timesteps: 600000
+  num_envs: 8
+  num_epochs: 1
+  buffer_size: 300000
+  fill_buffer: 10000
+  batch_size: 512
+  learning_rate: 0.00106
+  gamma: 0.95
+  polyak: 0.995
+  normalize_observations: true
+  hidden_layer_sizes: [128, 128]
+  agent_kwargs: {activation: relu}
+  env_kwargs: {dt: 0.08, n_substeps: 4, max_episode_steps: 375}
+
 WedgeTurn-v1:
   total_timesteps: 600000
   num_envs: 8
