@@ -292,8 +292,9 @@ def test_rl_zoo3_enjoy_plays_a_committed_model_after_export(model: Path, tmp_pat
     if importlib.util.find_spec("rl_zoo3") is None:  # importing it patches TimeLimit for
         pytest.skip("rl_zoo3 is not installed")  # every later test of this worker
     collect.main(collect.Args(run=model, which="final", zoo=tmp_path / "zoo"))
-    algo = yaml.safe_load((model / "config.yaml").read_text())["algo"]
-    command = [sys.executable, "-m", "rl_zoo3.enjoy", "--algo", algo, "--env", "WedgeTurn-v1",
+    config = yaml.safe_load((model / "config.yaml").read_text())
+    algo, env_id = config["algo"], config["env_id"]  # the zoo folder is named by the run's id
+    command = [sys.executable, "-m", "rl_zoo3.enjoy", "--algo", algo, "--env", env_id,
                "--gym-packages", "wedge_env", "-f", str(tmp_path / "zoo"), "--exp-id", "1",
                "--no-render", "-n", "200"]  # fmt: skip
     result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
