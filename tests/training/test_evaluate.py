@@ -22,6 +22,7 @@ import yaml
 
 import wedge_env
 from wedge_env.agents import BUILTIN
+from wedge_env.agents.run import CHECKSUMS, checksums_text
 from wedge_env.training import collect, demo, evaluate
 from wedge_env.training.cli import UserError
 
@@ -254,6 +255,8 @@ def test_time_to_beat_is_the_first_evaluation_above_the_target(tmp_path: Path) -
         np.savez(folder / "evaluations.npz", timesteps=np.array([100, 200, 300]),
                  results=np.array(results, dtype=float)[:, None], ep_lengths=np.ones((3, 1)),
                  wall_s=np.array([10.0, 20.0, 30.0]))  # fmt: skip
+        # as a run folder has it: the curve is read only when SHA256SUMS verifies it
+        (folder / CHECKSUMS).write_text(checksums_text(folder, ["evaluations.npz"]))
         rows[f"ppo_s{seed}"] = {"kind": "run", "path": str(folder)}
     rows["ppo (2 seeds)"] = {"kind": "group", "members": ["ppo_s0", "ppo_s1"]}
     rows["sac"] = {"kind": "run", "path": str(tmp_path / "s1"), "decision_interval": 4}
@@ -289,8 +292,9 @@ def test_rl_zoo3_enjoy_plays_a_committed_model_after_export(model: Path, tmp_pat
     if importlib.util.find_spec("rl_zoo3") is None:  # importing it patches TimeLimit for
         pytest.skip("rl_zoo3 is not installed")  # every later test of this worker
     collect.main(collect.Args(run=model, which="final", zoo=tmp_path / "zoo"))
-    algo = yaml.safe_load((model / "config.yaml").read_text())["algo"]
-    command = [sys.executable, "-m", "rl_zoo3.enjoy", "--algo", algo, "--env", "WedgeTurn-v1",
+    config = yaml.safe_load((model / "config.yaml").read_text())
+    algo, env_id = config["algo"], config["env_id"]  # the zoo folder is named by the run's id
+    command = [sys.executable, "-m", "rl_zoo3.enjoy", "--algo", algo, "--env", env_id,
                "--gym-packages", "wedge_env", "-f", str(tmp_path / "zoo"), "--exp-id", "1",
                "--no-render", "-n", "200"]  # fmt: skip
     result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
