@@ -55,6 +55,21 @@ def run_cli(main: Any, args_type: Any, prog: str, *, check: Any = None,
     script = Path(sys.argv[0]).name
     prog = script if script.startswith("wedge-") else prog
     args = parse_args(args_type, prog, **kwargs)
+    with ctrl_c_storm() as interrupted:
+        try:
+            result = run_checked(main, args, prog, check, errors)
+        except KeyboardInterrupt:
+            quiet_exit(130)
+        if interrupted:  # a Ctrl-C that an import's callback swallowed
+            quiet_exit(130)
+        return result
+
+
+def run_checked(
+    main: Any, args: Any, prog: str, check: Any, errors: tuple[type[BaseException], ...]
+) -> Any:
+    """``check(args)`` then ``main(args)``, bad input as one line "PROG: error: ..." and its
+    exit code."""
     try:
         try:
             if check is not None:
@@ -72,8 +87,45 @@ def run_cli(main: Any, args_type: Any, prog: str, *, check: Any = None,
         print(f"{prog}: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
         warnings.filterwarnings("ignore")  # the teardown's (a video writer's "unable to save")
         raise SystemExit(2) from None
-    except KeyboardInterrupt:
-        quiet_exit(130)
+
+
+@contextlib.contextmanager
+def ctrl_c_storm() -> Iterator[list[bool]]:
+    """While a command runs, the first SIGINT raises KeyboardInterrupt as usual and the rest of a
+    storm is ignored (SIGINT and SIGTERM), so no second interrupt lands in the exit path.  A
+    KeyboardInterrupt that Python reports as unraisable (raised inside a weakref callback of an
+    import lock) is not printed; the yielded list is then non-empty and the caller exits 130.
+    Handlers that are not the default are left alone (training's own, a test's)."""
+    interrupted: list[bool] = []
+    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield interrupted
+        return
+
+    def on_sigint(signum: int, frame: Any) -> None:
+        for signo in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signo, signal.SIG_IGN)
+        interrupted.append(True)
+        raise KeyboardInterrupt
+
+    def unraisable(info: Any) -> None:
+        if not issubclass(info.exc_type, KeyboardInterrupt):
+            previous_hook(info)
+
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous_hook = sys.unraisablehook
+    try:
+        signal.signal(signal.SIGINT, on_sigint)
+    except ValueError:  # not the main thread: no handlers to set
+        yield interrupted
+        return
+    sys.unraisablehook = unraisable
+    try:
+        yield interrupted
+    finally:
+        sys.unraisablehook = previous_hook
+        if not interrupted:  # after a Ctrl-C, the storm stays ignored until the exit
+            for signo, handler in previous.items():
+                signal.signal(signo, handler)
 
 
 #: A write that failed for the output's place, not for the program: a full disk or quota, a
