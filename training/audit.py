@@ -32,7 +32,6 @@ import dataclasses
 import json
 import math
 import time
-import warnings
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -43,6 +42,7 @@ import numpy as np
 
 from wedge_env.agents import BUILTIN, builtin_policy
 from wedge_env.agents.families import BEST_KNOWN_FILE, FAMILIES, family_policy, task_key
+from wedge_env.agents.run import superseded_ids_allowed
 from wedge_env.agents.scripted import TEST_RULES, RulePolicy
 from wedge_env.params import TURN_END_FRACTION
 from wedge_env.training.cli import invoked, progress, run_cli
@@ -194,8 +194,7 @@ def run_groups(
     seeds = [s for g in groups for s in g.seeds]
     n = len(seeds)
     mode = "vector_entry_point"
-    with warnings.catch_warnings():  # the audit runs the superseded versions on purpose
-        warnings.filterwarnings("ignore", message=".*is out of date", category=DeprecationWarning)
+    with superseded_ids_allowed():  # the audit runs the superseded versions on purpose
         venv = gym.make_vec(env_id, num_envs=n, vectorization_mode=mode, **(kwargs or {}))
     params = venv.unwrapped.params
     obs, _ = venv.reset(seed=seeds, options=_reset_options(groups))
