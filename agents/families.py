@@ -203,8 +203,13 @@ def family_policy(family: str, params: TaskParams | Any, **values: Any) -> Obser
 
 
 def task_key(slope_deg: float, target_speed: float, target_turn_length: float) -> str:
-    """The key of a task in ``best_known.json``: ``"7deg_3.0mps_4.5m"``."""
-    return f"{slope_deg:g}deg_{target_speed:.1f}mps_{target_turn_length:.1f}m"
+    """The key of a task in ``best_known.json``: ``"7deg_3.0mps_4.5m"`` (one decimal, or
+    as many as the value needs: ``"10deg_3.45mps_5.0m"``)."""
+
+    def short(x: float) -> str:
+        return f"{x:.1f}" if round(x, 1) == x else f"{x:g}"
+
+    return f"{slope_deg:g}deg_{short(target_speed)}mps_{short(target_turn_length)}m"
 
 
 def load_best_known() -> dict[str, Any]:

@@ -44,6 +44,7 @@ from wedge_env.agents import BUILTIN, builtin_policy
 from wedge_env.agents.families import BEST_KNOWN_FILE, FAMILIES, family_policy, task_key
 from wedge_env.agents.run import superseded_ids_allowed
 from wedge_env.agents.scripted import TEST_RULES, RulePolicy
+from wedge_env.grid import AUDIT_TASKS
 from wedge_env.params import TURN_END_FRACTION
 from wedge_env.training.cli import invoked, progress, run_cli
 from wedge_env.training.report import (
@@ -78,12 +79,12 @@ class Task(NamedTuple):
         return task_key(*self)
 
 
-#: The paper's task and two tasks of the evaluation grid.
-TASKS: dict[str, Task] = {
-    "paper": Task(7.0, 3.0, 4.5),
-    "gentle": Task(5.0, 2.5, 4.0),
-    "steep": Task(10.0, 3.5, 5.0),
-}
+#: The paper's task and two corners of the evaluation grid (:data:`wedge_env.grid.AUDIT_TASKS`:
+#: the gentle slow one and the steep fast one).
+TASKS: dict[str, Task] = dict(
+    zip(("paper", "gentle", "steep"), (Task(*dataclasses.astuple(t)) for t in AUDIT_TASKS),
+        strict=True)
+)  # fmt: skip
 
 
 @dataclasses.dataclass
@@ -540,6 +541,9 @@ def main(args: Args) -> dict[str, Any]:
         for version, fams in found.items():
             for family, tasks in fams.items():
                 best.setdefault(version, {}).setdefault(family, {}).update(tasks)
+        keys = {t.key for t in TASKS.values()}  # tasks no longer audited (an earlier grid)
+        best = {v: {f: {k: e for k, e in ts.items() if k in keys} for f, ts in fams.items()}
+                for v, fams in best.items()}  # fmt: skip
         write_json(args.best_known, rounded(best, 8))
         episodes = (len(args.versions) * len(args.tasks) * len(args.families) *
                     args.search_seeds * (1 + args.generations * args.popsize))  # fmt: skip

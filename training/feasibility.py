@@ -46,6 +46,55 @@ TABLE_LENGTHS = (3.5, 4.0, 4.5, 5.0, 5.5)
 BOX_POINTS = 21
 
 
+#: The fitted textbook must be valid (v2's measure) on at least this share of an episode's
+#: steps at a task of the band (:func:`valid_lower_ends`).
+VALID_GOAL = 0.99
+#: L* [m] at which the band's lower end is checked: the distribution's shortest turn.  At
+#: the same u a shorter turn is slower and sharper (R ∝ V*²) against the skis' fixed length,
+#: so its reversed side-slip share is larger: L* = 4 m is the worst case of the box.
+VALID_LENGTH = 4.0
+#: Lattice step and span [s²/m] of u above the fit's lower end on which validity is checked.
+VALID_STEP_U, VALID_SPAN_U = 0.0025, 0.08
+#: The seed of the validity rollouts (the grid's first).
+VALID_SEED = 1000
+
+
+def valid_lower_ends(nodes: list[tuple[float, float, float]]) -> list[float | None]:
+    """Per (slope [°], u_lo, u_hi) node of the fit's band: the smallest u ≥ u_lo of a
+    :data:`VALID_STEP_U` lattice from which the fitted textbook is valid on at least
+    :data:`VALID_GOAL` of the steps at L* = :data:`VALID_LENGTH` (V* = √(L*/u)) at every
+    lattice u up to u_lo + :data:`VALID_SPAN_U` (or u_hi); None: at none.  One batched
+    rollout (1500 steps, seed :data:`VALID_SEED`) of the native vector env of v2."""
+    import gymnasium as gym
+
+    from wedge_env.agents import builtin_policy
+    from wedge_env.task import MAX_EPISODE_STEPS
+
+    rows = [(i, s, u_lo + VALID_STEP_U * k) for i, (s, u_lo, u_hi) in enumerate(nodes)
+            for k in range(int(VALID_SPAN_U / VALID_STEP_U) + 1)
+            if u_lo + VALID_STEP_U * k <= u_hi]  # fmt: skip
+    units = np.array([u for _, _, u in rows])
+    options = {"slope_deg": np.array([s for _, s, _ in rows]),
+               "target_speed": np.sqrt(VALID_LENGTH / units),
+               "target_turn_length": np.full(len(rows), VALID_LENGTH)}  # fmt: skip
+    venv = gym.make_vec(f"WedgeTurn-{grid.GRID_VERSION}", num_envs=len(rows),
+                        vectorization_mode="vector_entry_point")  # fmt: skip
+    policy = builtin_policy("fitted", venv.unwrapped.params)
+    obs, _ = venv.reset(seed=[VALID_SEED] * len(rows), options=options)
+    valid = np.zeros(len(rows))
+    steps = MAX_EPISODE_STEPS
+    for _ in range(steps):
+        obs, _, _, _, info = venv.step(policy.predict(obs)[0])
+        valid += info["valid"]
+    share = valid / steps
+    out: list[float | None] = []
+    for i in range(len(nodes)):
+        mine = [(u, v) for (j, _, u), v in zip(rows, share, strict=True) if j == i]
+        good = [u for k, (u, _) in enumerate(mine) if all(v >= VALID_GOAL for _, v in mine[k:])]
+        out.append(round(good[0], 6) if good else None)
+    return out
+
+
 def task_params() -> Any:
     """The action limits of the grid's task version (its defaults)."""
     from wedge_env.task import make_task_params, TASK_VERSIONS  # noqa: I001
@@ -115,9 +164,33 @@ def box(table: Any, params: Any) -> dict[str, Any]:
             "feasible_share": counts.get("ok", 0) / len(marks), "corners": corners}  # fmt: skip
 
 
+#: Uniform draws over the box (seed 0) that measure the band's share of it (the acceptance).
+ACCEPTANCE_DRAWS = 1_000_000
+
+
+def band(ranges: dict[str, tuple[float, float]] = grid.RANGES) -> dict[str, Any]:
+    """The shipped band (wedge_env/feasible_region.json) and the share of uniform draws
+    over the box of ``ranges`` that it holds: the acceptance of one candidate of
+    ``feasible_tasks``' rejection, and the odds that all its candidates miss."""
+    from wedge_env.params import DEG
+    from wedge_env.region import CANDIDATES, inside, shipped_region
+
+    r, rng = shipped_region(), np.random.default_rng(0)
+    s, v, L = (rng.uniform(lo, hi, ACCEPTANCE_DRAWS) for lo, hi in ranges.values())
+    share = float(inside(s * DEG, v, L, np).mean())
+    return {"acceptance": share, "draws": ACCEPTANCE_DRAWS, "candidates": CANDIDATES,
+            "mean_candidates": 1.0 / share, "miss_odds": (1.0 - share) ** CANDIDATES,
+            "limits": r.limits,
+            "nodes": [{"slope_deg": a, "u_min": b, "u_max": c} for a, b, c in
+                      zip(r.slopes_deg.tolist(), r.u_min.tolist(), r.u_max.tolist(),
+                          strict=True)]}  # fmt: skip
+
+
 def render_figure(table: Any, params: Any, path: Path) -> None:
     from wedge_env.fit_table import feasibility
+    from wedge_env.region import shipped_region
 
+    r = shipped_region()
     slopes, units = np.array(MAP_SLOPES), np.array(MAP_UNITS)
     lean = np.full((len(units), len(slopes)), math.nan)
     rmin = np.full_like(lean, math.nan)
@@ -128,7 +201,7 @@ def render_figure(table: Any, params: Any, path: Path) -> None:
     (lo, hi), (v_lo, v_hi) = grid.RANGES["target_turn_length"], grid.RANGES["target_speed"]
     fig, axes = new_figure(1, 2, width=11.0, row_height=4.4,
                            title="Fitted textbook: feasible (α, u = L*/V*²), grey: infeasible; "
-                           "dashed: the distribution's box")  # fmt: skip
+                           "dashed: the distribution's box, white: the shipped band")  # fmt: skip
     for ax, grid_values, label in zip(axes[0], (lean, rmin),
                                       ("max lean [°]", "R_min at V* = 3 m/s [m]"),
                                       strict=True):  # fmt: skip
@@ -141,6 +214,8 @@ def render_figure(table: Any, params: Any, path: Path) -> None:
             ax.plot([s, s], [lo / v_hi**2, hi / v_lo**2], "k--", lw=1)
         for t in grid.GRID:
             ax.plot(t.slope_deg, t.target_turn_length / t.target_speed**2, "k.", ms=3)
+        for nodes in (r.u_min, r.u_max):
+            ax.plot(r.slopes_deg, nodes, "w-", lw=1.2)
         ax.set(xlabel="slope α [°]", ylabel="u = L*/V*² [s²/m]", title=label)
         ax.set_facecolor("0.85")
         ax.grid(False)
@@ -148,7 +223,12 @@ def render_figure(table: Any, params: Any, path: Path) -> None:
 
 
 def render_markdown(doc: dict[str, Any]) -> str:
-    b, lim = doc["box"], doc["limits"]
+    b, lim, band_doc = doc["box"], doc["limits"], doc["band"]
+    from wedge_env.region import MARGIN_U
+
+    band_margin = f"{MARGIN_U:g}"
+    band_rows = [[f"{n['slope_deg']:g}", f"{n['u_min']:.4f}", f"{n['u_max']:.4f}"]
+                 for n in band_doc["nodes"]]  # fmt: skip
     ranges = ", ".join(f"{k} {lo:g}–{hi:g}" for k, (lo, hi) in b["ranges"].items())
     urows = [[f"{r['slope_deg']:g}", "—" if r["u_min"] is None else f"{r['u_min']:.3f}",
               "—" if r["u_max"] is None else f"{r['u_max']:.3f}", r["below"], r["above"]]
@@ -190,6 +270,11 @@ parameters (wedge_env/fit.py) and the env's limits act on them.""".split()
 ## The distribution's box ({ranges})
 
 {b["feasible_share"]:.1%} of a {BOX_POINTS}³ lattice over the box is feasible ({counts}).
+The distribution (``feasible_tasks``) draws from the shipped band (wedge_env/feasible_region.json,
+below): it holds {band_doc["acceptance"]:.1%} of {band_doc["draws"]:,} uniform draws over the box
+(seed 0), so a reset takes {band_doc["mean_candidates"]:.2f} candidates on average and all
+{band_doc["candidates"]} candidates miss with odds {band_doc["miss_odds"]:.1e} (then the box's
+most central feasible task is used).  Every drawn task is feasible by construction.
 Corners:
 
 {markdown_table(head, cells(b["corners"]), "l" * len(head))}
@@ -199,6 +284,16 @@ Corners:
 ## Feasible u = L*/V*² per slope
 
 {markdown_table(["slope [°]", "u min", "u max", "below u min", "above u max"], urows, "lllll")}
+## The shipped band (wedge_env/feasible_region.json)
+
+Per slope node the u = L*/V*² that the distribution draws: the fit's feasible interval on a
+0.001 lattice, each end {band_margin} inward, and its lower end raised to where the fitted
+textbook is valid on at least {band_doc["limits"]["valid_goal"]:.0%} of an episode's steps at
+L* = {band_doc["limits"]["valid_from_length"]:g} m (the distribution's shortest turn; `python
+-m wedge_env.training.fit_map --region wedge_env/feasible_region.json`).  Linear in the
+slope between the nodes.
+
+{markdown_table(["slope [°]", "u min", "u max"], band_rows, "lll")}
 ## Over slope × V* × L*
 
 {markdown_table(head, cells(doc["table"]), "l" * len(head))}
@@ -234,13 +329,15 @@ def main(args: Args) -> dict[str, Any]:
         },
         "unit_ranges": unit_ranges(table, params, TABLE_SLOPES),
         "box": box(table, params),
+        "band": band(),
         "grid": [point(table, params, *dataclasses.astuple(t)) for t in grid.GRID],
         "table": [point(table, params, *p) for p in levels],
     }
     write_json(args.out / "feasibility.json", rounded(doc, 6))
     write_text(args.out / "feasibility.md", render_markdown(doc))
     render_figure(table, params, args.out / "feasibility.png")
-    print(f"feasible share of the box: {doc['box']['feasible_share']:.1%} -> {args.out}")
+    print(f"feasible share of the box: {doc['box']['feasible_share']:.1%}, in the band: "
+          f"{doc['band']['acceptance']:.1%} -> {args.out}")  # fmt: skip
     return doc
 
 

@@ -10,6 +10,10 @@ fitted_textbook.md, .json and .png (atomically) into DIR (default: ./results).
 The fit depends on α, β* and L*/V*² only (see :mod:`wedge_env.fit`); slopes run in
 parallel processes (``--jobs``), and within one slope the zero-drift curve is shared.
 
+``--region PATH`` writes instead the feasible band of the task distribution
+(:mod:`wedge_env.region`; ``--region wedge_env/feasible_region.json`` regenerates the shipped
+one from the shipped table and a batched rollout of the fitted textbook, a few minutes).
+
 ``--table PATH`` writes instead the table of fits over slope × u = L*/V*² that the package
 ships and interpolates (:mod:`wedge_env.fit_table`; ``--table wedge_env/fit_table.json``
 regenerates the shipped one, a few minutes on two cores).
@@ -173,6 +177,9 @@ class Args:
     table: Path | None = None
     """write the interpolation table of wedge_env.fit_table (its slopes × unit turn lengths)
     to this JSON file instead of the map"""
+    region: Path | None = None
+    """write the feasible band of wedge_env.region (per 0.25° slope, read from the shipped
+    fit table) to this JSON file instead of the map"""
 
 
 def check(args: Args) -> None:
@@ -210,10 +217,46 @@ def write_table(path: Path, jobs: int, slopes: tuple[float, ...] | None = None,
     return payload
 
 
+#: Slope nodes [°] of the feasible band (wedge_env.region): the fit table's range at 0.25°.
+REGION_SLOPES = tuple(3.0 + 0.25 * i for i in range(41))
+
+
+def write_region(path: Path) -> dict[str, Any]:
+    """The feasible band of :mod:`wedge_env.region` over :data:`REGION_SLOPES` for v2's
+    default limits (:data:`wedge_env.fit_table.BAND_KWARGS`), written to ``path``: the fit's
+    band from the shipped table (``u_min_fit``, ``u_max``), its lower end raised to where
+    the fitted textbook is valid (:func:`wedge_env.training.feasibility.valid_lower_ends`)."""
+    from wedge_env.fit_table import BAND_KWARGS, feasible_band, shipped_table
+    from wedge_env.task import make_task_params
+    from wedge_env.training.feasibility import VALID_GOAL, VALID_LENGTH, valid_lower_ends
+
+    table = shipped_table()
+    if table is None:
+        raise ValueError("no fit table: run --table wedge_env/fit_table.json first")
+    band = feasible_band(table, make_task_params(**BAND_KWARGS), REGION_SLOPES)
+    nodes = list(zip(band["slopes_deg"], band["u_min"], band["u_max"], strict=True))
+    valid = valid_lower_ends(nodes)
+    kept = [i for i, v in enumerate(valid) if v is not None]
+    if kept != list(range(kept[0], kept[-1] + 1)):
+        raise ValueError(f"the valid slopes are not one run of nodes: {valid}")
+    band |= {"u_min_fit": [band["u_min"][i] for i in kept],
+             "u_min": [max(band["u_min"][i], valid[i]) for i in kept],
+             **{k: [band[k][i] for i in kept] for k in ("slopes_deg", "u_max")}}  # fmt: skip
+    band["limits"] |= {"valid_goal": VALID_GOAL, "valid_from_length": VALID_LENGTH}
+    payload = {"command": f"{COMMAND} --region {path}", **band}
+    write_json(path, payload)
+    s = payload["slopes_deg"]
+    print(f"feasible band on {s[0]:g}–{s[-1]:g}° ({len(s)} nodes) -> {path}")
+    return payload
+
+
 def main(args: Args) -> list[dict[str, Any]]:
     check(args)
     if args.table is not None:
         write_table(args.table, args.jobs)
+        return []
+    if args.region is not None:
+        write_region(args.region)
         return []
     slopes, lengths = tuple(sorted(args.slopes)), tuple(sorted(args.lengths))
     start = time.perf_counter()

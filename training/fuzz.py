@@ -38,8 +38,9 @@ from wedge_env.training.report import writable_folder, write_json
 COMMAND = "python -m wedge_env.training.fuzz"
 #: Each keyword argument's ``param(...)`` metadata (range, unit, choices).
 META = {f.metadata["kwarg"]: f.metadata for f in dataclasses.fields(TaskParams) if f.metadata}
-#: Kwargs not drawn: the version comes from the env id; n_substeps is drawn in [1, 4] (cost).
-NOT_DRAWN = ("task_version", "n_substeps")
+#: Kwargs not drawn: the version comes from the env id; n_substeps is drawn in [1, 4] (cost);
+#: feasible_tasks holds only for v2's default limits (tests/env/test_region.py).
+NOT_DRAWN = ("task_version", "n_substeps", "feasible_tasks")
 
 
 @dataclasses.dataclass

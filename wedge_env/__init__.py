@@ -14,7 +14,7 @@ from wedge_env.grid import DISTRIBUTION_ID, GRID_VERSION, REWARD_THRESHOLDS, dis
 from wedge_env.params import ControlParams, InitialState, PaperSetup, Slope
 from wedge_env.task.config import MAX_EPISODE_STEPS, TASK_VERSIONS
 
-__version__ = "0.6.0"
+__version__ = "0.7.0"
 #: The default task.
 ENV_ID = "WedgeTurn-v2"
 

@@ -252,6 +252,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | target_amplitude_deg | 40.0 | β* (the paper's β_m = 40°), [1°, 85°] |
     | target_turn_length | 4.5 | L*, x-advance per turn (paper: ≈ 4.5 m), (1 m, 30 m] |
     | initial_beta_deg | None | β0, (-90°, 90°); None: uniform in ±0.9999 β* |
+    | feasible_tasks | False | only feasible tasks (α, V*, L*; wedge_env.region), False or True |
     | dt | 0.02 | control interval, [0.001 s, 0.1 s] |
     | n_substeps | 1 | RK4 sub-steps per control interval, [1, 100], an integer |
     | corridor_half_width | 6.0 | w, \\|y\\| beyond it ends the episode, (0 m, 1000 m] |
@@ -299,6 +300,9 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
       is scaled by documented powers of two (no VecNormalize needed).  Reward, spaces'
       shapes, rates and defaults are v1's.  Scalar and native vector envs agree bit for
       bit; v1 and v0 re-run bit for bit on their recorded trajectories.
+      ``WedgeTurnRandomized-v2`` (:mod:`wedge_env.grid`) is v2 drawing slope, V* and L*
+      per episode; in 0.7.0, before any release, it changed to draw only tasks where the
+      fitted textbook is feasible and valid (``feasible_tasks=True``, slope 6–10°).
     * v1: the default until v2.  The task sets the turn size (``target_turn_length``, x-advance per
       turn, observed); progress is a per-turn potential capped by the x-advance and the
       turn terms are weighted by the turn's size, so the reward per metre of descent is

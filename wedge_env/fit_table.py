@@ -161,7 +161,15 @@ def shipped_table() -> FitTable | None:
 
 
 #: Why a fit is not feasible within an env's limits (:func:`feasibility`), or "ok".
-FEASIBILITY = ("ok", "no fit", "wedge limit", "edge limit", "lean limit", "leg geometry")
+FEASIBILITY = (
+    "ok",
+    "no fit",
+    "wedge limit",
+    "edge limit",
+    "lean limit",
+    "leg geometry",
+    "cutting floor",
+)
 
 
 def feasibility(at: dict[str, float] | None, params: TaskParams) -> str:
@@ -171,8 +179,9 @@ def feasibility(at: dict[str, float] | None, params: TaskParams) -> str:
     (Eq. 22); Ψ_m = κγ_w > max_edge (Eq. 29); where the version limits the lean, a lean above
     max_lean (v1: atan max|T|, Eq. 12; v2: the full tilt atan max hypot(T, μ_eff)); on v2,
     an edge sum below the wedge somewhere in the turn (the leg geometry, Section 3, which v2
-    projects onto).  v2's cutting floor (μ_eff ≥ min_cutting_mu) is validity, not a limit
-    on the controls: the fit's ``min_mu_eff`` is reported beside this."""
+    projects onto); on v2, a smallest μ_eff (Eq. 37) of the turn below min_cutting_mu (the
+    cutting floor: the env counts those steps as invalid, so the fitted textbook would not
+    be a valid reference there)."""
     if at is None:
         return "no fit"
     rules, limits = params.rules, FitLimits.of(params)
@@ -182,8 +191,53 @@ def feasibility(at: dict[str, float] | None, params: TaskParams) -> str:
         ("edge limit", at["psi_m_deg"] > limits.max_edge_deg),
         ("lean limit", rules.lean_limit and lean > math.degrees(params.max_lean)),
         ("leg geometry", getattr(rules, "leg_geometry", False) and at["min_leg_margin_deg"] < 0),
+        (
+            "cutting floor",
+            getattr(rules, "ski_yaw_validity", False) and at["min_mu_eff"] < params.min_cutting_mu,
+        ),
     )
     return next((name for name, hit in broken if hit), "ok")
+
+
+#: Step [s²/m] of the u lattice on which :func:`feasible_band` finds the band's ends.
+BAND_STEP_U = 0.001
+#: The settings (env kwargs) the shipped band is computed for: v2's defaults, β* = 40°.
+BAND_KWARGS = {"task_version": "v2"}
+
+
+def slope_band(table: FitTable, params: TaskParams, slope_deg: float) -> tuple[float, float] | None:
+    """The feasible u interval at ``slope_deg`` on a :data:`BAND_STEP_U` lattice over the
+    table's u range, each end moved inward by :data:`~wedge_env.region.MARGIN_U`; None: none
+    (or empty after the margin).  Raises ValueError where the feasible u is not one interval."""
+    from wedge_env.region import MARGIN_U
+
+    first, last = float(table.units[0]), float(table.units[-1])
+    units = [
+        round(first + BAND_STEP_U * i, 6) for i in range(round((last - first) / BAND_STEP_U) + 1)
+    ]
+    ok = [feasibility(table.interpolate(slope_deg, u), params) == "ok" for u in units]
+    starts = [i for i in range(len(ok)) if ok[i] and (i == 0 or not ok[i - 1])]
+    if len(starts) > 1:
+        raise ValueError(f"the feasible u at {slope_deg:g}° is not one interval")
+    if not starts:
+        return None
+    lo = units[starts[0]]
+    hi = units[len(ok) - 1 - ok[::-1].index(True)]
+    lo, hi = round(lo + MARGIN_U, 6), round(hi - MARGIN_U, 6)
+    return (lo, hi) if lo < hi else None
+
+
+def feasible_band(table: FitTable, params: TaskParams, slopes: tuple[float, ...]) -> dict:
+    """The region file's content (:func:`wedge_env.region.region_payload`): the band at each
+    of ``slopes`` where there is one (the nodes must be one run of slopes)."""
+    from wedge_env.region import region_payload, settings_of
+
+    found = [(s, b) for s in slopes if (b := slope_band(table, params, s)) is not None]
+    kept = [s for s, _ in found]
+    if kept != [s for s in slopes if kept[0] <= s <= kept[-1]]:
+        raise ValueError(f"the feasible slopes {kept} are not one run of nodes")
+    return region_payload(kept, [b[0] for _, b in found], [b[1] for _, b in found],
+                          settings_of(params))  # fmt: skip
 
 
 def fitted(target: FitTarget, limits: FitLimits) -> TextbookFit:
@@ -194,5 +248,6 @@ def fitted(target: FitTarget, limits: FitLimits) -> TextbookFit:
     return fit_textbook(target, limits) if fit is None else fit
 
 
-__all__ = ["FEASIBILITY", "TABLE_FILE", "TABLE_LIMITS", "FitTable", "feasibility", "fitted",
-           "node_fit", "shipped_table", "table_payload"]  # fmt: skip
+__all__ = ["BAND_KWARGS", "FEASIBILITY", "TABLE_FILE", "TABLE_LIMITS", "FitTable", "feasibility",
+           "feasible_band", "fitted", "node_fit", "shipped_table", "slope_band",
+           "table_payload"]  # fmt: skip

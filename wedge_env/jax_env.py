@@ -31,9 +31,11 @@ import jax.numpy as jnp
 from flax import struct
 from gymnax.environments import environment, spaces
 
+from wedge_env.region import CANDIDATES, central_task, inside
 from wedge_env.task import (
     KWARGS,
     MAX_EPISODE_STEPS,
+    REGION_FIELDS,
     RESET_OPTIONS,
     TERMINATION_REASONS,
     TaskState,
@@ -73,6 +75,10 @@ class EnvState:
     time: Any
 
 
+#: Candidates per block of the JAX env's ``feasible_tasks`` draw (a divisor of CANDIDATES).
+CANDIDATE_BLOCK = 8
+
+
 class _KeyDraws:
     """The ``rng.uniform(low, high, size)`` that :func:`~wedge_env.task.draw_reset_values`
     calls, from one block of uniform draws per reset.
@@ -86,6 +92,8 @@ class _KeyDraws:
         self.dtype, self.used = dtype, 0
 
     def uniform(self, low: Any = 0.0, high: Any = 1.0, size: Any = ()) -> jax.Array:
+        if self.used >= self.rows.shape[0]:  # JAX would clamp the index: a repeated draw
+            raise AssertionError(f"a reset drew more than its {self.rows.shape[0]} rows")
         u = self.rows[self.used]
         self.used += 1
         low, high = jnp.asarray(low, self.dtype), jnp.asarray(high, self.dtype)
@@ -151,9 +159,45 @@ class WedgeTurnJax(environment.Environment):
                     continue
                 value = (fixed, fixed)
             parsed[name] = ("range", value)  # a JAX draw, also where low == high
+        if self.task_params.feasible_tasks:
+            key, sub = jax.random.split(key)
+            task = self._feasible_task(sub, params, n)
+            parsed |= {name: ("value", v) for name, v in zip(REGION_FIELDS, task, strict=True)}
         draws = _KeyDraws(key, self.dtype, n, len(EPISODE_FIELDS))
         state = reset_state(self.task_params, None, draws, n, parsed)
         return self._cast(state)
+
+    def _feasible_task(self, key: jax.Array, params: EnvParams, n: Any) -> tuple[Any, ...]:
+        """``feasible_tasks``' draw of (α, V*, L*) (:func:`wedge_env.task.draw_reset_values`:
+        the first of up to :data:`~wedge_env.region.CANDIDATES` uniform candidates from
+        ``params``' ranges inside the feasible band, else the task's central feasible task).
+        The candidates come in blocks of :data:`CANDIDATE_BLOCK` (block j drawn with
+        ``fold_in(key, j)``) in a ``while_loop`` that stops once every env has its task
+        (under ``vmap``: the whole batch): gymnax's ``step`` draws a reset on every step,
+        and one block almost always serves (all 8 miss with odds (1 − acceptance)⁸, 2e-4
+        at the distribution's 66.5 %), where drawing all 32 costs four times as much."""
+        box = [getattr(params, name) for name in REGION_FIELDS]
+        fallback = central_task(self.task_params.region_box())
+        shape = tuple(n) if isinstance(n, tuple) else (n,)
+
+        def body(carry: tuple) -> tuple:
+            j, found, task = carry
+            u = jax.random.uniform(jax.random.fold_in(key, j), (3, CANDIDATE_BLOCK, *shape),
+                                   self.dtype)  # fmt: skip
+            drawn = [lo + (hi - lo) * u[i] for i, (lo, hi) in enumerate(box)]
+            ok = inside(*drawn, jnp)
+            first = jnp.argmax(ok, axis=0)[None]
+            new = jnp.any(ok, axis=0) & ~found
+            task = tuple(jnp.where(new, jnp.take_along_axis(d, first, axis=0)[0], t)
+                         for d, t in zip(drawn, task, strict=True))  # fmt: skip
+            return j + 1, found | new, task
+
+        def more(carry: tuple) -> jax.Array:
+            return (carry[0] < CANDIDATES // CANDIDATE_BLOCK) & ~jnp.all(carry[1])
+
+        start = tuple(jnp.full(shape, f, self.dtype) for f in fallback)
+        _, _, task = jax.lax.while_loop(more, body, (0, jnp.zeros(shape, bool), start))
+        return task
 
     def reset_env(self, key: jax.Array, params: EnvParams) -> tuple[jax.Array, EnvState]:
         task = self.initial_task_state(key, params)

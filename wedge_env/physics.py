@@ -42,8 +42,24 @@ class FloatMath:
     is spelled once for floats and arrays (NumPy on 0-d values costs ~1 µs per operation).
     """
 
-    sin, cos, tan, arctan, exp = math.sin, math.cos, math.tan, math.atan, math.exp
-    sqrt = math.sqrt
+    # sin, cos and sqrt of libm agree with NumPy's to the bit; tan, arctan and exp do not
+    # everywhere (NumPy's own SIMD loops differ from libm by an ulp on 0.1-4 % of inputs,
+    # machine-dependent), so those go through NumPy's ufunc on the scalar: the scalar and
+    # vector envs then agree bit for bit (tests/env/test_vector.py, test_region.py).
+    sin, cos, sqrt = math.sin, math.cos, math.sqrt
+
+    @staticmethod
+    def tan(a: float) -> float:
+        return float(np.tan(a))
+
+    @staticmethod
+    def arctan(a: float) -> float:
+        return float(np.arctan(a))
+
+    @staticmethod
+    def exp(a: float) -> float:
+        return float(np.exp(a))
+
     abs, maximum, minimum = staticmethod(abs), staticmethod(max), staticmethod(min)
 
     @staticmethod

@@ -4,6 +4,8 @@ reset is each scalar episode's."""
 
 from __future__ import annotations
 
+import itertools
+import math
 import warnings
 
 import gymnasium as gym
@@ -14,6 +16,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import wedge_env
 from wedge_env import grid
+from wedge_env.region import inside, shipped_region
 from wedge_env.task import TASK_VERSIONS
 
 #: The distribution's version where it exists, else the latest (development before v2).
@@ -27,17 +30,36 @@ def _make(**extra):
     return gym.make(f"WedgeTurn-{VERSION}", **KWARGS, **extra)
 
 
-def test_the_grid_holds_the_audit_tasks_inside_the_ranges():
+def test_the_grid_holds_the_audit_tasks_inside_the_ranges_and_the_band():
     tasks = {(t.slope_deg, t.target_speed, t.target_turn_length) for t in grid.GRID}
-    audit = {(7.0, 3.0, 4.5), (5.0, 2.5, 4.0), (10.0, 3.5, 5.0)}
+    audit = {(7.0, 3.0, 4.5), (6.0, 2.5, 4.0), (10.0, 3.45, 5.0)}
     assert audit <= tasks
     assert {(t.slope_deg, t.target_speed, t.target_turn_length) for t in grid.AUDIT_TASKS} == audit
     assert grid.PAPER_TASK in grid.GRID and len(tasks) == len(grid.GRID)
     assert all(grid.in_ranges(t) for t in grid.GRID)
+    s, v, L = (np.array([getattr(t, k) for t in grid.GRID]) for k in grid.RANGES)
+    assert inside(np.radians(s), v, L, np).all()
     seeds, options = grid.grid_reset()
     assert len(seeds) == len(grid.GRID) * len(grid.GRID_SEEDS)
     assert all(v.shape == (len(seeds),) for v in options.values())
     assert set(options) == set(grid.RANGES)
+
+
+def test_the_grid_speeds_are_the_bands_lowest_middle_and_highest():
+    """GRID_SPEEDS, derived again from the shipped band: at each (slope, L*) the V* range
+    [2.5, 3.5] ∩ [√(L*/u_max), √(L*/u_min)], its ends rounded inward to 0.05 m/s and the
+    middle of those to the nearest 0.05 m/s."""
+    r = shipped_region()
+    v_lo, v_hi = grid.RANGES["target_speed"]
+    expected = {}
+    for slope, length in itertools.product(*grid.LEVELS.values()):
+        u_lo, u_hi = (float(np.interp(slope, r.slopes_deg, b)) for b in (r.u_min, r.u_max))
+        lo = math.ceil(max(v_lo, math.sqrt(length / u_hi)) / 0.05 - 1e-9) * 0.05
+        hi = math.floor(min(v_hi, math.sqrt(length / u_lo)) / 0.05 + 1e-9) * 0.05
+        mid = round((lo + hi) / 0.1) * 0.05
+        expected[slope, length] = tuple(round(x, 2) for x in (lo, mid, hi))
+    assert grid.GRID_SPEEDS == expected
+    assert len(grid.GRID) == 1 + 3 * len(expected)
 
 
 def test_the_distribution_is_registered_on_its_version():
@@ -49,15 +71,21 @@ def test_the_distribution_is_registered_on_its_version():
         assert wedge_env.DISTRIBUTION_ID not in gym.registry
 
 
-def test_episodes_draw_slope_speed_and_size_inside_the_ranges():
+def test_episodes_draw_slope_speed_and_size_inside_the_ranges_and_the_band():
     env = _make()
     drawn = []
-    for seed in range(20):
+    for seed in range(200):
         _, info = env.reset(seed=seed)
-        drawn.append([np.degrees(info["slope"]), info["target_speed"], info["target_turn_length"]])
+        drawn.append([info["slope"], info["target_speed"], info["target_turn_length"]])
     drawn = np.array(drawn)
+    drawn[:, 0] = np.degrees(drawn[:, 0])
     for col, (lo, hi) in enumerate(grid.RANGES.values()):
         assert lo <= drawn[:, col].min() < drawn[:, col].max() <= hi
+    assert inside(np.radians(drawn[:, 0]), drawn[:, 1], drawn[:, 2], np).all()
+    # Every corner of the box that lies in the band is reached: 200 draws spread over it.
+    assert drawn[:, 0].min() < 6.5 and drawn[:, 0].max() > 9.5
+    u = drawn[:, 2] / drawn[:, 1] ** 2
+    assert u.max() > 0.6 and u.min() < 0.42
     # A reset option overrides the draw (the grid's way to set a task).
     _, info = env.reset(seed=0, options=grid.PAPER_TASK.options())
     assert info["target_speed"] == 3.0 and info["target_turn_length"] == 4.5

@@ -43,7 +43,7 @@ def test_the_references_score_zero_and_one_on_every_episode(doc):
     expected = (textbook - straight) / (fitted - straight)
     # The document's returns are rounded to 6 significant digits (report.rounded), its scores
     # come from the unrounded ones: where the references' returns are close, that rounding
-    # moves the recomputed score by up to its propagated bound (1 of 81 short episodes: 2 %).
+    # moves the recomputed score by up to its propagated bound (1 short grid episode in 81: 2 %).
     ulp = [0.5 * 10.0 ** (np.floor(np.log10(np.abs(r) + 1e-300)) - 5) for r in
            (textbook, straight, fitted)]  # fmt: skip
     gap = np.abs(fitted - straight)
@@ -56,7 +56,8 @@ def test_the_references_score_zero_and_one_on_every_episode(doc):
     point, ci_low, ci_high = rows["textbook"]["score_iqm"]
     assert low <= point <= high and ci_low <= point <= ci_high
     assert "score IQM [95 % CI]" in (out / "comparison.md").read_text()
-    assert "The evaluation grid (wedge_env.grid): 27 tasks" in (out / "comparison.md").read_text()
+    shown = f"The evaluation grid (wedge_env.grid): {len(grid.GRID)} tasks"
+    assert shown in (out / "comparison.md").read_text()
 
 
 @pytest.mark.parametrize("version", sorted({"v1", VERSION}))

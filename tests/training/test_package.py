@@ -234,12 +234,14 @@ def test_citation_changelog_and_readme_bibtex_agree_with_the_version():
 
 def test_an_unpacked_wheel_interpolates_its_fit_table(dist, tmp_path):
     """The fitted textbook's table (wedge_env/fit_table.json) is package data: read from the
-    unpacked wheel, it answers the paper's task without a solve."""
+    unpacked wheel, it answers the paper's task without a solve; so is the feasible band
+    (wedge_env/feasible_region.json) that the distribution id draws from."""
     script = (
-        "import sys, wedge_env.fit_table as t\n"
+        "import sys, wedge_env.fit_table as t, wedge_env.region as r\n"
         "from wedge_env.fit import ENV_LIMITS, FitTarget\n"
         "assert t.__file__.startswith(sys.argv[1]), t.__file__\n"
         "fit = t.shipped_table().lookup(FitTarget(7.0, 3.0, 4.5), ENV_LIMITS)\n"
-        "print(fit.reason, round(fit.gamma_w_deg, 2))\n"
+        "print(fit.reason, round(fit.gamma_w_deg, 2), r.shipped_region().limits['task_version'])\n"
     )
-    assert run_in_wheel(dist, tmp_path, script).split() == ["fitted", "(table)", "21.1"]
+    out = run_in_wheel(dist, tmp_path, script).split()
+    assert out == ["fitted", "(table)", "21.1", "v2"]

@@ -18,7 +18,14 @@ from typing import Any, ClassVar, NamedTuple
 import numpy as np
 
 from wedge_env.params import DEG, GRAVITY, PAPER, TURN_END_FRACTION, check_range, interval_text
-from wedge_env.physics import V_FLOOR, SkiControls
+from wedge_env.physics import V_FLOOR, FloatMath, SkiControls, array_namespace
+from wedge_env.region import (
+    CANDIDATES,
+    central_task,
+    first_feasible,
+    region_mismatch,
+    shipped_region,
+)
 
 #: Episode length at registration: 30 s of skiing at the default dt = 0.02 s.
 MAX_EPISODE_STEPS = 1500
@@ -217,6 +224,8 @@ class TaskParams:
     initial_beta: float | None = param(None, "initial_beta_deg", lo=-90.0, hi=90.0, hi_open=True,
                                        deg=True, episode=True, optional=True,
                                        doc="β0; None: uniform in ±0.9999 β*")
+    feasible_tasks: bool = param(False, "feasible_tasks", choices=(False, True),
+                                 doc="only feasible tasks (α, V*, L*; wedge_env.region)")
     dt: float = param(0.02, "dt", lo=1e-3, hi=0.1, lo_open=False, unit=" s", doc="control interval")
     n_substeps: int = param(1, "n_substeps", lo=1, hi=100, lo_open=False, integer=True,
                             doc="RK4 sub-steps per control interval")
@@ -274,7 +283,11 @@ class TaskParams:
             value = getattr(self, f.name)
             name = meta["kwarg"]
             if meta["choices"] is not None:
-                if value not in meta["choices"]:
+                if isinstance(value, np.bool_):
+                    value = bool(value)
+                    object.__setattr__(self, f.name, value)
+                flag = isinstance(meta["choices"][0], bool)
+                if value not in meta["choices"] or isinstance(value, bool) != flag:
                     raise ValueError(f"{name} must be one of {meta['choices']}, got {value!r}")
                 continue
             if value is None and (meta["optional"] or f.name in drawn):
@@ -307,6 +320,44 @@ class TaskParams:
                 raise ValueError(f"{meta['kwarg']} range must have low <= high, got ({shown})")
             for v in (lo, hi):
                 check_range(meta["kwarg"], v, *self.bounds(name), **self._range_style(name))
+        if self.feasible_tasks:
+            self._check_region()
+
+    def _check_region(self) -> None:
+        """``feasible_tasks`` needs the settings its band was computed for, and a box of
+        (α, V*, L*) settings that holds a feasible task (the draw's fallback)."""
+        wrong = region_mismatch(self)
+        if wrong:
+            raise ValueError(
+                "feasible_tasks=True needs the settings its feasible band "
+                f"(wedge_env/feasible_region.json) was computed for: {'; '.join(wrong)}"
+            )
+        shortest = shipped_region().limits.get("valid_from_length", 0.0)
+        if self.region_box()[2][0] < shortest:
+            raise ValueError(
+                f"feasible_tasks=True needs target_turn_length >= {shortest:g} m: the feasible "
+                f"band's fitted textbook is checked valid from there (shorter turns at the same "
+                f"L*/V*² are sharper against the fixed ski length), got "
+                f"{self.region_box()[2][0]:g} m"
+            )
+        if central_task(self.region_box()) is None:
+            shown = []
+            for name, (lo, hi) in zip(REGION_FIELDS, self.region_box(), strict=True):
+                meta = _FIELDS[name].metadata
+                span = interval_text(lo, hi, lo_open=False, unit=meta["unit"], scale=meta["scale"])
+                shown.append(f"{meta['kwarg']} in {span}")
+            raise ValueError(
+                f"feasible_tasks=True: no task with {', '.join(shown)} lies in the fitted "
+                "textbook's feasible band (results/feasibility): move or widen the ranges"
+            )
+
+    def region_box(self) -> tuple[tuple[float, float], ...]:
+        """(low, high) of α, V*, L* (SI; low == high where fixed): the box of the draws."""
+        out = []
+        for name in REGION_FIELDS:
+            value = self.setting(name)
+            out.append(tuple(value) if isinstance(value, tuple) else (value, value))
+        return tuple(out)
 
     # -- metadata helpers --------------------------------------------------------------------
     @staticmethod
@@ -434,7 +485,7 @@ def range_text(kwarg: str) -> str:
     ``(0°, 45°]``; a bound set by another setting by that setting's name."""
     meta = _FIELDS[KWARGS[kwarg]].metadata
     if meta["choices"] is not None:
-        return " or ".join(f'"{c}"' for c in meta["choices"])
+        return " or ".join(f'"{c}"' if isinstance(c, str) else repr(c) for c in meta["choices"])
     bounds = [
         b if isinstance(b, str) or b is None else b * meta["scale"]
         for b in (meta["lo"], meta["hi"])
@@ -584,6 +635,45 @@ def parse_reset_options(
     return parsed
 
 
+#: The episode quantities (TaskParams fields) that a ``feasible_tasks`` draw takes together.
+REGION_FIELDS = ("slope", "target_speed", "target_turn_length")
+
+
+def _feasible_task(
+    params: TaskParams, parsed: dict[str, tuple[str, Any]], rng: Any, n: Any
+) -> dict[str, Any]:
+    """With ``feasible_tasks``: (α, V*, L*) drawn uniformly from their ranges restricted to
+    the fitted textbook's feasible band (:mod:`wedge_env.region`), by rejection with a fixed
+    number of candidates (:data:`~wedge_env.region.CANDIDATES` triples, so that every env of
+    a batch makes the same draws): the first candidate inside the band, else the box's
+    central feasible task (:func:`~wedge_env.region.central_task`; with the distribution's
+    acceptance that happens with odds below 1e-14).  Empty (no rejection) without the flag,
+    where a reset option fixes one of the three (the grid), or where none is drawn."""
+    if not params.feasible_tasks:
+        return {}
+    kinds = [parsed.get(name, ("default", getattr(params, name))) for name in REGION_FIELDS]
+    if any(kind == "value" for kind, _ in kinds) or all(kind != "range" for kind, _ in kinds):
+        return {}
+    fallback = central_task(params.region_box())
+    if n is None:  # one call: its draws are the K × 3 scalar calls' (row-major), bit for bit
+        lows = np.array([v[0] if k == "range" else v for k, v in kinds])
+        highs = np.array([v[1] if k == "range" else v for k, v in kinds])
+        drawn = [k == "range" for k, _ in kinds]
+        grid = np.broadcast_to(lows, (CANDIDATES, 3)).copy()
+        grid[:, drawn] = rng.uniform(lows[drawn], highs[drawn], size=(CANDIDATES, sum(drawn)))
+        picked = tuple(float(v) for v in first_feasible(*grid.T, fallback, np))
+        return dict(zip(REGION_FIELDS, picked, strict=True))
+    columns: list[list[Any]] = [[], [], []]
+    for _ in range(CANDIDATES):  # one draw per env and call (the vector env's generators)
+        for column, (kind, value) in zip(columns, kinds, strict=True):
+            ranged = kind == "range"
+            column.append(rng.uniform(value[0], value[1], size=n) if ranged else np.full(n, value))
+    xp = array_namespace(*(c[0] for c in columns))
+    xp = np if xp is FloatMath else xp
+    picked = first_feasible(*(xp.stack(c) for c in columns), fallback, xp)
+    return dict(zip(REGION_FIELDS, picked, strict=True))
+
+
 def draw_reset_values(
     params: TaskParams,
     options: dict[str, Any] | None,
@@ -593,12 +683,15 @@ def draw_reset_values(
 ) -> dict[str, Any]:
     """The episode's values (floats, or arrays of n) for ``options`` (or their ``parsed``
     form), drawn with ``rng``; every option is checked before anything is drawn, so a bad
-    one leaves ``rng`` where it was."""
+    one leaves ``rng`` where it was.  With ``params.feasible_tasks`` the slope, V* and L*
+    are drawn together inside the feasible band (:func:`_feasible_task`)."""
     if parsed is None:
         parsed = parse_reset_options(params, options, n)
-    values: dict[str, Any] = {}
+    values: dict[str, Any] = _feasible_task(params, parsed, rng, n)
     for kwarg in RESET_OPTIONS:
         name = KWARGS[kwarg]
+        if name in values:
+            continue
         kind, value = parsed.get(name, ("default", getattr(params, name)))
         if kind == "range":
             draw = rng.uniform(value[0], value[1], size=n)
