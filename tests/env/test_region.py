@@ -16,7 +16,14 @@ import wedge_env
 from wedge_env import grid
 from wedge_env.fit_table import BAND_KWARGS, feasibility, shipped_table, slope_band
 from wedge_env.params import DEG
-from wedge_env.region import REGION_FILE, CANDIDATES, central_task, first_feasible, inside, shipped_region
+from wedge_env.region import (
+    CANDIDATES,
+    REGION_FILE,
+    central_task,
+    first_feasible,
+    inside,
+    shipped_region,
+)
 from wedge_env.task import make_task_params
 
 BOX = tuple((lo * (DEG if k == "slope_deg" else 1.0), hi * (DEG if k == "slope_deg" else 1.0))
