@@ -105,7 +105,7 @@ GRID_SEEDS: tuple[int, ...] = (1000, 1001, 1002)
 #: (results/README.md names the command; tests/env/test_grid.py checks these against it).
 #: A policy solves the task when its mean return over the same episodes reaches it: it
 #: skis as well as the paper's control functions fitted to each task.
-REWARD_THRESHOLDS: dict[str, float] = {DISTRIBUTION_ID: 88, "WedgeTurn-v2": 112}
+REWARD_THRESHOLDS: dict[str, float] = {DISTRIBUTION_ID: 111, "WedgeTurn-v2": 112}
 
 
 def distribution_kwargs() -> dict[str, Any]:
