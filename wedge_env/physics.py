@@ -204,34 +204,36 @@ def F(
     turn_coef: Scalar,
     alpha_trig: tuple[Scalar, Scalar] | None = None,
     xp: object = None,
+    sin_beta: Scalar | None = None,
 ) -> Scalar:
     """F = −sin α sin β + T cos α (Eq. 20), so that dβ/dt = g F / V (Eq. 12).
 
-    ``alpha_trig`` optionally passes (sin α, cos α) from :func:`slope_trig`; ``xp`` the
-    namespace of :func:`array_namespace`.
+    ``alpha_trig`` optionally passes (sin α, cos α) from :func:`slope_trig`, ``sin_beta``
+    sin β; ``xp`` the namespace of :func:`array_namespace`.
     """
     sin_a, cos_a = slope_trig(alpha) if alpha_trig is None else alpha_trig
-    return _F(sin_a, cos_a, (xp or array_namespace(beta)).sin(beta), turn_coef)
+    if sin_beta is None:
+        sin_beta = (xp or array_namespace(beta)).sin(beta)
+    return _F(sin_a, cos_a, sin_beta, turn_coef)
 
 
 def _rhs(
     v: Scalar,
-    beta: Scalar,
+    cos_b: Scalar,
+    sin_b: Scalar,
     sin_a: float,
     cos_a: float,
     mu_eff: Scalar,
     turn_coef: Scalar,
     g: float,
-    cos: Any,
-    sin: Any,
     maximum: Any,
 ) -> tuple[Scalar, Scalar, Scalar, Scalar]:
-    """(dV/dt, dβ/dt, dx/dt, dy/dt) of Eqs. 10, 12–14, the RK4 stage of :func:`rk4`.
+    """(dV/dt, dβ/dt, dx/dt, dy/dt) of Eqs. 10, 12–14 at (V, β), given cos β and sin β: the
+    RK4 stage of :func:`rk4`.
 
     Flat positional arguments on purpose: four calls per RK4 step on the hot path, with
     (sin α, cos α) and the namespace's functions looked up once per step by the caller.
     """
-    cos_b, sin_b = cos(beta), sin(beta)
     return (
         g * _G(sin_a, cos_a, cos_b, mu_eff),  # Eq. (10)
         g * _F(sin_a, cos_a, sin_b, turn_coef) / maximum(v, V_FLOOR),  # Eq. (12)
@@ -246,8 +248,9 @@ def rhs(
     """Time derivatives (dV/dt, dβ/dt, dx/dt, dy/dt) of Eqs. 10, 12, 13, 14."""
     sin_a, cos_a = slope_trig(alpha)
     xp = array_namespace(*state[:2])
+    v, beta = state[0], state[1]
     return State(
-        *_rhs(state[0], state[1], sin_a, cos_a, mu_eff, turn_coef, g, xp.cos, xp.sin, xp.maximum)
+        *_rhs(v, xp.cos(beta), xp.sin(beta), sin_a, cos_a, mu_eff, turn_coef, g, xp.maximum)
     )
 
 
@@ -279,13 +282,14 @@ def rk4(
     g: float = GRAVITY,
     alpha_trig: tuple[Scalar, Scalar] | None = None,
     xp: object = None,
+    beta_trig: tuple[Scalar, Scalar] | None = None,
 ) -> StepResult:
     """Advance Eqs. 10–14 by ``dt`` with ``n_sub`` classical RK4 sub-steps.
 
     The controls, and with them μ_eff and T, are held constant over the interval
     (a zero-order hold), which is how an env step applies an action.  ``alpha_trig``
-    optionally passes (sin α, cos α) from :func:`slope_trig`, ``xp`` the namespace of
-    :func:`array_namespace`.
+    optionally passes (sin α, cos α) from :func:`slope_trig`, ``beta_trig`` (sin β, cos β)
+    of the initial β, ``xp`` the namespace of :func:`array_namespace`.
     """
     sin_a, cos_a = slope_trig(alpha) if alpha_trig is None else alpha_trig
     v, b, x, y = state
@@ -296,14 +300,17 @@ def rk4(
     h = dt / n_sub
     h2 = 0.5 * h
     h6 = h / 6.0
-    for _ in range(n_sub):
-        k1v, k1b, k1x, k1y = _rhs(v, b, sin_a, cos_a, mu_eff, turn_coef, g, cos, sin, maximum)
+    sin_b, cos_b = (sin(b), cos(b)) if beta_trig is None else beta_trig
+    for i in range(n_sub):
+        if i:
+            sin_b, cos_b = sin(b), cos(b)
+        k1v, k1b, k1x, k1y = _rhs(v, cos_b, sin_b, sin_a, cos_a, mu_eff, turn_coef, g, maximum)
         v2, b2 = v + h2 * k1v, b + h2 * k1b
-        k2v, k2b, k2x, k2y = _rhs(v2, b2, sin_a, cos_a, mu_eff, turn_coef, g, cos, sin, maximum)
+        k2v, k2b, k2x, k2y = _rhs(v2, cos(b2), sin(b2), sin_a, cos_a, mu_eff, turn_coef, g, maximum)
         v3, b3 = v + h2 * k2v, b + h2 * k2b
-        k3v, k3b, k3x, k3y = _rhs(v3, b3, sin_a, cos_a, mu_eff, turn_coef, g, cos, sin, maximum)
+        k3v, k3b, k3x, k3y = _rhs(v3, cos(b3), sin(b3), sin_a, cos_a, mu_eff, turn_coef, g, maximum)
         v4, b4 = v + h * k3v, b + h * k3b
-        k4v, k4b, k4x, k4y = _rhs(v4, b4, sin_a, cos_a, mu_eff, turn_coef, g, cos, sin, maximum)
+        k4v, k4b, k4x, k4y = _rhs(v4, cos(b4), sin(b4), sin_a, cos_a, mu_eff, turn_coef, g, maximum)
         v = v + h6 * (k1v + 2.0 * (k2v + k3v) + k4v)
         b = b + h6 * (k1b + 2.0 * (k2b + k3b) + k4b)
         x = x + h6 * (k1x + 2.0 * (k2x + k3x) + k4x)

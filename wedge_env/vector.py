@@ -14,7 +14,7 @@ Its Stable-Baselines3 ``VecEnv`` adapter lives with its consumer, in :mod:`wedge
 from __future__ import annotations
 
 import inspect
-from collections.abc import Sequence
+from collections.abc import Container, Sequence
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -25,6 +25,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from wedge_env.physics import slope_trig
 from wedge_env.task import (
     ACTION_NAMES,
     MAX_EPISODE_STEPS,
@@ -107,26 +108,53 @@ def _column(value: Any, n: int) -> np.ndarray:
     return arr if keep else arr.astype(np.float64, copy=False)
 
 
-def _masked(value: np.ndarray, mask: np.ndarray | None) -> np.ndarray:
-    """A copy of ``value`` with the entries outside ``mask`` zeroed (Gymnasium's fill)."""
+def _masked(
+    value: np.ndarray, mask: np.ndarray | None, fewer: tuple[bool, np.ndarray] | None = None
+) -> np.ndarray:
+    """A copy of ``value`` with the entries outside ``mask`` zeroed (Gymnasium's fill).
+
+    ``fewer`` optionally passes :func:`_fewer` of ``mask``: zeros with a few entries set, or
+    a copy with a few entries zeroed, cost less than ``np.where``."""
     if mask is None:
         return value.copy()
-    return np.where(mask, value, np.zeros((), dtype=value.dtype))
+    side, rows = _fewer(mask) if fewer is None else fewer
+    if side:
+        out = np.zeros(value.shape, dtype=value.dtype)
+        out[rows] = value[rows]
+    else:
+        out = value.copy()
+        out[rows] = 0
+    return out
+
+
+def _fewer(mask: np.ndarray) -> tuple[bool, np.ndarray]:
+    """(side, rows): the indices ``rows`` of the entries of ``mask`` equal to ``side``,
+    the side with fewer of them."""
+    if 2 * np.count_nonzero(mask) <= mask.size:
+        return True, np.flatnonzero(mask)
+    return False, np.flatnonzero(~mask)
 
 
 def add_columns(
-    info: dict[str, Any], columns: dict[str, np.ndarray], mask: np.ndarray | None, n: int
+    info: dict[str, Any],
+    columns: dict[str, np.ndarray],
+    mask: np.ndarray | None,
+    n: int,
+    fresh: Container[str] = (),
 ) -> None:
     """Merge ``columns`` (valid where ``mask``; None: everywhere) into a batched info dict.
 
     The result is what ``VectorEnv._add_info`` builds from the per-env dicts: each key
     maps to an (n,) array, zero (or None for objects) where the env lacks the key, and
     ``_key`` to the boolean mask of the envs that have it.  A key already in ``info`` keeps
-    its values outside ``mask``.
+    its values outside ``mask``.  The arrays are copied, except those of the keys in
+    ``fresh`` (new arrays of the caller's that nothing writes to later) where every env
+    reports them.
     """
     if mask is not None and not mask.any():
         return
     full = np.ones(n, dtype=np.bool_) if mask is None else mask
+    fewer = None if mask is None else _fewer(mask)
     for key, value in columns.items():
         if key in info:
             where = full if mask is not None else slice(None)
@@ -137,8 +165,10 @@ def add_columns(
                 arr = np.full(n, None, dtype=object)
                 arr[full] = value[full]
                 info[key] = arr
+            elif mask is None and key in fresh:
+                info[key] = value
             else:
-                info[key] = _masked(value, mask)
+                info[key] = _masked(value, mask, fewer)
             info["_" + key] = full.copy()
 
 
@@ -279,12 +309,17 @@ class WedgeTurnVectorEnv(VectorEnv):
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, n)
         self._state: TaskState | None = None
+        #: (sin α, cos α) of each env's slope, kept with the state (a step reuses them).
+        self._alpha_trig: tuple[np.ndarray, np.ndarray] | None = None
+        #: (β, sin β, cos β) of the current state (a step and the observation reuse them).
+        self._trig: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._last: StepOutput | None = None
         self._generators: list[np.random.Generator | None] = [None] * n
         self._draws = _DrawBuffer(n)
         self._steps = np.zeros(n, dtype=np.int64)
         self._returns = np.zeros(n)
         self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._reset_keys: frozenset[str] = frozenset()
         self._renderers: list[Any] | None = None
         self._trails: list[list[tuple[float, float]]] = [[] for _ in range(render_envs)]
 
@@ -362,6 +397,9 @@ class WedgeTurnVectorEnv(VectorEnv):
         self._generators = generators
         if self._state is None:
             self._state = fresh
+            self._alpha_trig = slope_trig(fresh.episode.slope, np)
+            beta = fresh.phys.beta
+            self._trig = (beta, np.sin(beta), np.cos(beta))
         else:
             self._write(idx, fresh)
         self._steps[idx] = 0
@@ -373,7 +411,9 @@ class WedgeTurnVectorEnv(VectorEnv):
             if reset_mask is None or reset_mask[j]:
                 self._trails[j] = [(0.0, 0.0)]
         info: dict[str, Any] = {}
-        add_columns(info, self._reset_columns(self._state), reset_mask, n)
+        columns = self._reset_columns(self._state)
+        self._reset_keys = frozenset(columns)
+        add_columns(info, columns, reset_mask, n)
         return self._observe(), info
 
     def step(
@@ -390,7 +430,8 @@ class WedgeTurnVectorEnv(VectorEnv):
         # The envs that autoreset this step are stepped too (their results are
         # discarded); they may sit past a termination threshold, so silence NumPy there.
         with np.errstate(all="ignore"):
-            out = task_step(self._state, u, self.params)
+            out = task_step(self._state, u, self.params, self._alpha_trig, self._beta_trig())
+        self._trig = (out.state.phys.beta, *out.beta_trig)
         steps = self._steps + 1
         terminated = out.reason > 0
         if self.max_episode_steps is None:
@@ -610,10 +651,25 @@ class WedgeTurnVectorEnv(VectorEnv):
             field[..., idx] = value
 
         tree_map(write, self._state, fresh)
+        for field, value in zip(self._alpha_trig, slope_trig(fresh.episode.slope, np), strict=True):
+            write(field, value)
+        trig, beta = self._beta_trig(), fresh.phys.beta
+        if trig is not None:
+            write(trig[0], np.sin(beta))
+            write(trig[1], np.cos(beta))
+
+    def _beta_trig(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(sin β, cos β) of the current state's β, where known (None: not)."""
+        trig = self._trig
+        if trig is None or self._state is None or trig[0] is not self._state.phys.beta:
+            return None
+        return trig[1], trig[2]
 
     def _observe(self) -> np.ndarray:
         assert self._state is not None
-        return observe(self._state, self._obs_low, self._obs_high, self.params.version)
+        return observe(
+            self._state, self._obs_low, self._obs_high, self.params.version, self._beta_trig()
+        )
 
     def _validated_actions(self, actions: Any, pending: np.ndarray | None) -> np.ndarray:
         """Clipped actions as a (k, N) float64 array; raises ValueError on a bad action.
@@ -660,6 +716,12 @@ class WedgeTurnVectorEnv(VectorEnv):
     ) -> None:
         """Add the scalar env's step info (:func:`wedge_env.task.info`) for envs ``mask``."""
         n = self.num_envs
+        # The state's arrays change in place at a reset, and the reset info's keys are
+        # written over for the envs that reset: those are copied, the step's own new
+        # arrays are not.
+        state_leaves = {
+            id(leaf) for leaf in out.state.phys + out.state.tracker + out.state.controls
+        }
         for entries, where in info(out, self.params):
             if where is not None:
                 where = where if mask is None else where & mask
@@ -668,7 +730,12 @@ class WedgeTurnVectorEnv(VectorEnv):
             else:
                 where = mask
             columns = {key: _column(value, n) for key, value in entries.items()}
-            add_columns(info_dict, columns, where, n)
+            fresh = {
+                key
+                for key, value in columns.items()
+                if id(value) not in state_leaves and key not in self._reset_keys
+            }
+            add_columns(info_dict, columns, where, n, fresh)
 
     def _record_trails(self) -> None:
         assert self._state is not None

@@ -40,6 +40,7 @@ from wedge_env.task.state import (
     TaskState,
     TurnTracker,
     Validity,
+    tree_map,
 )
 
 #: Termination reasons, by code (0 = not terminated).  Checked in this order.
@@ -297,18 +298,28 @@ def balance(
         want = (gravity + xp.copysign(f_max, f)) / xp.where(edged, cos_a * turn_coef, 1.0)
         scale = xp.where((xp.abs(f) > f_max) & edged, xp.clip(want, 0.0, 1.0), 1.0)
     # Most steps release nothing: floats and NumPy skip the release then (a value check,
-    # taken only for these namespaces); under JAX the `where`s below do it.
+    # taken only for these namespaces); under JAX the `where`s of _release do it.
     if (scale == 1.0) if xp is FloatMath else xp is np and not (scale < 1.0).any():
         return controls, mu_eff, turn_coef, scale, terms
-    released = controls._replace(
-        psi_left=xp.where(
-            scale < 1.0, xp.arctan(scale * xp.tan(controls.psi_left)), controls.psi_left
-        ),
-        psi_right=xp.where(
-            scale < 1.0, xp.arctan(scale * xp.tan(controls.psi_right)), controls.psi_right
-        ),
-    )
-    return released, scale * mu_eff, scale * turn_coef, scale, terms
+    return _release(controls, scale, xp), scale * mu_eff, scale * turn_coef, scale, terms
+
+
+def _release(controls: SkiControls, scale: Scalar, xp: Any) -> SkiControls:
+    """``controls`` with both edges released where s < 1: tan Ψ → s·tan Ψ.  NumPy: few
+    skiers release on a given step, so only their edges are recomputed."""
+
+    def released(psi: Scalar, s: Scalar) -> Scalar:
+        return xp.arctan(s * xp.tan(psi))
+
+    edges = controls.psi_left, controls.psi_right
+    if xp is np:
+        rows = np.flatnonzero(scale < 1.0)
+        out = [psi.copy() for psi in edges]
+        for o, psi in zip(out, edges, strict=True):
+            o[rows] = released(psi[rows], scale[rows])
+    else:
+        out = [xp.where(scale < 1.0, released(psi, scale), psi) for psi in edges]
+    return controls._replace(psi_left=out[0], psi_right=out[1])
 
 
 # -- validity -----------------------------------------------------------------------------------
@@ -324,6 +335,16 @@ def validity(phys: Physical, terms: SkiTerms, params: TaskParams, xp: Any) -> Va
     for the held and the applied controls).  The step is valid where ``reversed_slip ≤
     max_reversed_slip`` and the turn radius R = V/|ω| (Eq. 39) is at least one ski length.
     """
+    _, _, radius, reversed_slip, valid_radius = _path_measure(phys, terms, params, xp)
+    valid_slip = reversed_slip <= params.max_reversed_slip
+    valid = valid_radius & valid_slip
+    return Validity(radius, reversed_slip, valid, reversed_slip, valid_radius, valid_slip, True)
+
+
+def _path_measure(
+    phys: Physical, terms: SkiTerms, params: TaskParams, xp: Any
+) -> tuple[Scalar, Scalar, Scalar, Scalar, Scalar]:
+    """(V ≥ 0, Σ cut, R, reversed_slip, R ≥ L_s) of :func:`validity` (ω = dβ/dt)."""
     rate = xp.abs(phys.beta_dot)
     a = rate * (0.5 * params.ski_length)
     v = xp.maximum(phys.v, 0.0)
@@ -331,12 +352,10 @@ def validity(phys: Physical, terms: SkiTerms, params: TaskParams, xp: Any) -> Va
     rev = xp.maximum(a * terms.cut_left - v * terms.brake_left, 0.0) + xp.maximum(
         a * terms.cut_right - v * terms.brake_right, 0.0
     )
-    reversed_slip = rev / xp.maximum(2.0 * a * (terms.cut_left + terms.cut_right), 1e-300)
-    radius = v / xp.maximum(rate, 1e-300)
-    valid_radius = radius >= params.ski_length
-    valid_slip = reversed_slip <= params.max_reversed_slip
-    valid = valid_radius & valid_slip
-    return Validity(radius, reversed_slip, valid, reversed_slip, valid_radius, valid_slip, True)
+    cut = terms.cut_left + terms.cut_right
+    reversed_slip = rev / xp.maximum(2.0 * a * cut, 1e-300)
+    radius = v / xp.maximum(rate, 1e-300)  # Eq. (39)
+    return v, cut, radius, reversed_slip, radius >= params.ski_length
 
 
 def ski_yaw_validity(
@@ -361,26 +380,19 @@ def ski_yaw_validity(
     ski–snow friction coefficients) is invalid too.  The v1 measure stays in
     ``reversed_slip_path``.
     """
-    path = validity(phys, terms, params, xp)
-    v = xp.maximum(phys.v, 0.0)
+    v, cut, radius, path_slip, valid_radius = _path_measure(phys, terms, params, xp)
     half = 0.5 * params.ski_length
     a_l = xp.abs(phys.beta_dot + yaw_left) * half
     a_r = xp.abs(phys.beta_dot + yaw_right) * half
     rev = xp.maximum(a_l * terms.cut_left - v * terms.brake_left, 0.0) / xp.maximum(
         a_l, 1e-300
     ) + xp.maximum(a_r * terms.cut_right - v * terms.brake_right, 0.0) / xp.maximum(a_r, 1e-300)
-    reversed_slip = rev / xp.maximum(2.0 * (terms.cut_left + terms.cut_right), 1e-300)
+    reversed_slip = rev / xp.maximum(2.0 * cut, 1e-300)
     valid_slip = reversed_slip <= params.max_reversed_slip
     valid_cutting = mu_eff >= params.min_cutting_mu
-    valid = path.valid_radius & valid_slip & valid_cutting
+    valid = valid_radius & valid_slip & valid_cutting
     return Validity(
-        path.radius,
-        reversed_slip,
-        valid,
-        path.reversed_slip,
-        path.valid_radius,
-        valid_slip,
-        valid_cutting,
+        radius, reversed_slip, valid, path_slip, valid_radius, valid_slip, valid_cutting
     )
 
 
@@ -454,15 +466,26 @@ def initial_state(params: TaskParams, episode: Episode, v0: Scalar, beta0: Scala
     )
 
 
-def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
+def task_step(
+    state: TaskState,
+    action: Any,
+    params: TaskParams,
+    alpha_trig: tuple[Scalar, Scalar] | None = None,
+    beta_trig: tuple[Scalar, Scalar] | None = None,
+) -> StepOutput:
     """Advance the task by one control interval with ``action`` (already clipped to [−1, 1]).
 
     ``action`` is a length-k float sequence (scalar state) or a ``(k, N)`` array.
+    ``alpha_trig`` optionally passes :func:`~wedge_env.physics.slope_trig` of the episodes'
+    slopes (constant within an episode: the batched env computes it at reset), and
+    ``beta_trig`` (sin β, cos β) of the state's β (the last step's
+    :attr:`~wedge_env.task.state.StepOutput.beta_trig`, so that no step computes them twice).
     """
     p, ep = state.phys, state.episode
     xp = array_namespace(p.v)
     dt = params.dt
-    alpha_trig = slope_trig(ep.slope, xp)
+    if alpha_trig is None:
+        alpha_trig = slope_trig(ep.slope, xp)
     held = hold_controls(action_to_controls(action, params), state.controls, params, xp)
     rules = params.rules
     projected: Scalar = False
@@ -480,11 +503,14 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         params.n_substeps,
         alpha_trig=alpha_trig,
         xp=xp,
+        beta_trig=beta_trig,
     )
     v, beta, x, y = res.state
+    new_trig = xp.sin(beta), xp.cos(beta)
     # dβ/dt = g F / V (Eq. 12) at the new state under the controls just applied: what the
     # skier feels.  V is floored as in the RK4 stages; below stop_speed the episode ends.
-    beta_dot = GRAVITY * F(ep.slope, beta, turn_coef, alpha_trig, xp) / xp.maximum(v, V_FLOOR)
+    f = F(ep.slope, beta, turn_coef, alpha_trig, xp, sin_beta=new_trig[0])
+    beta_dot = GRAVITY * f / xp.maximum(v, V_FLOOR)
     phys = Physical(p.t + dt, v, beta, x, y, beta_dot)
     reason = terminate(res.v_min, res.abs_beta_max, phys, params, xp)
     if rules.ski_yaw_validity:
@@ -522,6 +548,7 @@ def task_step(state: TaskState, action: Any, params: TaskParams) -> StepOutput:
         completed,
         projected,
         fore_aft,
+        new_trig,
     )
 
 
@@ -607,25 +634,52 @@ def _next_tracker(
     tr: TurnTracker, completed: CompletedTurn, phys: Physical, done: Scalar, xp: Any
 ) -> TurnTracker:
     """Where ``done``: a new full turn the other way, starting at ``phys``, with
-    ``completed`` as its previous turn; elsewhere ``tr``."""
-    new_d = xp.where(done, -tr.direction, tr.direction)
+    ``completed`` as its previous turn (:func:`_new_turn`); elsewhere ``tr``.
+
+    Few skiers complete a turn on a given step, so the NumPy path computes the new turn for
+    those only and writes it into copies of ``tr``'s arrays; under JAX every skier goes
+    through the ``where``s (the same formulas, so the same values where ``done``).
+    """
+    if xp is FloatMath:
+        return _new_turn(tr, completed, phys) if done else tr
+    if xp is not np:
+        return TurnTracker(
+            *(xp.where(done, a, b) for a, b in zip(_new_turn(tr, completed, phys), tr, strict=True))
+        )
+    idx = np.flatnonzero(done)
+    if not idx.size:
+        return tr
+    pick = lambda f: f[idx] if np.ndim(f) else f  # noqa: E731
+    new = _new_turn(tree_map(pick, tr), tree_map(pick, completed), tree_map(pick, phys))
+
+    def put(old: np.ndarray, value: Any) -> np.ndarray:
+        out = old.copy()
+        out[idx] = value
+        return out
+
+    return TurnTracker(*(put(old, value) for old, value in zip(tr, new, strict=True)))
+
+
+def _new_turn(tr: TurnTracker, completed: CompletedTurn, phys: Physical) -> TurnTracker:
+    """The tracker of a new full turn the other way, starting at ``phys``, after ``tr``'s
+    turn (with metrics ``completed``)."""
     return TurnTracker(
-        direction=new_d,
-        t0=xp.where(done, phys.t, tr.t0),
-        x0=xp.where(done, phys.x, tr.x0),
-        y_min=xp.where(done, phys.y, tr.y_min),
-        y_max=xp.where(done, phys.y, tr.y_max),
-        distance=xp.where(done, 0.0, tr.distance),
-        extreme=xp.where(done, new_d * phys.beta, tr.extreme),
-        full=xp.where(done, 1.0, tr.full),
-        credit=xp.where(done, 0.0, tr.credit),
-        invalid_time=xp.where(done, 0.0, tr.invalid_time),
-        prev_full=xp.where(done, tr.full, tr.prev_full),
-        prev_amplitude=xp.where(done, tr.extreme, tr.prev_amplitude),
-        prev_duration=xp.where(done, completed.duration, tr.prev_duration),
-        prev_span=xp.where(done, completed.span, tr.prev_span),
-        prev_dx=xp.where(done, completed.dx, tr.prev_dx),
-        count=tr.count + done,
+        direction=-tr.direction,
+        t0=phys.t,
+        x0=phys.x,
+        y_min=phys.y,
+        y_max=phys.y,
+        distance=0.0,
+        extreme=-tr.direction * phys.beta,
+        full=1.0,
+        credit=0.0,
+        invalid_time=0.0,
+        prev_full=tr.full,
+        prev_amplitude=tr.extreme,
+        prev_duration=completed.duration,
+        prev_span=completed.span,
+        prev_dx=completed.dx,
+        count=tr.count + 1.0,
     )
 
 

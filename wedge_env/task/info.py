@@ -44,7 +44,9 @@ def reset_info(state: TaskState) -> dict[str, Any]:
 def info(out: StepOutput, params: TaskParams) -> list[tuple[dict[str, Any], Any]]:
     """The ``info`` of a step as (entries, where) groups: ``where`` is None (every step) or
     the mask of the skiers that report the entries (a bool for one skier).  The scalar env
-    merges the groups that apply; the vector env batches them with their masks."""
+    merges the groups that apply; the vector env batches them with their masks.  A batch
+    gets a masked group only where some skier reports it (most steps complete no turn and
+    end no episode: those entries are not built)."""
     every = _every_step(out, params)
     t = out.completed
     if t is None:  # a single skier on a step that completes no turn
@@ -53,21 +55,23 @@ def info(out: StepOutput, params: TaskParams) -> list[tuple[dict[str, Any], Any]
             if not out.reason
             else [({"termination_reason": TERMINATION_REASONS[out.reason]}, True)]
         )
-    turn_entries = {
-        "turn_direction_done": t.direction,
-        "turn_beta_extreme": t.direction * t.amplitude,
-        "turn_duration": t.duration,
-        "turn_dx": t.dx,
-        "turn_lateral_span": t.span,
-        "turn_mean_speed": t.mean_speed,
-    }
-    if params.rules.validity:
-        turn_entries["turn_valid_fraction"] = t.valid_fraction
-    return [
-        (every, None),
-        (turn_entries, out.turn_done),
-        ({"termination_reason": _REASON_NAMES[out.reason]}, out.reason > 0),
-    ]
+    groups: list[tuple[dict[str, Any], Any]] = [(every, None)]
+    done, ended = out.turn_done, out.reason > 0
+    if bool(done) if np.ndim(done) == 0 else done.any():
+        turn_entries = {
+            "turn_direction_done": t.direction,
+            "turn_beta_extreme": t.direction * t.amplitude,
+            "turn_duration": t.duration,
+            "turn_dx": t.dx,
+            "turn_lateral_span": t.span,
+            "turn_mean_speed": t.mean_speed,
+        }
+        if params.rules.validity:
+            turn_entries["turn_valid_fraction"] = t.valid_fraction
+        groups.append((turn_entries, done))
+    if bool(ended) if np.ndim(ended) == 0 else ended.any():
+        groups.append(({"termination_reason": _REASON_NAMES[out.reason]}, ended))
+    return groups
 
 
 def _every_step(out: StepOutput, params: TaskParams) -> dict[str, Any]:

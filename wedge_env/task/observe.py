@@ -197,6 +197,7 @@ _INV_SCALE = {
     v: 1.0 / OBS_SCALE[: rules.obs_size] if rules.scaled_obs else None
     for v, rules in VERSIONS.items()
 }
+_INV_FLOATS = {v: None if inv is None else tuple(inv.tolist()) for v, inv in _INV_SCALE.items()}
 
 
 def _values(state: TaskState, xp: Any, version: str) -> list[Scalar]:
@@ -204,9 +205,32 @@ def _values(state: TaskState, xp: Any, version: str) -> list[Scalar]:
     return _VALUES[version](state.phys, state.episode, state.tracker, state.controls, xp)
 
 
-def observe(state: TaskState, low: np.ndarray, high: np.ndarray, version: str) -> np.ndarray:
+class _KnownTrig:
+    """NumPy for the table's expressions, with sin β and cos β of the state already known."""
+
+    def __init__(self, beta: np.ndarray, sin_beta: np.ndarray, cos_beta: np.ndarray):
+        self.beta, self.sin_beta, self.cos_beta = beta, sin_beta, cos_beta
+
+    def sin(self, x: Any) -> Any:
+        return self.sin_beta if x is self.beta else np.sin(x)
+
+    def cos(self, x: Any) -> Any:
+        return self.cos_beta if x is self.beta else np.cos(x)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(np, name)
+
+
+def observe(
+    state: TaskState,
+    low: np.ndarray,
+    high: np.ndarray,
+    version: str,
+    beta_trig: tuple[Any, Any] | None = None,
+) -> np.ndarray:
     """Observation (float32, clipped to [low, high]); shape (n,) or (N, n) (under JAX: the
-    batch shape of the state, then n)."""
+    batch shape of the state, then n).  ``beta_trig`` optionally passes (sin β, cos β) of
+    the state's β (NumPy arrays)."""
     xp = array_namespace(state.phys.v)
     inv = _INV_SCALE[version]  # powers of two: scaling commutes with the float32 cast
     if xp is not np and xp is not FloatMath:  # JAX: clip in the state's dtype, then cast
@@ -215,17 +239,24 @@ def observe(state: TaskState, low: np.ndarray, high: np.ndarray, version: str) -
             obs = obs * xp.asarray(inv, obs.dtype)
         return xp.minimum(xp.maximum(obs, low), high).astype(xp.float32)
     if xp is np:
-        # Component-first (n, N) with in-place bounds is faster than np.clip of an (N, n)
-        # stack; clipping in float64 then casting equals casting then clipping.
-        obs = np.stack(_values(state, xp, version))
-        if inv is not None:
-            obs *= inv[:, None]
+        # Component-first (n, N) float32, each row cast from float64 as it is written (v2:
+        # scaled in float64 first), with in-place bounds, is faster than clipping a float64
+        # stack; clipping in float64 then casting equals casting then clipping (the bounds
+        # are float32 values).
+        known = xp if beta_trig is None else _KnownTrig(state.phys.beta, *beta_trig)
+        values = _values(state, known, version)
+        obs = np.empty((len(values), np.shape(state.phys.v)[0]), dtype=np.float32)
+        for i, value in enumerate(values):
+            if inv is None:
+                obs[i] = value
+            else:
+                np.multiply(value, inv[i], out=obs[i], casting="same_kind")
         np.maximum(obs, low[:, None], out=obs)
         np.minimum(obs, high[:, None], out=obs)
-        return obs.T.astype(np.float32, order="C")
-    if inv is None:
-        obs = np.array(_values(state, xp, version), dtype=np.float32)
-    else:
-        obs = (np.array(_values(state, xp, version)) * inv).astype(np.float32)
+        return obs.T.copy()
+    values = _values(state, xp, version)
+    if inv is not None:  # one skier: scaled as floats (the same products as in NumPy)
+        values = [value * scale for value, scale in zip(values, _INV_FLOATS[version], strict=True)]
+    obs = np.array(values, dtype=np.float32)
     np.maximum(obs, low, out=obs)
     return np.minimum(obs, high, out=obs)

@@ -122,3 +122,6 @@ class StepOutput(NamedTuple):
     geometry_projected: Scalar = False
     #: v2: the fore-aft part atan μ_eff of the snow reaction's tilt (``lean`` is the full).
     lean_fore_aft: Scalar = 0.0
+    #: (sin β, cos β) of the new state (None: not computed), for the observation and the
+    #: next step.
+    beta_trig: tuple[Scalar, Scalar] | None = None
