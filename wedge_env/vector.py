@@ -29,8 +29,11 @@ from wedge_env.physics import slope_trig
 from wedge_env.task import (
     ACTION_NAMES,
     MAX_EPISODE_STEPS,
+    REWARD_COMPONENTS,
+    CompletedTurn,
     StepOutput,
     TaskState,
+    Validity,
     env_signature,
     info,
     make_task_params,
@@ -172,6 +175,83 @@ def add_columns(
             info["_" + key] = full.copy()
 
 
+#: Up to this many envs a step runs each env's :func:`~wedge_env.task.task_step` on Python
+#: floats (the scalar env's own path) and batches the results: NumPy's cost per call, not
+#: per element, dominates a step of a few envs.
+LEAN_MAX_ENVS = 4
+
+
+def lean_task_step(
+    state: TaskState, actions: np.ndarray, params: Any, pending: np.ndarray | None
+) -> StepOutput:
+    """:func:`~wedge_env.task.task_step` of a batch, env by env on Python floats (what the
+    scalar env computes), as the batched :class:`~wedge_env.task.StepOutput`.  The envs in
+    ``pending`` (they reset this step; their results are discarded) are not stepped: they
+    keep their state, with zero rewards."""
+    n = actions.shape[1]
+    groups = [(type(g), [f.tolist() for f in g]) for g in state[:4]]
+    prev = state.prev_action.T.tolist()
+    u = actions.T.tolist()
+    outs = []
+    for i in range(n):
+        s = TaskState(*(kind(*(c[i] for c in cols)) for kind, cols in groups), tuple(prev[i]))
+        stepped = pending is None or not pending[i]
+        outs.append(task_step(s, u[i], params) if stepped else _not_stepped(s, params))
+    return _stacked(outs)
+
+
+def _not_stepped(s: TaskState, params: Any) -> StepOutput:
+    """The placeholder output of an env that resets this step instead of stepping."""
+    return StepOutput(
+        state=s,
+        reward=0.0,
+        components=dict.fromkeys(REWARD_COMPONENTS[params.version], 0.0),
+        reason=0,
+        controls=s.controls,
+        mu_eff=0.0,
+        lean=0.0,
+        balance_scale=1.0,
+        validity=Validity(0.0, 0.0, True, 0.0, True, True, True),
+        turn_done=False,
+        completed=None,
+        geometry_projected=False,
+        lean_fore_aft=0.0,
+        beta_trig=(0.0, 1.0),
+    )
+
+
+def _stacked(outs: list[StepOutput]) -> StepOutput:
+    """Single-env step outputs (floats) as one batched output ((N,) arrays)."""
+
+    def stack(parts: Sequence[tuple]) -> Any:  # tuples of floats: one of arrays
+        kind, values = type(parts[0]), [np.array(v) for v in zip(*parts, strict=True)]
+        return kind(*values) if hasattr(kind, "_fields") else tuple(values)
+
+    nothing = CompletedTurn(*(0.0 for _ in CompletedTurn._fields))  # masked out by turn_done
+    states = [o.state for o in outs]
+    columns = stack([(o.reward, o.mu_eff, o.lean, o.balance_scale, o.lean_fore_aft) for o in outs])
+    first = outs[0]
+    return StepOutput(
+        state=TaskState(
+            *(stack(parts) for parts in zip(*(s[:4] for s in states), strict=True)),
+            prev_action=np.array([s.prev_action for s in states]).T.copy(),
+        ),
+        reward=columns[0],
+        components={k: np.array([o.components[k] for o in outs]) for k in first.components},
+        reason=np.array([o.reason for o in outs], dtype=np.int64),
+        controls=stack([o.controls for o in outs]),
+        mu_eff=columns[1],
+        lean=columns[2],
+        balance_scale=columns[3],
+        validity=stack([o.validity for o in outs]),
+        turn_done=np.array([o.turn_done for o in outs], dtype=np.bool_),
+        completed=stack([o.completed or nothing for o in outs]),
+        geometry_projected=np.array([o.geometry_projected for o in outs], dtype=np.bool_),
+        lean_fore_aft=columns[4],
+        beta_trig=stack([o.beta_trig for o in outs]),
+    )
+
+
 def _autoreset_mode(value: AutoresetMode | str) -> AutoresetMode:
     """An AutoresetMode from itself, its value ("NextStep") or its name ("next_step")."""
     if isinstance(value, AutoresetMode):
@@ -230,9 +310,17 @@ class WedgeTurnVectorEnv(VectorEnv):
     ``gym.make_vec(id, n, vectorization_mode="sync", wrappers=[...],
     vector_kwargs={"autoreset_mode": ...})``; the vector wrappers of
     ``gymnasium.wrappers.vector`` (``RecordEpisodeStatistics``, ``NormalizeObservation``,
-    ``ClipAction``, ...) wrap this env directly.  Each step costs about the same at 1 and
-    at 100 envs, so below about 10 envs one native step costs more than that many scalar
-    steps: ``python -m wedge_env.training.benchmark`` measures both.
+    ``ClipAction``, ...) wrap this env directly.
+
+    ## Speed at small num_envs
+
+    A NumPy step costs about the same at 1 and at 100 envs (NumPy's cost is per call, not
+    per element).  Up to :data:`LEAN_MAX_ENVS` envs a step therefore runs each env's task
+    step on Python floats, the scalar env's own path, and batches the results
+    (:func:`lean_task_step`); the info and the observation are still built with NumPy, so a
+    step of 1 env still costs a few scalar steps.  Below about 8 envs,
+    ``gym.make_vec(id, n, vectorization_mode="sync")`` is as fast or faster;
+    ``python -m wedge_env.training.benchmark`` measures both (results/benchmarks.md).
 
     ## Time limit
 
@@ -427,10 +515,13 @@ class WedgeTurnVectorEnv(VectorEnv):
             self._check_none_finished()
         pending = self._autoreset if next_step else None
         u = self._validated_actions(actions, pending)
-        # The envs that autoreset this step are stepped too (their results are
-        # discarded); they may sit past a termination threshold, so silence NumPy there.
-        with np.errstate(all="ignore"):
-            out = task_step(self._state, u, self.params, self._alpha_trig, self._beta_trig())
+        if n <= LEAN_MAX_ENVS:
+            out = lean_task_step(self._state, u, self.params, pending)
+        else:
+            # The envs that autoreset this step are stepped too (their results are
+            # discarded); they may sit past a termination threshold, so silence NumPy there.
+            with np.errstate(all="ignore"):
+                out = task_step(self._state, u, self.params, self._alpha_trig, self._beta_trig())
         self._trig = (out.state.phys.beta, *out.beta_trig)
         steps = self._steps + 1
         terminated = out.reason > 0
