@@ -62,8 +62,9 @@ def test_make_vec_returns_native_env():
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 @pytest.mark.parametrize("action_mode", ["physical", "paper"])
 @pytest.mark.parametrize("env_id", ["WedgeTurn-v1", "WedgeTurn-v2"])
-def test_equivalence_with_sync_vector_env(mode, action_mode, env_id):
-    n, steps, limit = 8, 600, 150
+@pytest.mark.parametrize("n", [8, 3])  # 3: the small-batch path (LEAN_MAX_ENVS)
+def test_equivalence_with_sync_vector_env(mode, action_mode, env_id, n):
+    steps, limit = 600, 150
     kw = {"max_episode_steps": limit, "action_mode": action_mode}
     ref = gym.make_vec(
         env_id,
