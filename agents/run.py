@@ -43,7 +43,13 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import yaml
+
+try:
+    import yaml
+except ModuleNotFoundError as exc:  # the core install: the traceback names the extra
+    if hasattr(exc, "add_note"):  # Python 3.11+
+        exc.add_note('load_run needs the [train] extra: pip install "wedge-env[train]"')
+    raise
 
 import wedge_env  # noqa: F401  (registers the WedgeTurn ids that config.yaml names)
 
@@ -62,12 +68,18 @@ ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "Leak
 NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
 #: rl-zoo3's entry keys that are not the algorithm's constructor arguments.
 RUN_KEYS = ("n_timesteps", "n_envs", "normalize", "env_kwargs", "noise_type", "noise_std")
+TRAIN_NOTE = 'needs the [train] extra: pip install "wedge-env[train]"'
 TRUST_HINT = "pass --trust-pickle (trust_pickle=True) only for a run you trust"
 
 
 def algorithm(name: str) -> Any:
     """The Stable-Baselines3 class of an algorithm name in :data:`ALGOS`."""
-    from stable_baselines3 import PPO, SAC, TD3
+    try:
+        from stable_baselines3 import PPO, SAC, TD3
+    except ModuleNotFoundError as exc:  # the traceback names the extra
+        if hasattr(exc, "add_note"):  # Python 3.11+
+            exc.add_note(f"loading an SB3 run {TRAIN_NOTE}")
+        raise
 
     classes = {"ppo": PPO, "sac": SAC, "td3": TD3}
     if name not in classes:

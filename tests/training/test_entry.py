@@ -122,3 +122,19 @@ def test_watching_a_run_with_only_record_names_train(tmp_path):
     builtin = without("stable_baselines3,torch", [script, "textbook", "--record", "v",
                                                   "--max-steps", "5"], tmp_path)  # fmt: skip
     assert builtin.returncode == 0, builtin.stderr  # a built-in needs only [record]
+
+
+@pytest.mark.skipif(sys.version_info < (3, 11), reason="the hint is an exception note (3.11+)")
+@pytest.mark.parametrize(
+    ("blocked", "what"), [("yaml", "load_run"), ("stable_baselines3,torch", "loading an SB3 run")]
+)
+def test_load_run_without_train_ends_in_the_extra(blocked, what, tmp_path):
+    """The Python API has no one-line error, but the traceback's last line names the extra."""
+    run = Path(entry.__file__).parents[1] / "results" / "models" / "ppo_s0"
+    code = f"from wedge_env.agents import load_run; load_run({str(run)!r})"
+    res = without(blocked, [sys.executable, "-c", code], tmp_path)
+    module = blocked.split(",")[0]
+    assert res.returncode == 1 and res.stderr.strip().splitlines()[-2:] == [
+        f"ModuleNotFoundError: No module named '{module}'",
+        f'{what} needs the [train] extra: pip install "wedge-env[train]"',
+    ]
