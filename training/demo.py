@@ -2,7 +2,8 @@
 runs/demo/comparison/ (git-ignored; ``--out results/demo`` regenerates the committed demo, and
 the committed multi-seed comparison in results/ stays as it is).
 
-1. Train PPO with training/hyperparams/ppo.yml into RUNS/demo_ppo_sSEED_TIME/, evaluating every
+1. Train PPO with training/hyperparams/ppo.yml on ``--env-id`` (WedgeTurn-v1, the task its entry
+   was tuned on) into RUNS/demo_ppo_sSEED_TIME/, evaluating every
    ``--eval-freq`` env steps (default: 20 evaluations, at least one rollout apart);
 2. evaluate its best model as ``ppo_demo`` beside textbook, fitted, straight and random with
    :mod:`wedge_env.training.evaluate`, writing OUT/comparison.md, OUT/comparison.json and
@@ -15,7 +16,6 @@ import dataclasses
 import time
 from pathlib import Path
 
-import wedge_env
 from wedge_env.training import evaluate
 from wedge_env.training.cli import UserError, invoked, run_cli
 from wedge_env.training.hyperparams import HYPERPARAMS_DIR, read_hyperparams
@@ -30,6 +30,9 @@ class Args:
     """Train the tuned PPO, evaluate it against the textbook and baselines into OUT/."""
 
     seed: int = 0
+    env_id: str = "WedgeTurn-v1"
+    """the env to train and compare on: v1, whose ppo.yml entry is tuned (WedgeTurn-v2's is
+    v1's values, untuned: 500k steps on v2 gave 47 against the paper textbook's 80)"""
     n_timesteps: int | None = 500_000
     """env steps to train (every tuned seed beat the paper textbook by 500k); None: the
     hyper-parameter file's 1M"""
@@ -55,15 +58,17 @@ def eval_freq(args: Args, hp: dict) -> int:
 def main(args: Args, command: str = PROG) -> dict:
     from wedge_env.training import train  # SB3 and torch: not for --help
 
-    compare = evaluate.Args(episodes=args.episodes, out=args.out, progress=args.progress_bar)
+    compare = evaluate.Args(episodes=args.episodes, out=args.out, progress=args.progress_bar,
+                            env_id=args.env_id)  # fmt: skip
     evaluate.check(compare)  # before minutes of training
     if args.eval_freq is not None and args.eval_freq < 1:
         raise UserError(f"--eval-freq must be >= 1, got {args.eval_freq}")
     writable_folder(args.runs, "--runs")
     run = args.runs / f"demo_ppo_s{args.seed}_{time.strftime('%Y%m%d-%H%M%S')}"
-    hp = read_hyperparams(HYPERPARAMS_DIR / "ppo.yml", wedge_env.ENV_ID)
-    ppo = train.TrainArgs(algo="ppo", seed=args.seed, n_timesteps=args.n_timesteps, name=run.name,
-                          out=run.parent, eval_freq=eval_freq(args, hp), tensorboard=False,
+    hp = read_hyperparams(HYPERPARAMS_DIR / "ppo.yml", args.env_id)
+    ppo = train.TrainArgs(algo="ppo", env_id=args.env_id, seed=args.seed,
+                          n_timesteps=args.n_timesteps, name=run.name, out=run.parent,
+                          eval_freq=eval_freq(args, hp), tensorboard=False,
                           progress_bar=args.progress_bar)  # fmt: skip
     if status := train.main(ppo):  # a signal stopped training (the model is saved): pass it on
         raise SystemExit(status)

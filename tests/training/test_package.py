@@ -8,7 +8,6 @@ from __future__ import annotations
 import email
 import os
 import re
-import shutil
 import subprocess
 import sys
 import tarfile
@@ -16,25 +15,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def source_files(top: str = ".") -> list[str]:
-    """The repo's files under ``top``: what git tracks or would track (not what it ignores:
-    .venv, build/, egg-info); outside a git checkout, every file but those."""
-    git = ["git", "-C", str(ROOT), "ls-files", "--cached", "--others", "--exclude-standard"]
-    res = subprocess.run([*git, "--", top], capture_output=True, text=True)
-    if res.returncode == 0 and res.stdout.strip():
-        return [f for f in res.stdout.splitlines() if (ROOT / f).is_file()]
-    skip = {"__pycache__", ".venv", "build", "dist", ".git"}
-    return [
-        p.relative_to(ROOT).as_posix()
-        for p in (ROOT / top).rglob("*")
-        if p.is_file()
-        and not skip & set(p.relative_to(ROOT).parts)
-        and not any(part.endswith(".egg-info") for part in p.parts)
-    ]
+from _wheel import ROOT, build, source_files
 
 
 def wheel_layout() -> dict[str, str]:
@@ -55,17 +36,9 @@ def wheel_layout() -> dict[str, str]:
 
 @pytest.fixture(scope="module")
 def dist(tmp_path_factory) -> Path:
-    """The sdist and the wheel built from it, from a copy of the checkout's sources: a build
-    in the checkout itself would also pack what an earlier build's egg-info lists."""
+    """The sdist and the wheel built from it, from a copy of the checkout's sources."""
     pytest.importorskip("build")
-    out, src = tmp_path_factory.mktemp("dist"), tmp_path_factory.mktemp("src")
-    for name in source_files():
-        (src / name).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(ROOT / name, src / name)
-    cmd = [sys.executable, "-m", "build", "--no-isolation", "--outdir", str(out), str(src)]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, res.stderr[-2000:]
-    return out
+    return build(tmp_path_factory.mktemp("src"), tmp_path_factory.mktemp("dist"))
 
 
 def test_wheel_metadata_and_contents(dist):

@@ -1,6 +1,9 @@
 """Every shell command of the README runs: each one, as written, with arguments appended that
 shrink it to seconds (fewer steps, a temporary output folder).  A README command missing from
-HOW fails the test, so the README cannot grow a command that no test runs."""
+HOW fails the test, so the README cannot grow a command that no test runs.  The commands and
+the README's Python examples run in a venv that holds only the built wheel (tests/_wheel.py:
+the test venv's installed dependencies, not the checkout), so what they read at run time
+(hyper-parameter files, the tune search spaces, the fit table) must be in the wheel."""
 
 from __future__ import annotations
 
@@ -14,6 +17,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from _wheel import build, wheel_venv
 
 import wedge_env
 
@@ -28,7 +32,8 @@ HOW: dict[str, str | tuple[None, str]] = {
     "make demo": (None, "python -m wedge_env.training.demo, its code, runs below"),
     "make test": (None, "it is what CI runs (.ci/run)"),
     'pip install -e ".[train]"': (None, "make install did it ([dev]); extras checked below"),
-    'pip install -e ".[tune]"': (None, "as above; test_package.py installs the built wheel"),
+    'pip install -e ".[tune]"': (None, "as above; the commands below run from the built wheel"),
+    'pip install -e ".[zoo]"': (None, "as above"),
     "wedge-watch textbook": "--max-steps 20",
     "wedge-watch fitted --record videos": "--max-steps 20 --gif-every 10",
     "wedge-watch results/models/ppo_s0 --record videos": "--max-steps 20 --gif-every 10",
@@ -43,7 +48,8 @@ HOW: dict[str, str | tuple[None, str]] = {
     "wedge-evaluate --run ppo_s0=runs/RUN_A --run ppo_s1=runs/RUN_B --out runs/evaluation":
     "--episodes 1 --reps 20 --no-figures --env-kwargs '{\"max_episode_steps\": 50}'",
     "python -m wedge_env.training.tune --algo ppo --n-trials 20":
-    "--space {tmp}/space.yml --n-trials 1 --out {tmp}/tune",
+    (None, "hours; the smoke line below runs the same study, one trial cut by --budget"),
+    "python -m wedge_env.training.tune --algo ppo --n-trials 1 --budget wall 10": "--budget wall 3",
     "python -m rl_zoo3.train --algo ppo --env WedgeTurn-v1 --gym-packages wedge_env "
     "-conf training/hyperparams/ppo.yml":
     "-n 512 --hyperparams n_envs:2 n_steps:128 batch_size:128 --eval-freq -1 -f {tmp}/zoo_train",
@@ -128,26 +134,36 @@ def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     ids = dict.fromkeys([wedge_env.ENV_ID, "WedgeTurn-v1"])  # the default; v1 for rl-zoo3's lines
     (tmp / "ppo.yml").write_text(yaml.safe_dump({i: ppo for i in ids}))
     (tmp / "sac.yml").write_text(yaml.safe_dump({i: sac for i in ids}))
-    space = {"fixed": {**ppo, "n_timesteps": 256}, "search": {"n_epochs": {"low": 1, "high": 2}},
-             "trial": {"eval_freq": 128, "eval_episodes": 1, "startup_trials": 1}}  # fmt: skip
-    (tmp / "space.yml").write_text(yaml.safe_dump({i: space for i in ids}))
     (tmp / "my_controller.py").write_text(MY_CONTROLLER)
     return tmp
 
 
-def run(command: str, workdir: Path, timeout: float = 300) -> subprocess.CompletedProcess:
+@pytest.fixture(scope="module")
+def wheel_python(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The python of a fresh venv with only the wheel built from this checkout."""
+    pytest.importorskip("build")
+    dist = build(tmp_path_factory.mktemp("src"), tmp_path_factory.mktemp("dist"), "--wheel")
+    (wheel,) = dist.glob("*.whl")
+    return wheel_venv(wheel, tmp_path_factory.mktemp("wheel") / "venv")
+
+
+def run(command: str, workdir: Path, timeout: float = 300,
+        python: Path = Path(sys.executable)) -> subprocess.CompletedProcess:  # fmt: skip
+    """``command`` in ``workdir``: ``python`` is ``python``, a console script is its own in
+    ``python``'s bin folder."""
     argv = shlex.split(command)
     if argv[0] == "python":
-        argv[0] = sys.executable
-    elif not argv[0].startswith("/"):  # a console script of this venv
-        argv[0] = str(Path(sys.executable).with_name(argv[0]))
+        argv[0] = str(python)
+    elif not argv[0].startswith("/"):  # a console script of that venv
+        argv[0] = str(python.with_name(argv[0]))
     env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "SDL_AUDIODRIVER": "dummy"}
     return subprocess.run(argv, cwd=workdir, env=env, capture_output=True, text=True,
                           timeout=timeout)  # fmt: skip
 
 
-def test_every_readme_command_runs(workdir: Path) -> None:
-    """In README order, so that train makes the runs that resume and evaluate name."""
+def test_every_readme_command_runs(workdir: Path, wheel_python: Path) -> None:
+    """In README order, so that train makes the runs that resume and evaluate name; from the
+    wheel's venv, as are the README's Python examples, after them."""
     for command in readme_commands():
         extra = HOW[command]
         if isinstance(extra, tuple) or command == "python -m wedge_env.play":
@@ -157,8 +173,14 @@ def test_every_readme_command_runs(workdir: Path) -> None:
             "runs/RUN_B", f"{workdir}/runs/RUN_B"
         )
         shrunk = shrunk.replace("--resume runs/RUN", f"--resume {workdir}/runs/RUN")
-        result = run(shrunk, workdir)
+        result = run(shrunk, workdir, python=wheel_python)
         assert result.returncode == 0, f"{shrunk}\n{result.stderr[-3000:]}"
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    for i, block in enumerate(blocks):
+        (workdir / f"readme_example_{i}.py").write_text(block)
+        result = run(f"python readme_example_{i}.py", workdir, python=wheel_python)
+        assert result.returncode == 0, f"README example {i}\n{result.stderr[-3000:]}"
+    assert len(list((workdir / "runs" / "tune").glob("*/trial_000/model.zip"))) == 1
     assert {p.suffix for p in (workdir / "videos").iterdir()} >= {".mp4", ".gif"}
     assert (workdir / "runs" / "evaluation" / "comparison.md").is_file()
     mine = json.loads((workdir / "mine" / "comparison.json").read_text())["policies"]
@@ -168,6 +190,7 @@ def test_every_readme_command_runs(workdir: Path) -> None:
     # What the commands wrote where they ran (but for this test's own files and redirections)
     # is ignored by git, so that running them in the checkout leaves `git status` clean.
     ours = {"results", "training", "my_controller.py"}  # the user's file, written above
+    ours |= {f"readme_example_{i}.py" for i in range(len(blocks))}
     ours |= set(re.findall(r"\{tmp\}/([\w.-]+)", str(HOW)))
     written = sorted(p.name + "/" * p.is_dir() for p in workdir.iterdir() if p.name not in ours)
     assert written, "the README commands wrote nothing into their working directory"
@@ -177,11 +200,11 @@ def test_every_readme_command_runs(workdir: Path) -> None:
     assert res.returncode in (0, 1) and not unignored, f"not in .gitignore: {unignored}"
 
 
-def test_play_starts_and_waits_for_keys(workdir: Path) -> None:
-    """``python -m wedge_env.play`` opens its (dummy) window and runs until quit; scripted key
-    events are tested in tests/env/test_play.py."""
+def test_play_starts_and_waits_for_keys(workdir: Path, wheel_python: Path) -> None:
+    """``python -m wedge_env.play`` (from the wheel) opens its (dummy) window and runs until
+    quit; scripted key events are tested in tests/env/test_play.py."""
     with pytest.raises(subprocess.TimeoutExpired):
-        run("python -m wedge_env.play", workdir, timeout=10)
+        run("python -m wedge_env.play", workdir, timeout=10, python=wheel_python)
 
 
 def test_demo_trains_and_compares(workdir: Path) -> None:
