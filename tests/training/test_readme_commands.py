@@ -37,7 +37,7 @@ HOW: dict[str, str | tuple[None, str]] = {
     "wedge-watch textbook": "--max-steps 20",
     "wedge-watch fitted --record videos": "--max-steps 20 --gif-every 10",
     "wedge-watch results/models/ppo_s0 --record videos": "--max-steps 20 --gif-every 10",
-    "python -m wedge_env.play": "",  # runs until a key quits it: see test_play_starts
+    "python -m wedge_env.play": "",  # runs until a key quits it: it must still run after 10 s
     "wedge-train --algo ppo --seed 0": f"{TINY_PPO} --out {{tmp}}/runs --name RUN",
     "wedge-train --algo sac --seed 0": "--n-timesteps 200 --hyperparams {tmp}/sac.yml --eval-freq 0"
     " --out {tmp}/runs --no-progress-bar",
@@ -166,7 +166,11 @@ def test_every_readme_command_runs(workdir: Path, wheel_python: Path) -> None:
     wheel's venv, as are the README's Python examples, after them."""
     for command in readme_commands():
         extra = HOW[command]
-        if isinstance(extra, tuple) or command == "python -m wedge_env.play":
+        if isinstance(extra, tuple):
+            continue
+        if command == "python -m wedge_env.play":  # opens its (dummy) window, waits for keys
+            with pytest.raises(subprocess.TimeoutExpired):  # (scripted keys: env/test_play.py)
+                run(command, workdir, timeout=10, python=wheel_python)
             continue
         shrunk = f"{command} {extra}".replace("{tmp}", str(workdir))
         shrunk = shrunk.replace("runs/RUN_A", f"{workdir}/runs/RUN").replace(
@@ -198,13 +202,6 @@ def test_every_readme_command_runs(workdir: Path, wheel_python: Path) -> None:
     res = subprocess.run([*check, *written], capture_output=True, text=True)
     unignored = [line.split("\t")[-1] for line in res.stdout.splitlines() if line.startswith("::")]
     assert res.returncode in (0, 1) and not unignored, f"not in .gitignore: {unignored}"
-
-
-def test_play_starts_and_waits_for_keys(workdir: Path, wheel_python: Path) -> None:
-    """``python -m wedge_env.play`` (from the wheel) opens its (dummy) window and runs until
-    quit; scripted key events are tested in tests/env/test_play.py."""
-    with pytest.raises(subprocess.TimeoutExpired):
-        run("python -m wedge_env.play", workdir, timeout=10, python=wheel_python)
 
 
 def test_demo_trains_and_compares(workdir: Path) -> None:
