@@ -6,6 +6,27 @@
 # hidden_layer_sizes and activation (a flax.linen function name: swish, relu, tanh, elu) go
 # inside agent_kwargs.  num_envs × num_steps must split evenly into num_minibatches.  rejax has
 # no learning-rate schedule, and it treats the time limit as a termination.
+# WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): being tuned (issue 20).
+WedgeTurnRandomized-v2:
+  total_timesteps: 5000000
+  num_envs: 32
+  num_steps: 128
+  num_minibatches: 8
+  num_epochs: 2
+  learning_rate: 0.0017
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_eps: 0.1
+  ent_coef: 0.001
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  normalize_observations: true
+  normalize_rewards: true
+  reward_normalization_discount: 0.98
+  log_std_init: -1.07
+  action_mean_scale: 0.01
+  agent_kwargs: {activation: tanh, hidden_layer_sizes: [64, 64]}
+
 # WedgeTurn-v2 (the default id): v1's values, not tuned on v2 yet.
 WedgeTurn-v2:
   total_timesteps: 5000000
