@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -93,27 +94,60 @@ def kept(folder: Path, config: dict[str, Any]) -> str:
             f"{fmt(float(means[best]))} on {evaluations['results'].shape[1]} episodes")  # fmt: skip
 
 
-def what_it_is(folder: Path, config: dict[str, Any]) -> str:
-    """The card's first section: algorithm, env, training and provenance."""
-    hp, algo = config.get("hyperparams") or {}, config["algo"]
+def learner_rows(config: dict[str, Any]) -> tuple[str, str, str]:
+    """The algorithm, training and observation cells of :func:`what_it_is`: an SB3 run, or a
+    rejax run (``training.jax_train``: policy.npz)."""
+    hp, algo = config.get("hyperparams") or {}, ALGOS.get(config["algo"], config["algo"])
+    if config.get("library") == "rejax":
+        net, result = hp.get("agent_kwargs") or {}, config.get("result") or {}
+        arch = net.get("hidden_layer_sizes", hp.get("hidden_layer_sizes"))
+        return (f"rejax {algo}, MLP {arch} ({net.get('activation', '?')})",
+                f"{trained(config)} on {config['n_envs']} JAX envs (WedgeTurnJax): "
+                f"{fmt(result.get('train_s', math.nan))} s of training after a "
+                f"{fmt(result.get('compile_s', math.nan))} s compile (wall)",
+                "normalised inside `policy.npz` by rejax's frozen running statistics"
+                if config.get("normalize") else "raw")  # fmt: skip
     arch = (hp.get("policy_kwargs") or {}).get("net_arch")
     norm = config.get("normalize") or {}
+    return (f"Stable-Baselines3 {algo}, {hp.get('policy', '?')}" + (f" {arch}" if arch else ""),
+            f"{trained(config)} on {config['n_envs']} {config['vec']} envs",
+            "normalised by VecNormalize (frozen statistics in `vecnormalize.npz`)"
+            if norm.get("norm_obs") else "raw (v2's observation is scaled by known "
+            "ranges: no VecNormalize statistics needed)")  # fmt: skip
+
+
+def what_it_is(folder: Path, config: dict[str, Any]) -> str:
+    """The card's first section: algorithm, env, training and provenance."""
     versions = ", ".join(f"{k} {v}" for k, v in (config.get("versions") or {}).items())
+    algorithm, training, observations = learner_rows(config)
     rows = [
-        ["algorithm", f"Stable-Baselines3 {ALGOS.get(algo, algo)}, {hp.get('policy', '?')}"
-                      + (f" {arch}" if arch else "")],
+        ["algorithm", algorithm],
         ["env", f"`{config['env_id']}`, kwargs `{json.dumps(config.get('env_kwargs') or {})}`"],
         ["seed", config["seed"]],
-        ["trained", f"{trained(config)} on {config['n_envs']} {config['vec']} envs"],
+        ["trained", training],
         ["model kept", kept(folder, config)],
-        ["observations", "normalised by VecNormalize (frozen statistics in `vecnormalize.npz`)"
-                         if norm.get("norm_obs") else "raw (v2's observation is scaled by known "
-                         "ranges: no VecNormalize statistics needed)"],
+        ["observations", observations],
         ["hyper-parameters", f"`{config.get('hyperparams_file')}` (as run: `config.yaml`)"],
         ["made with", f"wedge-env {config.get('wedge_env_version')}, commit "
                       f"`{config.get('git_commit')}`, {versions}"],
     ]  # fmt: skip
     return markdown_table(["", ""], rows, "ll")
+
+
+def load_run_snippet(folder: Path, config: dict[str, Any]) -> str:
+    """The card's load_run example: one episode of seed 1000."""
+    return f"""```python
+from wedge_env.agents import load_run
+
+policy = load_run("{folder.as_posix()}")
+env = policy.make_env()  # {config["env_id"]} with the run's kwargs, from config.yaml
+obs, info = env.reset(seed=1000)
+episode_return, done = 0.0, False
+while not done:
+    obs, reward, terminated, truncated, info = env.step(policy.predict(obs)[0])
+    episode_return, done = episode_return + reward, terminated or truncated
+```
+"""
 
 
 def how_to_load(folder: Path, config: dict[str, Any]) -> str:
@@ -127,18 +161,7 @@ def how_to_load(folder: Path, config: dict[str, Any]) -> str:
              "takes raw observations (no VecNormalize needed)")  # fmt: skip
     return f"""With wedge-env (checks `SHA256SUMS`, unpickles nothing, applies the statistics):
 
-```python
-from wedge_env.agents import load_run
-
-policy = load_run("{folder.as_posix()}")
-env = policy.make_env()  # {config["env_id"]} with the run's kwargs, from config.yaml
-obs, info = env.reset(seed=1000)
-episode_return, done = 0.0, False
-while not done:
-    obs, reward, terminated, truncated, info = env.step(policy.predict(obs)[0])
-    episode_return, done = episode_return + reward, terminated or truncated
-```
-
+{load_run_snippet(folder, config)}
 With Stable-Baselines3 alone: `{algo}.load` unpickles `model.zip`'s entries (only for a file you
 trust; nothing checks the sums), and the policy {needs}:
 
@@ -219,9 +242,26 @@ def ci(triple: list[float]) -> str:
     return f"{fmt(triple[0])} [{fmt(triple[1])}, {fmt(triple[2])}]"
 
 
+def rejax_how_to_load(folder: Path, config: dict[str, Any]) -> str:
+    """:func:`how_to_load` for a rejax run: ``load_run`` (NumPy only, no JAX, no pickle)."""
+    return f"""With wedge-env (checks `SHA256SUMS`, unpickles nothing; the network and its
+observation statistics run in NumPy, so JAX is not needed):
+
+{load_run_snippet(folder, config)}"""
+
+
 def generalist_card(folder: Path, config: dict[str, Any], doc: dict[str, Any]) -> str:
     """The card of a run trained on the task distribution, scored on the evaluation grid."""
     name, rows, algo = folder.name, doc["policies"], ALGOS.get(config["algo"], config["algo"])
+    rejax = config.get("library") == "rejax"
+    drawn = "(slope, target speed and turn size drawn per episode, `wedge_env.grid`)"
+    intro = (
+        f"A generalist: one policy trained with rejax's {algo} on the task distribution {drawn} "
+        f"with the tuned entry `{config['env_id']}` (the trials: `results/generalist/tuning.md`)."
+        if rejax
+        else f"The first generalist trial: one policy trained on the task distribution {drawn} "
+        f"with the hyper-parameter entry `{config['env_id']}`, whose values were not tuned for it."
+    )
     table = [[f"**{n}**" if n == name else n, ci(rows[n]["iqm"]), ci(rows[n]["score_iqm"]),
               fmt(rows[n]["valid_share"]), fmt(rows[n]["turns_mean"])]
              for n in (name, *GRID_REFERENCES) if n in rows]  # fmt: skip
@@ -230,9 +270,7 @@ def generalist_card(folder: Path, config: dict[str, Any], doc: dict[str, Any]) -
         f"Generated by `{COMMAND}` from this folder's `config.yaml` and from the committed "
         "`results/generalist/comparison.json`; do not edit it by hand.",
         "## What it is",
-        "The first generalist trial: one policy trained on the task distribution (slope, "
-        "target speed and turn size drawn per episode, `wedge_env.grid`) with the hyper-parameter "
-        f"entry `{config['env_id']}`, whose values were not tuned for it.",
+        intro,
         what_it_is(folder, config),
         "## Measured score",
         f"From `results/generalist/comparison.json` (`{doc['command']}`): "
@@ -241,7 +279,7 @@ def generalist_card(folder: Path, config: dict[str, Any], doc: dict[str, Any]) -
         "task and seed; IQM and 95 % CI by rliable.",
         markdown_table(GRID_HEADER, table),
         "## How to load it",
-        how_to_load(folder, config),
+        (rejax_how_to_load if rejax else how_to_load)(folder, config),
     ]
     return "\n\n".join(p.strip() for p in parts) + "\n"
 

@@ -78,7 +78,11 @@ JSON = Annotated[
 #: initialises every layer alike (flax's default); ``log_std_init`` and ``action_mean_scale``
 #: (a factor on the initial ``action_mean`` kernel, as SB3's orthogonal gain of 0.01 that
 #: starts the policy near the zero action) set them in the initial train state.
-RUN_KEYS = ("total_timesteps", "env_kwargs", "log_std_init", "action_mean_scale")
+#: ``learning_rate_schedule: linear`` decays the learning rate linearly from ``learning_rate``
+#: to 0 over the run's updates (rejax takes a float; optax takes the schedule in its place).
+RUN_KEYS = ("total_timesteps", "env_kwargs", "log_std_init", "action_mean_scale",
+            "learning_rate_schedule")  # fmt: skip
+SCHEDULES = ("constant", "linear")
 #: The activation rejax uses when ``agent_kwargs`` names none.
 DEFAULT_ACTIVATION = {"ppo": "swish", "sac": "relu"}
 
@@ -172,6 +176,9 @@ def check_args(args: JaxTrainArgs) -> Setup:
     if not isinstance(agent_kwargs, dict):
         raise UserError(f"{path} [{args.env_id}]: agent_kwargs must be a mapping")
     activation = agent_kwargs.get("activation", DEFAULT_ACTIVATION[args.algo])
+    if hp.get("learning_rate_schedule", "constant") not in SCHEDULES:
+        raise UserError(f"{path} [{args.env_id}]: learning_rate_schedule must be one of "
+                        f"{', '.join(SCHEDULES)}")  # fmt: skip
     from wedge_env.agents.jax_policy import ACTIVATIONS
 
     if activation not in ACTIVATIONS:
@@ -211,6 +218,13 @@ def make_algo(args: JaxTrainArgs, setup: Setup, env: Any, params: Any) -> tuple[
     n_envs = int(cfg.get("num_envs", 64 if args.algo == "ppo" else 1))
     per_iteration = n_envs * int(cfg.get("num_steps", 64)) if args.algo == "ppo" else n_envs
     chunk = per_iteration * max(1, math.ceil(setup.total / args.chunks / per_iteration))
+    if setup.hp.get("learning_rate_schedule", "constant") == "linear":
+        import optax
+
+        per_update = (int(cfg.get("num_epochs", 8)) * int(cfg.get("num_minibatches", 16))
+                      if args.algo == "ppo" else int(cfg.get("num_epochs", 1)))  # fmt: skip
+        updates = math.ceil(setup.total / per_iteration) * per_update
+        cfg["learning_rate"] = optax.linear_schedule(cfg.get("learning_rate", 3e-4), 0.0, updates)
     try:
         algo = cls.create(env=env, env_params=params, **cfg)
         algo = algo.replace(

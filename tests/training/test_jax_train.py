@@ -278,3 +278,25 @@ def test_bad_hyperparams_and_a_missing_device_are_one_line(tmp_path: Path) -> No
     if not any(d.platform == "gpu" for d in jax.devices()):
         with pytest.raises(UserError, match="--device gpu: no such JAX backend"):
             device_of("gpu")
+
+
+@needs_jax
+def test_a_linear_learning_rate_schedule_decays_to_zero_over_the_runs_updates() -> None:
+    """``learning_rate_schedule: linear``: optax's schedule in rejax's learning_rate, from the
+    entry's rate at update 0 to 0 after every update of the whole run (not of one chunk);
+    an unknown schedule is refused before any compile."""
+    from wedge_env.training.cli import UserError
+    from wedge_env.training.jax_train import JaxTrainArgs, check_args, make_algo, make_env
+
+    hp = {**TINY, "learning_rate": 0.002, "learning_rate_schedule": "linear"}
+    args = JaxTrainArgs(total_timesteps=10 * 256, chunks=5, hyperparams=json.dumps(hp))
+    setup = check_args(args)
+    algo, chunk = make_algo(args, setup, *make_env(args.env_id, setup.env_kwargs))
+    updates = 10 * TINY["num_epochs"] * TINY["num_minibatches"]  # 10 iterations of 8 × 32
+    assert chunk == 2 * 256
+    assert float(algo.learning_rate(0)) == pytest.approx(0.002)
+    assert float(algo.learning_rate(updates // 2)) == pytest.approx(0.001)
+    assert float(algo.learning_rate(updates)) == 0.0
+    bad = JaxTrainArgs(hyperparams=json.dumps({"learning_rate_schedule": "cosine"}))
+    with pytest.raises(UserError, match="learning_rate_schedule must be one of"):
+        check_args(bad)
