@@ -5,15 +5,20 @@
 # state: rejax starts the Gaussian at std 1 and every layer with flax's default init).
 # hidden_layer_sizes and activation (a flax.linen function name: swish, relu, tanh, elu) go
 # inside agent_kwargs.  num_envs × num_steps must split evenly into num_minibatches.  rejax has
-# no learning-rate schedule, and it treats the time limit as a termination.
-# WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): being tuned (issue 20).
+# no learning-rate schedule (learning_rate_schedule: linear, a jax_train key, decays it to 0
+# over the run with optax), and it treats the time limit as a termination.
+# WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): tuned in short one-seed
+# trials (results/generalist/tuning.md): v2's values with 4 epochs and a learning rate of 1e-3
+# decayed linearly to 0 over the run (learning_rate_schedule: a jax_train key), the trial that
+# learned fastest and steadiest; the generalists gen_jppo_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
-  total_timesteps: 5000000
+  total_timesteps: 6000000
   num_envs: 32
   num_steps: 128
   num_minibatches: 8
-  num_epochs: 2
-  learning_rate: 0.0017
+  num_epochs: 4
+  learning_rate: 0.001
+  learning_rate_schedule: linear
   gamma: 0.98
   gae_lambda: 0.95
   clip_eps: 0.1
