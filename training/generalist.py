@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from wedge_env import grid
 from wedge_env.training.cli import UserError, run_cli
 from wedge_env.training.report import (
     fmt,
@@ -54,9 +55,10 @@ VIEWS = (("slope_deg", "target_turn_length"), ("slope_deg", "target_speed"))
 LABELS = {"slope_deg": "slope [°]", "target_speed": "V* [m/s]", "target_turn_length": "L* [m]"}
 #: The reference rows beside the generalists: both textbooks and the score's zero.
 REFERENCE_ROWS = ("fitted", "textbook", "straight")
-#: The slopes of the controls figure and the control summary, and its speeds (L* = 4.5 m).
-CONTROL_SLOPES = (5.0, 7.0, 10.0)
-CONTROL_SPEEDS = (2.5, 3.0, 3.5)
+#: The slopes of the controls figure and the control summary, and its speeds: the grid's
+#: levels (at the paper's turn size, L* 4.5 m).
+CONTROL_SLOPES = grid.LEVELS["slope_deg"]
+CONTROL_SPEEDS = grid.LEVELS["target_speed"]
 DEG = 180 / math.pi
 #: |β| below this counts as "at the fall line" in the control summary [°].
 FALL_LINE_DEG = 5.0
@@ -255,16 +257,13 @@ def paper_table(v2: dict[str, Any] | None, v1: dict[str, Any] | None) -> str:
 def control_tasks() -> tuple[Any, ...]:
     """The tasks of the controls figure and summary: :data:`CONTROL_SLOPES` ×
     :data:`CONTROL_SPEEDS` at the paper's turn size."""
-    from wedge_env.grid import PAPER_TASK, GridTask
-
-    length = PAPER_TASK.target_turn_length
-    return tuple(GridTask(a, v, length) for a in CONTROL_SLOPES for v in CONTROL_SPEEDS)
+    length = grid.PAPER_TASK.target_turn_length
+    return tuple(grid.GridTask(a, v, length) for a in CONTROL_SLOPES for v in CONTROL_SPEEDS)
 
 
 def control_policies(doc: dict[str, Any]) -> dict[str, list[Any]]:
     """name -> agents for the controls rollouts: the fitted textbook, and each group (its
     members) or lone run of the grid comparison, loaded from its folder."""
-    from wedge_env import grid
     from wedge_env.agents import builtin_policy
     from wedge_env.agents.run import load_run
     from wedge_env.training.evaluate import make_env
@@ -282,7 +281,6 @@ def control_policies(doc: dict[str, Any]) -> dict[str, list[Any]]:
 def control_episodes(agent: Any, seeds: tuple[int, ...]) -> list[dict[str, Any]]:
     """The agent's episodes on :func:`control_tasks` × ``seeds`` (one batched rollout), each
     tagged with its task."""
-    from wedge_env import grid
     from wedge_env.training.evaluate import rollout
 
     tasks = control_tasks()
@@ -329,8 +327,8 @@ def control_table(by_policy: ByPolicy) -> tuple[dict[str, Any], str]:
 
 
 def figure_controls(by_policy: ByPolicy, path: Path) -> Path:
-    """The controls applied in left turns against β, binned, at :data:`CONTROL_SLOPES` (V* 3
-    m/s, L* 4.5 m), beside Eqs. 22–34 with the paper's constants (β_m 40°)."""
+    """The controls applied in left turns against β, binned, at :data:`CONTROL_SLOPES` (the
+    paper's V* 3 m/s and L* 4.5 m), beside Eqs. 22–34 with the paper's constants (β_m 40°)."""
     from wedge_env.control_functions import control_functions
     from wedge_env.params import ControlParams
     from wedge_env.training.figures import BETA_BIN_DEG, CONTROLS, FAINT, colors
@@ -342,7 +340,7 @@ def figure_controls(by_policy: ByPolicy, path: Path) -> Path:
                            sharex=True, title=title)  # fmt: skip
     palette = colors([n if n != "fitted" else "textbook" for n in by_policy])
     palette["fitted"] = palette.pop("textbook", "k")
-    amp = 40.0
+    amp, speed = 40.0, grid.PAPER_TASK.target_speed
     edges, beta = np.arange(-amp - 10, amp + 10 + 1e-9, BETA_BIN_DEG), np.linspace(-amp, amp, 201)
     for col, slope in enumerate(CONTROL_SLOPES):
         paper = control_functions(np.radians(beta), 1, ControlParams.from_deg(amp),
@@ -353,7 +351,7 @@ def figure_controls(by_policy: ByPolicy, path: Path) -> Path:
                     label="Eqs. 22–34" if row == col == 0 else None)  # fmt: skip
             for name, per_agent in by_policy.items():
                 here = [[e for e in eps if (e["task"].slope_deg, e["task"].target_speed)
-                         == (slope, 3.0)] for eps in per_agent]  # fmt: skip
+                         == (slope, speed)] for eps in per_agent]  # fmt: skip
                 for eps in here if len(here) > 1 else ():
                     ax.plot(*_left_curve(eps, key, scale, edges), color=palette[name], **FAINT)
                 pooled = [e for eps in here for e in eps]
@@ -406,6 +404,7 @@ def main(args: Args) -> list[Path]:
         by_policy = {name: [control_episodes(a, args.control_seeds) for a in agents]
                      for name, agents in control_policies(doc).items()}  # fmt: skip
         report["controls"], controls = control_table(by_policy)
+        report["control_seeds"] = list(args.control_seeds)
         written.append(figure_controls(by_policy, figures / "controls.png"))
     text = markdown_report(report, doc, v2, v1, controls)
     written += [write_json(args.results / "report.json", rounded(report)),
@@ -439,7 +438,8 @@ def markdown_report(report: dict[str, Any], doc: dict[str, Any], v2: Any, v1: An
                   paper_table(v2, v1)]  # fmt: skip
     if controls:
         parts += [
-            "## What the controls do per slope and speed (L* 4.5 m, seeds 1000–1002)\n",
+            "## What the controls do per slope and speed (L* 4.5 m, seeds "
+            f"{', '.join(map(str, report['control_seeds']))})\n",
             controls,
         ]
     return "\n".join(parts)
