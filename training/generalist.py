@@ -51,14 +51,17 @@ COMMAND = "python -m wedge_env.training.generalist"
 #: The score a generalist should reach in every grid cell (issue 20's goal).
 CELL_GOAL = 0.9
 #: The heatmaps' two views: (row quantity, column quantity), each averaged over the third.
-VIEWS = (("slope_deg", "target_turn_length"), ("slope_deg", "target_speed"))
-LABELS = {"slope_deg": "slope [°]", "target_speed": "V* [m/s]", "target_turn_length": "L* [m]"}
+#: ``speed_level`` is the rank of a task's V* among the grid's speeds at its (slope, L*): the
+#: grid's speeds may follow the feasible band, so V* itself differs from cell to cell.
+VIEWS = (("slope_deg", "target_turn_length"), ("slope_deg", "speed_level"))
+SPEED_LEVELS = ("lowest", "middle", "highest")
+LABELS = {"slope_deg": "slope [°]", "speed_level": "V* of the cell's (slope, L*)",
+          "target_turn_length": "L* [m]"}  # fmt: skip
 #: The reference rows beside the generalists: both textbooks and the score's zero.
 REFERENCE_ROWS = ("fitted", "textbook", "straight")
 #: The slopes of the controls figure and the control summary, and its speeds: the grid's
 #: levels (at the paper's turn size, L* 4.5 m).
 CONTROL_SLOPES = grid.LEVELS["slope_deg"]
-CONTROL_SPEEDS = grid.LEVELS["target_speed"]
 DEG = 180 / math.pi
 #: |β| below this counts as "at the fall line" in the control summary [°].
 FALL_LINE_DEG = 5.0
@@ -92,17 +95,27 @@ def cell_means(
     doc: dict[str, Any], name: str, rows_key: str, cols_key: str
 ) -> tuple[list[float], list[float], np.ndarray]:
     """Levels of the two quantities and the mean score of ``name`` in each (row, column)
-    cell, over the seeds (and a group's runs) and the third quantity."""
-    grid = doc["grid"]
+    cell, over the seeds (and a group's runs) and the third quantity; tasks off the grid's
+    slope levels (the paper's 7° beside 6/8/10°) are left out."""
+    episodes = [{**e, "speed_level": speed_level(doc["grid"], e)} for e in doc["grid"]]
     scores = score_matrix(doc, name)
-    a = sorted({e[rows_key] for e in grid})
-    b = sorted({e[cols_key] for e in grid})
+    on_levels = [k for k, e in enumerate(episodes) if e["slope_deg"] in grid.LEVELS["slope_deg"]]
+    a = sorted({episodes[k][rows_key] for k in on_levels})
+    b = sorted({episodes[k][cols_key] for k in on_levels})
     out = np.full((len(a), len(b)), math.nan)
     for i, x in enumerate(a):
         for j, y in enumerate(b):
-            on = [k for k, e in enumerate(grid) if e[rows_key] == x and e[cols_key] == y]
-            out[i, j] = scores[:, on].mean()
+            on = [k for k in on_levels if (episodes[k][rows_key], episodes[k][cols_key]) == (x, y)]
+            out[i, j] = scores[:, on].mean() if on else math.nan
     return a, b, out
+
+
+def speed_level(episodes: list[dict[str, Any]], e: dict[str, Any]) -> int:
+    """The rank (0 lowest) of episode ``e``'s V* among the grid's V* at its slope and L*."""
+    speeds = sorted({x["target_speed"] for x in episodes
+                     if (x["slope_deg"], x["target_turn_length"])
+                     == (e["slope_deg"], e["target_turn_length"])})  # fmt: skip
+    return speeds.index(e["target_speed"])
 
 
 def task_means(doc: dict[str, Any], name: str) -> dict[str, float]:
@@ -182,7 +195,8 @@ def figure_heatmaps(doc: dict[str, Any], path: Path) -> Path:
             image = ax.imshow(m, origin="lower", cmap="RdYlGn", vmin=0.0, vmax=1.2, aspect="auto")
             for (r, c), v in np.ndenumerate(m):
                 ax.text(c, r, f"{v:.2f}", ha="center", va="center", fontsize=8)
-            ax.set(xticks=range(len(b)), xticklabels=[f"{x:g}" for x in b],
+            names_b = SPEED_LEVELS if ck == "speed_level" else [f"{x:g}" for x in b]
+            ax.set(xticks=range(len(b)), xticklabels=names_b,
                    yticks=range(len(a)), yticklabels=[f"{x:g}" for x in a],
                    xlabel=LABELS[ck], ylabel=LABELS[rk], title=name)  # fmt: skip
     fig.colorbar(image, ax=axes[:, -1].tolist(), shrink=0.6, label="score")
@@ -255,10 +269,17 @@ def paper_table(v2: dict[str, Any] | None, v1: dict[str, Any] | None) -> str:
 
 
 def control_tasks() -> tuple[Any, ...]:
-    """The tasks of the controls figure and summary: :data:`CONTROL_SLOPES` ×
-    :data:`CONTROL_SPEEDS` at the paper's turn size."""
+    """The tasks of the controls figure and summary: the grid's tasks at the paper's turn
+    size on :data:`CONTROL_SLOPES` (three speeds each)."""
     length = grid.PAPER_TASK.target_turn_length
-    return tuple(grid.GridTask(a, v, length) for a in CONTROL_SLOPES for v in CONTROL_SPEEDS)
+    return tuple(t for t in grid.GRID
+                 if t.target_turn_length == length and t.slope_deg in CONTROL_SLOPES)  # fmt: skip
+
+
+def middle_speed(slope: float) -> float:
+    """The middle V* of the control tasks at ``slope`` (the figure's speed there)."""
+    speeds = sorted(t.target_speed for t in control_tasks() if t.slope_deg == slope)
+    return speeds[len(speeds) // 2]
 
 
 def control_policies(doc: dict[str, Any]) -> dict[str, list[Any]]:
@@ -327,20 +348,20 @@ def control_table(by_policy: ByPolicy) -> tuple[dict[str, Any], str]:
 
 
 def figure_controls(by_policy: ByPolicy, path: Path) -> Path:
-    """The controls applied in left turns against β, binned, at :data:`CONTROL_SLOPES` (the
-    paper's V* 3 m/s and L* 4.5 m), beside Eqs. 22–34 with the paper's constants (β_m 40°)."""
+    """The controls applied in left turns against β, binned, at :data:`CONTROL_SLOPES` (each
+    at its middle grid speed, L* 4.5 m), beside Eqs. 22–34 with the paper's constants."""
     from wedge_env.control_functions import control_functions
     from wedge_env.params import ControlParams
     from wedge_env.training.figures import BETA_BIN_DEG, CONTROLS, FAINT, colors
 
     title = ("Controls applied in left turns (β increasing) against the β acted on, means over "
-             f"{BETA_BIN_DEG:g}° bins, at V* 3 m/s, L* 4.5 m; dashed grey: Eqs. 22–34 with the "
+             f"{BETA_BIN_DEG:g}° bins, at L* 4.5 m; dashed grey: Eqs. 22–34 with the "
              "paper's constants; a group: all its seeds, each seed faint")  # fmt: skip
     fig, axes = new_figure(len(CONTROLS), len(CONTROL_SLOPES), width=12.0, row_height=2.0,
                            sharex=True, title=title)  # fmt: skip
     palette = colors([n if n != "fitted" else "textbook" for n in by_policy])
     palette["fitted"] = palette.pop("textbook", "k")
-    amp, speed = 40.0, grid.PAPER_TASK.target_speed
+    amp = 40.0
     edges, beta = np.arange(-amp - 10, amp + 10 + 1e-9, BETA_BIN_DEG), np.linspace(-amp, amp, 201)
     for col, slope in enumerate(CONTROL_SLOPES):
         paper = control_functions(np.radians(beta), 1, ControlParams.from_deg(amp),
@@ -351,7 +372,7 @@ def figure_controls(by_policy: ByPolicy, path: Path) -> Path:
                     label="Eqs. 22–34" if row == col == 0 else None)  # fmt: skip
             for name, per_agent in by_policy.items():
                 here = [[e for e in eps if (e["task"].slope_deg, e["task"].target_speed)
-                         == (slope, speed)] for eps in per_agent]  # fmt: skip
+                         == (slope, middle_speed(slope))] for eps in per_agent]  # fmt: skip
                 for eps in here if len(here) > 1 else ():
                     ax.plot(*_left_curve(eps, key, scale, edges), color=palette[name], **FAINT)
                 pooled = [e for eps in here for e in eps]
@@ -359,7 +380,7 @@ def figure_controls(by_policy: ByPolicy, path: Path) -> Path:
                         ls=":" if name == "fitted" else "-",
                         label=name if row == col == 0 else None)  # fmt: skip
             ax.set_ylabel(label if col == 0 else "", fontsize=8)
-        axes[0, col].set_title(f"slope {slope:g}°")
+        axes[0, col].set_title(f"slope {slope:g}°, V* {middle_speed(slope):g} m/s")
         axes[-1, col].set_xlabel("β the policy acted on [°]")
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center",
                ncols=min(len(by_policy) + 1, 6), fontsize=8)  # fmt: skip

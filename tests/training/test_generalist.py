@@ -36,9 +36,10 @@ def test_cell_means_average_each_cell_over_seeds_and_the_third_quantity(doc):
     lengths = np.array([e["target_turn_length"] for e in doc["grid"]])
     d = with_scores(doc, "textbook", slopes * 10 + lengths)
     a, b, m = generalist.cell_means(d, "textbook", "slope_deg", "target_turn_length")
-    assert a == sorted(set(slopes)) and b == sorted(set(lengths))
+    assert a == list(grid.LEVELS["slope_deg"]) and b == list(grid.LEVELS["target_turn_length"])
     np.testing.assert_allclose(m, np.add.outer(np.array(a) * 10, b))
-    a, b, m = generalist.cell_means(d, "textbook", "slope_deg", "target_speed")
+    a, b, m = generalist.cell_means(d, "textbook", "slope_deg", "speed_level")
+    assert b == [0, 1, 2]  # lowest, middle, highest V* at each (slope, L*)
     np.testing.assert_allclose(m, np.repeat((np.array(a) * 10 + 4.5)[:, None], 3, axis=1))
 
 
@@ -82,7 +83,9 @@ def test_the_control_summary_reads_the_fitted_textbooks_load_and_wedge():
     policies = generalist.control_policies({"policies": {}, "which": "final"})
     assert list(policies) == ["fitted"]
     episodes = generalist.control_episodes(policies["fitted"][0], (1000,))
-    assert [e["task"] for e in episodes] == list(generalist.control_tasks())
+    tasks = generalist.control_tasks()
+    assert [e["task"] for e in episodes] == list(tasks)
+    assert {t.slope_deg for t in tasks} == set(generalist.CONTROL_SLOPES) and len(tasks) == 9
     s = generalist.control_summary(episodes)
     assert s["outside_load"] == pytest.approx(0.8, abs=0.01)  # A0 of Eqs. 33-34
     wedge = np.concatenate([e["gamma_right"] - e["gamma_left"] for e in episodes])
