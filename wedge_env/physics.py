@@ -42,10 +42,12 @@ class FloatMath:
     is spelled once for floats and arrays (NumPy on 0-d values costs ~1 µs per operation).
     """
 
-    # sin, cos and sqrt of libm agree with NumPy's to the bit; tan, arctan and exp do not
-    # everywhere (NumPy's own SIMD loops differ from libm by an ulp on 0.1-4 % of inputs,
-    # machine-dependent), so those go through NumPy's ufunc on the scalar: the scalar and
-    # vector envs then agree bit for bit (tests/env/test_vector.py, test_region.py).
+    # sin, cos and sqrt of libm agree with NumPy's to the bit.  tan, arctan and exp need not:
+    # where NumPy runs its own SIMD loops (AVX-512 builds, e.g. an AMD EPYC here) they differ
+    # from libm by an ulp on 0.1-4 % of inputs.  So these three call NumPy's ufunc on the
+    # scalar, and the scalar and vector envs agree bit for bit on every machine
+    # (tests/env/test_vector.py).  :data:`LIBM` names the libm functions that the v0/v1
+    # golden trajectories were recorded with (tests/env/test_v1_golden.py runs with them).
     sin, cos, sqrt = math.sin, math.cos, math.sqrt
 
     @staticmethod
@@ -77,6 +79,11 @@ class FloatMath:
     @staticmethod
     def copysign(a: float, b: float) -> float:
         return math.copysign(a, b)
+
+
+#: The libm spelling of FloatMath's tan, arctan and exp (before 0.7.0): machine-independent
+#: under glibc, the golden trajectories' reference.
+LIBM = {"tan": math.tan, "arctan": math.atan, "exp": math.exp}
 
 
 def _fold(ufunc: Any) -> Any:

@@ -50,6 +50,18 @@ def trajectory(
     }
 
 
+@pytest.fixture
+def libm_float_math(monkeypatch):
+    """The scalar env's tan, arctan and exp as the golden files were recorded: libm's
+    (wedge_env.physics.LIBM).  Since 0.7.0 FloatMath calls NumPy's ufuncs, which on an
+    AVX-512 NumPy differ from libm by an ulp on a few inputs (so that the scalar env agrees
+    with the vector env there); the recorded trajectories pin the task code, not the
+    machine's transcendental functions."""
+    from wedge_env.physics import LIBM, FloatMath
+
+    for name, fn in LIBM.items():
+        monkeypatch.setattr(FloatMath, name, staticmethod(fn))
+
 def digest(traj: dict) -> str:
     h = hashlib.sha256()
     for key in ("obs", "rewards", "info"):
@@ -58,7 +70,7 @@ def digest(traj: dict) -> str:
 
 
 @pytest.mark.parametrize("case", GOLDEN, ids=lambda c: json.dumps(c["kwargs"]))
-def test_v0_trajectories_are_bit_identical(case):
+def test_v0_trajectories_are_bit_identical(case, libm_float_math):
     traj = trajectory(case["kwargs"], case["seed"])
     assert traj["rewards"].sum() == case["reward_sum"]
     np.testing.assert_array_equal(traj["obs"][-1], case["last_obs"])

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.env.test_v0_legacy import digest
+from tests.env.test_v0_legacy import digest, libm_float_math  # noqa: F401 (a fixture)
 from tests.env.test_v0_legacy import trajectory as v0_trajectory
 
 PATH = Path(__file__).parent.parent / "data" / "v1_golden.json"
@@ -59,7 +59,7 @@ def _kwargs(case: dict) -> dict:
 
 
 @pytest.mark.parametrize("case", GOLDEN, ids=lambda c: json.dumps(c["kwargs"]))
-def test_v1_trajectories_are_bit_identical(case):
+def test_v1_trajectories_are_bit_identical(case, libm_float_math):
     traj = trajectory(_kwargs(case), case["seed"])
     assert traj["rewards"].sum() == case["reward_sum"]
     np.testing.assert_array_equal(traj["obs"][-1], case["last_obs"])
@@ -71,4 +71,8 @@ def test_the_golden_file_covers_every_case():
 
 
 if __name__ == "__main__":
+    from wedge_env.physics import LIBM, FloatMath
+
+    for _name, _fn in LIBM.items():  # as libm_float_math: what the file records
+        setattr(FloatMath, _name, staticmethod(_fn))
     PATH.write_text(json.dumps(_record(), indent=1) + "\n")

@@ -149,6 +149,7 @@ CASES = [
     ("collect", ["{missing}", "--dest", "{tmp}/m"], "nothing"),
     ("collect", ["{nosums}", "--which", "final", "--dest", "{tmp}/m"], "SHA256SUMS is missing"),
     ("figures", ["--results", "{missing}"], "nothing"),
+    ("generalist", ["--results", "{missing}"], "no grid comparison"),
     ("cards", ["--models", "{tmp}", "--comparison", "{missing}"], "no such file"),
     ("jax_train", ["--hyperparams-file", "{missing}", "--out", "{tmp}/j"], "cannot read"),
     ("evaluate", ["--policies", "textbook", "--notes", "{missing}", "--out", "{tmp}/e"],
