@@ -58,8 +58,9 @@ def _kwargs(case: dict) -> dict:
     return {k: tuple(v) if isinstance(v, list) else v for k, v in case["kwargs"].items()}
 
 
+@pytest.mark.usefixtures("libm_float_math")
 @pytest.mark.parametrize("case", GOLDEN, ids=lambda c: json.dumps(c["kwargs"]))
-def test_v1_trajectories_are_bit_identical(case, libm_float_math):
+def test_v1_trajectories_are_bit_identical(case):
     traj = trajectory(_kwargs(case), case["seed"])
     assert traj["rewards"].sum() == case["reward_sum"]
     np.testing.assert_array_equal(traj["obs"][-1], case["last_obs"])
