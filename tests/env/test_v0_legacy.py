@@ -62,6 +62,7 @@ def libm_float_math(monkeypatch):
     for name, fn in LIBM.items():
         monkeypatch.setattr(FloatMath, name, staticmethod(fn))
 
+
 def digest(traj: dict) -> str:
     h = hashlib.sha256()
     for key in ("obs", "rewards", "info"):

@@ -35,8 +35,16 @@ def test_no_two_series_share_a_colour_and_the_textbook_is_black():
 def test_groups_collapse_to_one_series_that_names_its_seeds(doc):
     shown = figures.series(doc["policies"])
     names = [s.name for s in shown]
-    assert names == ["textbook", "fitted", "straight", "random", "best:bang_bang",
-                     "best:free_textbook", "ppo (5 seeds)", "sac (5 seeds)"]
+    assert names == [
+        "textbook",
+        "fitted",
+        "straight",
+        "random",
+        "best:bang_bang",
+        "best:free_textbook",
+        "ppo (5 seeds)",
+        "sac (5 seeds)",
+    ]
     assert shown[-1].members == tuple(f"sac_s{i}" for i in range(5))
     assert len({str(s.color) for s in shown}) == len(shown)
 
