@@ -67,7 +67,7 @@ import yaml
 
 import wedge_env
 from wedge_env.training.cli import UserError, env_kwargs_arg, one_line, run_cli
-from wedge_env.training.hyperparams import HYPERPARAMS_DIR, read_hyperparams
+from wedge_env.training.hyperparams import HYPERPARAMS_DIR, hyperparams_name, read_hyperparams
 from wedge_env.training.report import atomic_write_bytes, write_staged, write_text
 
 PROG = "python -m wedge_env.training.jax_train"
@@ -385,7 +385,7 @@ def run_config(args: JaxTrainArgs, setup: Setup) -> dict[str, Any]:
         "normalize": bool(hp.get("normalize_observations", False)),
         "device": args.device,
         "chunks": args.chunks,
-        "hyperparams_file": str(setup.path),
+        "hyperparams_file": hyperparams_name(setup.path),
         "hyperparams": hp,
         "wedge_env_version": wedge_env.__version__,
         "git_commit": git_commit(),

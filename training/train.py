@@ -66,6 +66,7 @@ from wedge_env.training.hyperparams import (
     HYPERPARAMS_DIR,
     MAX_ENVS,
     check_limits,
+    hyperparams_name,
     model_kwargs,
     normalize_kwargs,
     read_hyperparams,
@@ -327,17 +328,6 @@ def make_model(args: TrainArgs, exp: Experiment, venv: Any, run: Path) -> Any:
             raise UserError(f"{exp.where}: {args.algo} refused it: {one_line(exc)}") from None
     model.verbose = args.verbose
     return model
-
-
-def hyperparams_name(path: Path) -> str:
-    """How config.yaml names the hyper-parameter file: a file shipped with the package by
-    its place in the package (``wedge_env/training/hyperparams/ppo.yml``), not by the
-    machine path of the install; the user's own file as the user gave it."""
-    try:
-        inside = Path(path).resolve().relative_to(HYPERPARAMS_DIR.resolve())
-    except ValueError:
-        return str(path)
-    return f"wedge_env/training/hyperparams/{inside.as_posix()}"
 
 
 def write_config(args: TrainArgs, exp: Experiment, run: Path) -> dict[str, Any]:

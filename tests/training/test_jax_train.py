@@ -193,6 +193,8 @@ def test_run_folder_after_sigterm(trained: dict) -> None:
     config = yaml.safe_load((folder / CONFIG).read_text())
     result = config["result"]
     assert config["library"] == "rejax" and result["stopped_by"] == "SIGTERM"
+    # the shipped hyper-parameter file by its place in the package, not a machine path
+    assert config["hyperparams_file"] == "wedge_env/training/hyperparams/rejax_ppo.yml"
     assert result["num_timesteps"] == 2 * 256 and result["compile_s"] > 0 < result["train_s"]
     verify_checksums(folder)
     listed = (folder / CHECKSUMS).read_text()

@@ -44,8 +44,13 @@ from wedge_env.agents.run import (
 from wedge_env.task import TaskParams
 from wedge_env.training import callbacks
 from wedge_env.training.cli import UserError
-from wedge_env.training.hyperparams import HYPERPARAMS_DIR, model_kwargs, read_hyperparams
-from wedge_env.training.train import TrainArgs, cli, hyperparams_name, main
+from wedge_env.training.hyperparams import (
+    HYPERPARAMS_DIR,
+    hyperparams_name,
+    model_kwargs,
+    read_hyperparams,
+)
+from wedge_env.training.train import TrainArgs, cli, main
 
 ENV_ID = wedge_env.ENV_ID
 TINY = {

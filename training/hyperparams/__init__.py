@@ -33,6 +33,17 @@ MAPPING_KEYS = ("normalize", "policy_kwargs", "replay_buffer_kwargs", "env_kwarg
 NORMALIZE_KEYS = ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "epsilon")
 
 
+def hyperparams_name(path: Path) -> str:
+    """How config.yaml names the hyper-parameter file: a file shipped with the package by
+    its place in the package (``wedge_env/training/hyperparams/ppo.yml``), not by the
+    machine path of the install; the user's own file as the user gave it."""
+    try:
+        inside = Path(path).resolve().relative_to(HYPERPARAMS_DIR.resolve())
+    except ValueError:
+        return str(path)
+    return f"wedge_env/training/hyperparams/{inside.as_posix()}"
+
+
 def read_file(path: Path, what: str) -> Any:
     """The content of the YAML file ``path`` (:func:`wedge_env.agents.run.read_yaml`), its
     errors as UserError."""
