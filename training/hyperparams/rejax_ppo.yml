@@ -10,9 +10,10 @@
 # WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): tuned in short one-seed
 # trials (results/generalist/tuning.md): v2's values with 4 epochs and a learning rate of 1e-3
 # decayed linearly to 0 over the run (learning_rate_schedule: a jax_train key), the trial that
-# learned fastest and steadiest; the generalists gen_jppo_s0..s4 (results/models/) ran it.
+# learned fastest and steadiest, run for 24M steps (trial t8 on the feasible distribution: grid
+# score 0.928 against 0.909 at 6M, seed 0); the generalists gen_jppo_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
-  total_timesteps: 6000000
+  total_timesteps: 24000000
   num_envs: 32
   num_steps: 128
   num_minibatches: 8
