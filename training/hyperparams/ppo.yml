@@ -11,19 +11,21 @@
 # results/tuning/ppo.md), trained for the trial's 1M env steps. How its 5 seeds compare with
 # the textbooks: results/comparison.md. WedgeTurn-v0's values were tuned on v0
 # (results/tuning.md).
-# WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): WedgeTurn-v2's values, not
-# tuned, without observation normalisation (v2's observation is scaled by known ranges, so a
-# model needs no VecNormalize statistics for it); the first generalist trial
-# (results/generalist/) was trained with it.
+# WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): WedgeTurn-v2's values with
+# what helped rejax PPO on the distribution (results/generalist/tuning.md): 4 epochs and a
+# learning rate of 1e-3 decayed linearly to 0; without observation normalisation (v2's
+# observation is scaled by known ranges, so a model needs no VecNormalize statistics for it).
+# The SB3 generalists gen_ppo_s0..s4 (results/models/) ran it for 6M steps; the first trial
+# (0.6.0, 2 epochs at a constant 1.7e-3) is in results/generalist/tuning.md.
 WedgeTurnRandomized-v2:
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 6e6
   policy: MlpPolicy
   n_envs: 32
   n_steps: 128
-  n_epochs: 2
+  n_epochs: 4
   gamma: 0.98
   gae_lambda: 0.95
-  learning_rate: 0.0017105267238723216
+  learning_rate: lin_1e-3
   clip_range: 0.1
   ent_coef: 0.001
   vf_coef: 0.5
