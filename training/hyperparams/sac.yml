@@ -15,6 +15,26 @@
 # native batched env; rl-zoo3 uses a DummyVecEnv.
 # WedgeTurn-v0: untuned starting values.
 # WedgeTurn-v2 (the default id): v1's values, not tuned on v2 yet.
+# WedgeTurnRandomized-v2 (the task distribution): WedgeTurn-v2's values, untuned, for 600k
+# steps and without observation normalisation (v2's observation is scaled by known ranges).
+WedgeTurnRandomized-v2:
+  n_timesteps: !!float 6e5
+  policy: MlpPolicy
+  n_envs: 8
+  learning_rate: 0.0010615360772719654
+  buffer_size: 600000
+  learning_starts: 10000
+  batch_size: 512
+  train_freq: 8
+  gradient_steps: 8
+  gamma: 0.95
+  tau: 0.005
+  ent_coef: auto
+  normalize: {norm_obs: false, norm_reward: false}
+  policy_kwargs:
+    net_arch: [128, 128]
+  env_kwargs: {dt: 0.08, n_substeps: 4, max_episode_steps: 375}
+
 WedgeTurn-v2:
   n_timesteps: !!float 1.5e5
   policy: MlpPolicy
