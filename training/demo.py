@@ -7,7 +7,12 @@ the committed multi-seed comparison in results/ stays as it is).
    ``--eval-freq`` env steps (default: 20 evaluations, at least one rollout apart);
 2. evaluate its best model as ``ppo_demo`` beside textbook, fitted, straight and random with
    :mod:`wedge_env.training.evaluate`, writing OUT/comparison.md, OUT/comparison.json and
-   OUT/figures/, and printing the summary table (policy, mean return, IQM [95 % CI]).
+   OUT/figures/, and printing the summary table (policy, mean return, IQM [95 % CI]);
+3. with ``--generalist RUN`` (``make demo`` passes the committed ``results/models/gen_jppo_s2``,
+   the rejax seed with the best return on its own training evaluations): evaluate that
+   generalist, trained on ``WedgeTurnRandomized-v2``, on the fixed evaluation grid beside the
+   fitted textbook and the straight wedge (OUT/generalist/, its summary printed).  It trains
+   no generalist: it evaluates a committed one (NumPy only, about 20 s).
 """
 
 from __future__ import annotations
@@ -45,6 +50,9 @@ class Args:
     out: Path = Path("runs/demo/comparison")
     """output folder of the comparison (relative to the working directory; the committed demo:
     results/demo)"""
+    generalist: Path | None = None
+    """a generalist's run folder to evaluate on the grid afterwards (``make demo``:
+    results/models/gen_jppo_s2); None: none"""
     progress_bar: bool = True
 
 
@@ -61,6 +69,17 @@ def main(args: Args, command: str = PROG) -> dict:
     compare = evaluate.Args(episodes=args.episodes, out=args.out, progress=args.progress_bar,
                             env_id=args.env_id)  # fmt: skip
     evaluate.check(compare)  # before minutes of training
+    grid = None
+    if args.generalist is not None:
+        from wedge_env.grid import DISTRIBUTION_ID
+
+        grid = evaluate.Args(policies=("fitted", "straight"), grid=True, env_id=DISTRIBUTION_ID,
+                             run=(f"generalist={args.generalist}",), reference="fitted",
+                             out=args.out / "generalist", figures=False,
+                             progress=args.progress_bar)  # fmt: skip
+        evaluate.check(grid)
+        if not (args.generalist / "config.yaml").is_file():
+            raise UserError(f"--generalist {args.generalist}: not a run folder (no config.yaml)")
     if args.eval_freq is not None and args.eval_freq < 1:
         raise UserError(f"--eval-freq must be >= 1, got {args.eval_freq}")
     writable_folder(args.runs, "--runs")
@@ -74,7 +93,11 @@ def main(args: Args, command: str = PROG) -> dict:
         raise SystemExit(status)
     which = "best" if (run / "best" / "model.zip").is_file() else "final"
     compare = dataclasses.replace(compare, run=(f"ppo_demo={run}",), which=which)
-    return evaluate.main(compare, command=command)
+    doc = evaluate.main(compare, command=command)
+    if grid is not None:
+        print(f"\nThe committed generalist {args.generalist} on the evaluation grid:")
+        evaluate.main(grid, command=command)
+    return doc
 
 
 def cli() -> None:

@@ -206,13 +206,20 @@ def test_every_readme_command_runs(workdir: Path, wheel_python: Path) -> None:
 
 def test_demo_trains_and_compares(workdir: Path) -> None:
     command = (f"python -m wedge_env.training.demo --n-timesteps 4096 --episodes 2 "
-               f"--runs {workdir}/demo_runs --out {workdir}/demo --no-progress-bar")  # fmt: skip
+               f"--runs {workdir}/demo_runs --out {workdir}/demo --no-progress-bar "
+               f"--generalist {ROOT}/results/models/gen_jppo_s2")  # fmt: skip
     result = run(command, workdir, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
     assert "ppo_demo" in (workdir / "demo" / "comparison.md").read_text()
-    summary = result.stdout[result.stdout.index("| policy | mean return | IQM [95 % CI] |") :]
-    names = [line.split("|")[1].strip() for line in summary.strip().splitlines()[2:]]
-    assert names == ["textbook", "fitted", "straight", "random", "ppo_demo"]
+    header = "| policy | mean return | IQM [95 % CI] |"
+    first, second = result.stdout.split(header)[1:3]
+    names = [line.split("|")[1].strip() for line in first.strip().splitlines()[1:] if "|" in line]
+    assert names[:5] == ["textbook", "fitted", "straight", "random", "ppo_demo"]
+    assert "The committed generalist" in first
+    grid_names = [line.split("|")[1].strip() for line in second.strip().splitlines()[1:]
+                  if line.startswith("|")]  # fmt: skip
+    assert grid_names == ["fitted", "straight", "generalist"]
+    assert "generalist" in (workdir / "demo" / "generalist" / "comparison.md").read_text()
     assert "it/s" not in result.stderr  # no progress bar off a terminal
 
 
@@ -229,7 +236,10 @@ def test_make_demo_writes_only_into_ignored_folders() -> None:
     (``--out results/demo`` regenerates the committed demo only when asked)."""
     from wedge_env.training.demo import Args
 
-    assert make_recipe("demo") == "python -m wedge_env.training.demo"
+    assert make_recipe("demo") == (
+        "python -m wedge_env.training.demo --generalist results/models/gen_jppo_s2"
+    )
+    assert (ROOT / "results/models/gen_jppo_s2/config.yaml").is_file()
     outputs = [str(Args().runs), str(Args().out)]
     res = subprocess.run(["git", "-C", str(ROOT), "check-ignore", "--no-index", *outputs],
                          capture_output=True, text=True)  # fmt: skip

@@ -1,0 +1,53 @@
+library: rejax
+algo: ppo
+env_id: WedgeTurnRandomized-v2
+env_kwargs: {}
+seed: 4
+n_timesteps: 24000000
+n_envs: 32
+normalize: true
+device: cpu
+chunks: 24
+hyperparams_file: wedge_env/training/hyperparams/rejax_ppo.yml
+hyperparams:
+  total_timesteps: 24000000
+  num_envs: 32
+  num_steps: 128
+  num_minibatches: 8
+  num_epochs: 4
+  learning_rate: 0.001
+  learning_rate_schedule: linear
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_eps: 0.1
+  ent_coef: 0.001
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  normalize_observations: true
+  normalize_rewards: true
+  reward_normalization_discount: 0.98
+  log_std_init: -1.07
+  action_mean_scale: 0.01
+  agent_kwargs:
+    activation: tanh
+    hidden_layer_sizes:
+    - 64
+    - 64
+  env_kwargs: {}
+wedge_env_version: 0.7.0
+git_commit: 58be35da54b207596c22a1451f9f092c7f9308a4
+versions:
+  python: 3.11.7
+  jax: 0.10.2
+  rejax: '?'
+  gymnasium: 1.4.0
+created: 2026-12-24T02:06:45+0000
+result:
+  num_timesteps: 24084480
+  stopped_by: null
+  compile_s: 8.165
+  compile_cpu_s: 8.163
+  train_s: 114.942
+  train_cpu_s: 114.755
+  eval_s: 12.695
+  last_eval_return: 109.943
