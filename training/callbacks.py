@@ -117,8 +117,12 @@ class StopOnSignal(BaseCallback):
         try:
             yield
         finally:
+            # After a signal (the setup aborted, or training stopped and saved) the rest of a
+            # storm stays ignored until the exit: a second SIGINT in the exit path would
+            # kill the process by SIGINT instead of its exit status 128 + the first signal.
+            stopping = handler is self and self.signum is not None
             for s, old in previous.items():
-                signal.signal(s, old)
+                signal.signal(s, signal.SIG_IGN if stopping else old)
 
     @contextlib.contextmanager
     def ignored_by_children(self) -> Iterator[None]:
