@@ -33,14 +33,18 @@ WedgeTurnRandomized-v2:
   action_mean_scale: 0.01
   agent_kwargs: {activation: tanh, hidden_layer_sizes: [64, 64]}
 
-# WedgeTurn-v2 (the default id): v1's values, not tuned on v2 yet.
+# WedgeTurn-v2 (the default id): the distribution's entry (4 epochs, lr 1e-3 linearly to 0 over
+# 24M steps). Two one-seed trials here beat the paper textbook after 17-23 s and the fitted
+# textbook after 60-68 s of training; v1's values (2 epochs, 1.7e-3) beat the paper textbook
+# in 2 of 5 seeds (results/benchmarks.md of 2026-12-24 02:51).
 WedgeTurn-v2:
-  total_timesteps: 5000000
+  total_timesteps: 24000000
   num_envs: 32
   num_steps: 128
   num_minibatches: 8
-  num_epochs: 2
-  learning_rate: 0.0017
+  num_epochs: 4
+  learning_rate: 0.001
+  learning_rate_schedule: linear
   gamma: 0.98
   gae_lambda: 0.95
   clip_eps: 0.1
