@@ -255,12 +255,11 @@ def generalist_card(folder: Path, config: dict[str, Any], doc: dict[str, Any]) -
     name, rows, algo = folder.name, doc["policies"], ALGOS.get(config["algo"], config["algo"])
     rejax = config.get("library") == "rejax"
     drawn = "(slope, target speed and turn size drawn per episode, `wedge_env.grid`)"
+    library = "rejax's" if rejax else "Stable-Baselines3"
     intro = (
-        f"A generalist: one policy trained with rejax's {algo} on the task distribution {drawn} "
-        f"with the tuned entry `{config['env_id']}` (the trials: `results/generalist/tuning.md`)."
-        if rejax
-        else f"The first generalist trial: one policy trained on the task distribution {drawn} "
-        f"with the hyper-parameter entry `{config['env_id']}`, whose values were not tuned for it."
+        f"A generalist: one policy trained with {library} {algo} on the task distribution "
+        f"{drawn} with the hyper-parameter entry `{config['env_id']}` (how it was chosen: "
+        "`results/generalist/tuning.md`)."
     )
     table = [[f"**{n}**" if n == name else n, ci(rows[n]["iqm"]), ci(rows[n]["score_iqm"]),
               fmt(rows[n]["valid_share"]), fmt(rows[n]["turns_mean"])]

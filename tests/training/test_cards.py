@@ -28,8 +28,8 @@ def docs() -> dict:
 
 def test_every_committed_run_has_its_current_card(docs, monkeypatch):
     monkeypatch.chdir(ROOT)  # the cards name their folders relative to the checkout
-    folders = sorted(p.parent for p in MODELS.glob("*/model.zip"))
-    assert len(folders) == 11
+    folders = sorted({p.parent for n in ("model.zip", "policy.npz") for p in MODELS.glob(f"*/{n}")})
+    assert len(folders) == 25  # ppo/sac_s0..4 (v1), gen_ppo/gen_sac/gen_jppo_s0..4
     for folder in folders:
         text = cards.card(folder.relative_to(ROOT), docs)
         assert (folder / cards.CARD).read_text(encoding="utf-8") == text, (
@@ -41,7 +41,9 @@ def test_every_committed_run_has_its_current_card(docs, monkeypatch):
                 f"| **{folder.name}** | {cards.ci(row['iqm'])} | {cards.ci(row['score_iqm'])}"
                 in text
             )
-            assert "first generalist trial" in text and "PPO.load" in text
+            library = "rejax's" if (folder / "policy.npz").is_file() else "Stable-Baselines3"
+            assert f"A generalist: one policy trained with {library}" in text
+            assert ("PPO.load" in text or "SAC.load" in text) or library == "rejax's"
         else:
             row = docs["default"]["policies"][folder.name]
             assert f"| **{folder.name}** | {cards.fmt(row['return_mean'])} ± " in text

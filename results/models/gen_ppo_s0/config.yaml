@@ -4,21 +4,21 @@ env_kwargs: {}
 seed: 0
 n_envs: 32
 vec: native
-n_timesteps: 3000000
+n_timesteps: 6000000
 normalize:
   norm_obs: false
   norm_reward: true
   gamma: 0.98
 hyperparams_file: wedge_env/training/hyperparams/ppo.yml
 hyperparams:
-  n_timesteps: 3000000
+  n_timesteps: 6000000
   policy: MlpPolicy
   n_envs: 32
   n_steps: 128
-  n_epochs: 2
+  n_epochs: 4
   gamma: 0.98
   gae_lambda: 0.95
-  learning_rate: 0.0017105267238723216
+  learning_rate: lin_1e-3
   clip_range: 0.1
   ent_coef: 0.001
   vf_coef: 0.5
@@ -33,15 +33,15 @@ hyperparams:
     - 64
   batch_size: 512
 resumed_from: null
-wedge_env_version: 0.5.0
-git_commit: 0987564d52bca6dac95af8b1f61a553902eb7cde
+wedge_env_version: 0.7.0
+git_commit: 4171c4661ba39043f2b4cad007023af7be53d53f
 versions:
   python: 3.11.7
   gymnasium: 1.4.0
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
-created: 2026-12-17T00:39:46+0000
+created: 2026-12-24T02:09:59+0000
 result:
-  num_timesteps: 1560896
-  stopped_by: SIGTERM
-  wall_time_s: 1236.39
+  num_timesteps: 6000640
+  stopped_by: null
+  wall_time_s: 207.88
