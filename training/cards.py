@@ -176,7 +176,7 @@ import wedge_env  # registers the ids
 from wedge_env.agents.run import stats_from_npz
 
 run = Path("{folder.as_posix()}")
-venv = DummyVecEnv([lambda: gym.make("{config["env_id"]}"{env_kwargs})])
+{vec_line(config["env_id"], env_kwargs)}
 {stats}model = {algo}.load(run / "model.zip", env=venv, device="cpu")
 venv.seed(1000)
 obs, episode_return, done = venv.reset(), 0.0, False
@@ -185,6 +185,13 @@ while not done:
     episode_return, done = episode_return + float({raw}[0]), bool(dones[0])
 ```
 """
+
+
+def vec_line(env_id: str, env_kwargs: str) -> str:
+    """The snippet's DummyVecEnv line, wrapped as ruff format wraps it past 100 characters."""
+    make = f'gym.make("{env_id}"{env_kwargs})'
+    line = f"venv = DummyVecEnv([lambda: {make}])"
+    return line if len(line) <= 100 else f"venv = DummyVecEnv(\n    [lambda: {make}]\n)"
 
 
 def decided(row: dict[str, Any]) -> str:
