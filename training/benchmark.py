@@ -439,10 +439,12 @@ def first_beat(run: dict[str, Any], level: float) -> dict[str, Any] | None:
 
 
 #: jax_train's arguments in the benchmark: the short runs (throughput only) and the runs
-#: timed to beat the textbooks (PPO to 2M steps unless it beats the fitted textbook first;
-#: SAC, with --beat-sac, to its file's 600k unless it beats the paper textbook first).
+#: timed to beat the textbooks (PPO with its file's schedule, 24M steps on WedgeTurn-v2, an
+#: evaluation every 0.5M, unless it beats the fitted textbook first; SAC, with --beat-sac, to
+#: its file's 600k unless it beats the paper textbook first).  A shorter total would shorten
+#: the learning-rate schedule with it and time another configuration.
 REJAX_SHORT = {"ppo": ["--total-timesteps", "16384"], "sac": ["--total-timesteps", "40000"]}
-REJAX_BEAT = {"ppo": ["--total-timesteps", "2000000", "--chunks", "20", "--eval-episodes", "10"],
+REJAX_BEAT = {"ppo": ["--chunks", "48", "--eval-episodes", "10"],
               "sac": ["--chunks", "15", "--eval-episodes", "10"]}  # fmt: skip
 
 
