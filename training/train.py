@@ -112,9 +112,11 @@ class TrainArgs:
     """Parent folder of the run folder (relative to the working directory)."""
     name: str | None = None
     """Run folder name; None: {env_id}_{algo}_s{seed}_{YYYYmmdd-HHMMSS}."""
-    eval_freq: int = 10_000
+    eval_freq: int | None = None
     """Evaluate on separate envs (one per episode, side by side) every this many env steps,
-    keeping the best model; 0: never."""
+    keeping the best model; 0: never; None: ten per run (a tenth of n_timesteps, at least
+    10000: on the default PPO run they then take about 13 % of the time, where one every
+    10000 steps took 62 %)."""
     eval_episodes: int = 5
     """Episodes per evaluation."""
     save_freq: int = 100_000
@@ -381,7 +383,8 @@ def make_callbacks(
         every = max(args.save_freq // exp.n_envs, 1)
         text = yaml.safe_dump(config, sort_keys=False)
         callbacks.append(Checkpoints(run / "checkpoints", every, text, args.algo != "ppo"))
-    if args.eval_freq:
+    freq = eval_interval(args.eval_freq, exp.hp["n_timesteps"])
+    if freq:
         eval_env, k = make_eval_env(args, exp)
         envs.callback(eval_env.close)
         if exp.norm is not None:  # EvalCallback copies the training statistics each time
@@ -392,7 +395,7 @@ def make_callbacks(
                 eval_env,
                 run / "evaluations.npz",
                 decision_interval=k,
-                eval_freq=max(args.eval_freq // exp.n_envs, 1),
+                eval_freq=max(freq // exp.n_envs, 1),
                 n_eval_episodes=args.eval_episodes,
                 callback_on_new_best=SaveTo(run / "best", yaml.safe_dump(config, sort_keys=False)),
                 callback_after_eval=after_eval,
@@ -402,6 +405,12 @@ def make_callbacks(
     if args.progress_bar:
         callbacks.append(ProgressBarCallback())
     return callbacks
+
+
+def eval_interval(eval_freq: int | None, n_timesteps: int) -> int:
+    """Env steps between periodic evaluations: ``--eval-freq``, or by default a tenth of the
+    run and at least 10000 (0: none)."""
+    return max(10_000, n_timesteps // 10) if eval_freq is None else eval_freq
 
 
 def make_eval_env(args: TrainArgs, exp: Experiment) -> tuple[Any, int]:

@@ -280,9 +280,11 @@ def test_time_to_beat_is_the_first_evaluation_above_the_target(tmp_path: Path) -
 
 
 def committed_models() -> list[Path]:
-    """One committed model per algorithm (results/models/*/config.yaml)."""
+    """One committed SB3 model per algorithm (results/models/*/model.zip; rejax runs hold a
+    policy.npz, which rl-zoo3 cannot play)."""
     by_algo: dict[str, Path] = {}
-    for config in sorted((ROOT / "results" / "models").glob("*/config.yaml")):
+    for model in sorted((ROOT / "results" / "models").glob("*/model.zip")):
+        config = model.parent / "config.yaml"
         by_algo.setdefault(yaml.safe_load(config.read_text())["algo"], config.parent)
     return list(by_algo.values())
 

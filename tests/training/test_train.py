@@ -730,3 +730,13 @@ def test_periodic_evaluation_runs_its_episodes_side_by_side(tmp_path, env_kwargs
     assert len(lengths) == 3 and set(batches) == {(3, venv.observation_space.shape[0])}
     assert len(batches) == -(-max(lengths) // k)  # one predict per decision, all rows at once
     assert k == 1 or max(lengths) > 40  # the default task's 1500-step limit, not the run's 10
+
+
+def test_the_default_evaluation_interval_is_a_tenth_of_the_run() -> None:
+    """Ten periodic evaluations per run by default (at least 10000 env steps apart): on the
+    default PPO run one every 10000 steps took most of the time (results/benchmarks.md)."""
+    from wedge_env.training.train import eval_interval
+
+    assert eval_interval(None, 1_000_000) == 100_000
+    assert eval_interval(None, 50_000) == 10_000
+    assert eval_interval(0, 1_000_000) == 0 and eval_interval(5_000, 1_000_000) == 5_000
