@@ -115,8 +115,8 @@ class TrainArgs:
     eval_freq: int | None = None
     """Evaluate on separate envs (one per episode, side by side) every this many env steps,
     keeping the best model; 0: never; None: ten per run (a tenth of n_timesteps, at least
-    10000: on the default PPO run they then take about 13 % of the time, where one every
-    10000 steps took 62 %)."""
+    10000: on the default 1M-step PPO run they then take about a quarter of the time; one
+    every 10000 steps took most of it)."""
     eval_episodes: int = 5
     """Episodes per evaluation."""
     save_freq: int = 100_000
