@@ -123,7 +123,12 @@ def ctrl_c_storm() -> Iterator[list[bool]]:
         yield interrupted
     finally:
         sys.unraisablehook = previous_hook
-        if not interrupted:  # after a Ctrl-C, the storm stays ignored until the exit
+        # After a Ctrl-C, the storm stays ignored until the exit: ours (``interrupted``), or
+        # one a command's own handler took and then set to be ignored (training's
+        # StopOnSignal): restoring the default handler then would let the storm's next
+        # SIGINT kill the exiting process by SIGINT.
+        ignored = signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        if not interrupted and not ignored:
             for signo, handler in previous.items():
                 signal.signal(signo, handler)
 
