@@ -17,11 +17,11 @@ keep to the leg geometry and its smallest μ_eff (Eq. 37) is at least v2's cutti
 min_cutting_mu = 0.04.  The floor rules out every slope below about 5.5° (μ_eff of a wedge
 turn grows with the slope: 0.037 at 5°, 0.043 at 6°), so the slope range is 6–10°; V*
 2.5–3.5 m/s and L* 4–5 m as before.  Per slope the feasible u is one band [u_min(α),
-u_max(α)] (0.38–0.70 at 6°, 0.42–0.53 at 10°), shipped as ``wedge_env/feasible_region.json``
+u_max(α)] (0.42–0.70 at 6°, 0.42–0.53 at 10°), shipped as ``wedge_env/feasible_region.json``
 and drawn from by rejection: 32 candidate triples per reset, the first one inside the band
-(the box's most central feasible task if none is: odds about 6e-16).  66.5 % of the box lies
-in the band (4M uniform draws), so a draw takes 1.5 candidates on average; the draws are
-uniform over the feasible part of the box.
+(the box's most central feasible task if none is).  The band's share of the box, the mean
+number of candidates and the odds that all miss are measured in results/feasibility/ (65.4 %,
+1.53 and 1.8e-15 for the shipped band); the draws are uniform over the band's part of the box.
 
 ## The grid
 

@@ -31,7 +31,7 @@ import jax.numpy as jnp
 from flax import struct
 from gymnax.environments import environment, spaces
 
-from wedge_env.region import CANDIDATES, central_task, inside
+from wedge_env.region import CANDIDATES, central_task, first_inside
 from wedge_env.task import (
     KWARGS,
     MAX_EPISODE_STEPS,
@@ -175,7 +175,8 @@ class WedgeTurnJax(environment.Environment):
         ``fold_in(key, j)``) in a ``while_loop`` that stops once every env has its task
         (under ``vmap``: the whole batch): gymnax's ``step`` draws a reset on every step,
         and one block almost always serves (all 8 miss with odds (1 − acceptance)⁸, 2e-4
-        at the distribution's 66.5 %), where drawing all 32 costs four times as much."""
+        at the band's 65.4 % of the box, results/feasibility), where drawing all 32 costs
+        four times as much."""
         box = [getattr(params, name) for name in REGION_FIELDS]
         fallback = central_task(self.task_params.region_box())
         shape = tuple(n) if isinstance(n, tuple) else (n,)
@@ -185,11 +186,9 @@ class WedgeTurnJax(environment.Environment):
             u = jax.random.uniform(jax.random.fold_in(key, j), (3, CANDIDATE_BLOCK, *shape),
                                    self.dtype)  # fmt: skip
             drawn = [lo + (hi - lo) * u[i] for i, (lo, hi) in enumerate(box)]
-            ok = inside(*drawn, jnp)
-            first = jnp.argmax(ok, axis=0)[None]
-            new = jnp.any(ok, axis=0) & ~found
-            task = tuple(jnp.where(new, jnp.take_along_axis(d, first, axis=0)[0], t)
-                         for d, t in zip(drawn, task, strict=True))  # fmt: skip
+            hit, picked = first_inside(*drawn, jnp)
+            new = hit & ~found
+            task = tuple(jnp.where(new, p, t) for p, t in zip(picked, task, strict=True))
             return j + 1, found | new, task
 
         def more(carry: tuple) -> jax.Array:

@@ -130,18 +130,22 @@ def inside(slope: Any, speed: Any, length: Any, xp: Any, region: Region | None =
     return (x >= 0) & (x <= last) & (u_lo <= u) & (u <= u_hi)
 
 
-def first_feasible(slope: Any, speed: Any, length: Any, fallback: tuple[float, float, float],
-                   xp: Any) -> tuple[Any, Any, Any]:  # fmt: skip
-    """Per env, the first of K candidate tasks (α, V*, L*: arrays of shape (K, ...), the
-    envs after the candidates) that lies :func:`inside` the band, else ``fallback``."""
+def first_inside(slope: Any, speed: Any, length: Any, xp: Any) -> tuple[Any, tuple[Any, ...]]:
+    """Per env, whether any of K candidate tasks (α, V*, L*: arrays of shape (K, ...), the
+    envs after the candidates) lies :func:`inside` the band, and the first that does (the
+    first candidate where none does)."""
     stacked = (slope, speed, length)
     ok = inside(*stacked, xp)
     pick = xp.argmax(ok, axis=0)[None]
-    found = xp.any(ok, axis=0)
-    return tuple(
-        xp.where(found, xp.take_along_axis(s, pick, axis=0)[0], f)
-        for s, f in zip(stacked, fallback, strict=True)
-    )
+    return xp.any(ok, axis=0), tuple(xp.take_along_axis(s, pick, axis=0)[0] for s in stacked)
+
+
+def first_feasible(slope: Any, speed: Any, length: Any, fallback: Any,
+                   xp: Any) -> tuple[Any, Any, Any]:  # fmt: skip
+    """Per env, the first of K candidate tasks (:func:`first_inside`) inside the band, else
+    ``fallback`` (a task, or per-env arrays of one)."""
+    found, picked = first_inside(slope, speed, length, xp)
+    return tuple(xp.where(found, p, f) for p, f in zip(picked, fallback, strict=True))
 
 
 @functools.lru_cache(maxsize=64)
@@ -161,5 +165,5 @@ def central_task(box: tuple[tuple[float, float], ...]) -> tuple[float, float, fl
 
 
 __all__ = ["CANDIDATES", "MARGIN_U", "REGION_FILE", "SETTINGS", "Region", "central_task",
-           "first_feasible", "inside", "region_mismatch", "region_of", "region_payload",
-           "settings_of", "shipped_region"]  # fmt: skip
+           "first_feasible", "first_inside", "inside", "region_mismatch", "region_of",
+           "region_payload", "settings_of", "shipped_region"]  # fmt: skip
