@@ -50,7 +50,11 @@ class SB3VecEnvAdapter(VecEnv):
     keys per step.  ``full_info=True`` gives every env its full info, exactly like a
     ``DummyVecEnv`` of scalar envs.  ``batch_info`` is the vector env's batched info of the
     last step (arrays and ``_key`` masks, ``final_info`` for finished envs): callbacks read
-    it instead of per-env dicts.
+    it instead of per-env dicts.  ``step_info="ended"`` (the vector env's
+    :attr:`~wedge_env.vector.WedgeTurnVectorEnv.step_info`) builds no info for the envs
+    that run on: ``batch_info`` then holds only the finished envs' ``final_info`` and the
+    reset info, which is all that ``VecMonitor``, SB3's algorithms and ``evaluate_policy``
+    read (the periodic evaluation of ``training.train`` uses it).
 
     There is one vector env, not N env objects: ``get_attr`` returns the vector env's
     attribute for each index (``np_random`` gives each env's generator, ``state`` its
@@ -59,9 +63,15 @@ class SB3VecEnvAdapter(VecEnv):
     its result for each index.  ``env_is_wrapped`` is False for every wrapper.
     """
 
-    def __init__(self, venv: WedgeTurnVectorEnv, full_info: bool = False):
+    def __init__(self, venv: WedgeTurnVectorEnv, full_info: bool = False, step_info: str = "all"):
         if venv.autoreset_mode != AutoresetMode.SAME_STEP:
             raise ValueError("SB3VecEnvAdapter needs a vector env with SAME_STEP autoreset")
+        if full_info and step_info != "all":
+            raise ValueError(
+                f"full_info=True gives every env its step info: it needs step_info='all', "
+                f"got step_info={step_info!r}"
+            )
+        venv.step_info = step_info
         self.venv = venv
         self.full_info = full_info
         self._actions: np.ndarray | None = None
@@ -173,6 +183,7 @@ def make_sb3_vec_env(
     monitor: bool = True,
     *,
     full_info: bool = False,
+    step_info: str = "all",
     monitor_kwargs: dict[str, Any] | None = None,
 ) -> Any:
     """An SB3 ``VecEnv`` of ``n_envs`` native batched envs of ``env_id`` (``gym.make_vec``),
@@ -182,7 +193,8 @@ def make_sb3_vec_env(
     ``reset()``).  ``env_kwargs`` are the env's keyword arguments (the registration's
     ``max_episode_steps`` applies unless it is given there).  With ``monitor`` the result
     is wrapped in ``VecMonitor(**monitor_kwargs)`` for episode statistics; pass
-    ``monitor=False`` to wrap it yourself.  ``full_info``: see :class:`SB3VecEnvAdapter`.
+    ``monitor=False`` to wrap it yourself.  ``full_info`` and ``step_info``: see
+    :class:`SB3VecEnvAdapter`.
     """
     if not isinstance(env_id, str):  # the 0.4 order was (n_envs, seed, ..., env_id=...)
         raise TypeError(
@@ -196,7 +208,7 @@ def make_sb3_vec_env(
     venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **kwargs)
     if not isinstance(venv.unwrapped, WedgeTurnVectorEnv):
         raise ValueError(f"{env_id} has no native WedgeTurnVectorEnv vector entry point")
-    adapter = SB3VecEnvAdapter(venv.unwrapped, full_info=full_info)
+    adapter = SB3VecEnvAdapter(venv.unwrapped, full_info=full_info, step_info=step_info)
     if seed is not None:
         adapter.seed(seed)
     if monitor:
@@ -215,14 +227,18 @@ def make_monitored_vec_env(
     vec: str = "native",
     filename: str | None = None,
     full_info: bool = False,
+    step_info: str = "all",
 ) -> VecMonitor:
     """A ``VecMonitor`` (CSV ``filename``) over ``n_envs`` envs of ``env_id``: ``vec`` is
-    ``native`` (:func:`make_sb3_vec_env`), ``dummy`` or ``subproc`` (SB3's DummyVecEnv or
-    SubprocVecEnv of ``gym.make``).  WedgeTurn episodes add ``turns_completed`` to the CSV."""
+    ``native`` (:func:`make_sb3_vec_env`; ``full_info`` and ``step_info`` go to its
+    adapter), ``dummy`` or ``subproc`` (SB3's DummyVecEnv or SubprocVecEnv of ``gym.make``).
+    WedgeTurn episodes add ``turns_completed`` to the CSV."""
     spec = gym.spec(env_id)
     kwargs = dict(env_kwargs or {})
     if vec == "native":
-        venv = make_sb3_vec_env(env_id, n_envs, seed, kwargs, False, full_info=full_info)
+        venv = make_sb3_vec_env(
+            env_id, n_envs, seed, kwargs, False, full_info=full_info, step_info=step_info
+        )
     elif vec in VEC_KINDS:
         make = partial(gym.make, spec, **kwargs)  # a spec reaches workers that lack wedge_env
         venv = (SubprocVecEnv if vec == "subproc" else DummyVecEnv)([make] * n_envs)

@@ -169,7 +169,9 @@ class Checkpoints(BaseCallback):
 
 class Evaluation(EvalCallback):
     """SB3's EvalCallback with ``evaluations.npz`` written atomically to ``npz_path``, plus
-    ``wall_s``: the seconds from the start of ``learn`` to the end of each evaluation.
+    ``wall_s``: the seconds from the start of ``learn`` to the end of each evaluation, and
+    ``eval_s``: the seconds each evaluation took (with the best model's save), so that a
+    run's share of time in evaluation is ``eval_s.sum()`` over its training time.
 
     Give it one eval env per episode (a VecEnv of ``n_eval_episodes`` envs): the episodes
     then run side by side, one batched ``predict`` per step.  With ``decision_interval``
@@ -183,6 +185,7 @@ class Evaluation(EvalCallback):
         self.npz_path = npz_path
         self.decision_interval = decision_interval
         self.wall_s: list[float] = []
+        self.eval_s: list[float] = []
 
     def _on_training_start(self) -> None:
         super()._on_training_start()
@@ -195,18 +198,44 @@ class Evaluation(EvalCallback):
         model = self.model
         if self.decision_interval > 1:  # the parent evaluates self.model: act through k
             self.model = ActingEvery(model, self.decision_interval)  # type: ignore[assignment]
+        start = time.perf_counter()
         try:
-            keep_going = super()._on_step()
+            with evaluation_mode(model.policy, self.n_calls % self.eval_freq == 0):
+                keep_going = super()._on_step()
         finally:
             self.model, self.log_path = model, None
         if buffer.tell():  # an evaluation ran and was written
-            self.wall_s.append(time.perf_counter() - self.started)
+            end = time.perf_counter()
+            self.wall_s.append(end - self.started)
+            self.eval_s.append(end - start)
             buffer.seek(0)
             history = dict(np.load(buffer))
             out = io.BytesIO()
-            np.savez(out, **history, wall_s=np.array(self.wall_s))
+            np.savez(out, **history, wall_s=np.array(self.wall_s), eval_s=np.array(self.eval_s))
             atomic_write_bytes(self.npz_path, out.getvalue())
         return keep_going
+
+
+@contextlib.contextmanager
+def evaluation_mode(policy: Any, active: bool = True) -> Iterator[None]:
+    """``policy`` in evaluation mode for a whole evaluation (``active``): SB3's ``predict``
+    switches the policy to it on every call, walking every module (about 40 % of a
+    batch-5 ``predict`` here); inside this block the switch is made once and each
+    ``predict`` skips it.  The actions are those of ``predict``, bit for bit (a test);
+    training switches the mode back itself (``policy.set_training_mode(True)``)."""
+    if not active:
+        yield
+        return
+    policy.set_training_mode(False)
+    policy.set_training_mode = _keep_mode
+    try:
+        yield
+    finally:
+        del policy.set_training_mode  # the class's method again
+
+
+def _keep_mode(mode: bool) -> None:
+    """:func:`evaluation_mode`'s stand-in for ``set_training_mode``: the mode stays."""
 
 
 class ActingEvery:

@@ -115,8 +115,8 @@ class TrainArgs:
     eval_freq: int | None = None
     """Evaluate on separate envs (one per episode, side by side) every this many env steps,
     keeping the best model; 0: never; None: ten per run (a tenth of n_timesteps, at least
-    10000: on the default 1M-step PPO run they then take about a quarter of the time; one
-    every 10000 steps took most of it)."""
+    10000: on the default 1M-step PPO run they then take about 13 % of the time, measured
+    by evaluations.npz's eval_s; one every 10000 steps took most of it)."""
     eval_episodes: int = 5
     """Episodes per evaluation."""
     save_freq: int = 100_000
@@ -428,7 +428,10 @@ def make_eval_env(args: TrainArgs, exp: Experiment) -> tuple[Any, int]:
     with contextlib.suppress(ValueError):  # a dt that is no multiple: the training env
         k, kwargs = interval_of(args.env_id, exp.env_kwargs) if exp.wedge else (1, kwargs)
     seed, vec = args.seed + EVAL_SEED_OFFSET, "dummy" if exp.vec == "subproc" else exp.vec
-    return make_monitored_vec_env(args.env_id, args.eval_episodes, seed, kwargs, vec), k
+    # The evaluation reads the finished episodes' info only: no step info for the others.
+    return make_monitored_vec_env(
+        args.env_id, args.eval_episodes, seed, kwargs, vec, step_info="ended"
+    ), k
 
 
 def evaluation_returns(policy: Any, seed: int, episodes: int) -> np.ndarray:

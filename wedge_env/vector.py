@@ -180,6 +180,9 @@ def add_columns(
 #: per element, dominates a step of a few envs.
 LEAN_MAX_ENVS = 4
 
+#: The values of :attr:`WedgeTurnVectorEnv.step_info`.
+STEP_INFO = ("all", "ended")
+
 
 def lean_task_step(
     state: TaskState, actions: np.ndarray, params: Any, pending: np.ndarray | None
@@ -344,6 +347,12 @@ class WedgeTurnVectorEnv(VectorEnv):
     the envs that report it this step, exactly what ``SyncVectorEnv`` builds from the
     scalar infos.
 
+    ``step_info = "ended"`` (an attribute, default ``"all"``) leaves out the step info of
+    the envs that run on: a step then reports only the envs that ended (their info, or in
+    SAME_STEP mode ``final_info``) and the reset info of the envs that reset.  Trainers
+    that read nothing else (SB3's ``VecMonitor`` and algorithms, ``evaluate_policy``) save
+    building some 30 arrays per step: about a fifth of a 5-env step.
+
     ## Rendering
 
     ``render_mode="rgb_array"`` only.  ``render()`` returns a tuple of frames, one per
@@ -383,6 +392,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         self.reset_options = None if reset_options is None else dict(reset_options)
         parse_reset_options(self.params, self.reset_options, n)  # refused here, not at autoreset
         self.render_envs = render_envs
+        self.step_info = "all"
         self.metadata = {
             **type(self).metadata,
             "render_fps": round(1.0 / self.params.dt),
@@ -567,7 +577,7 @@ class WedgeTurnVectorEnv(VectorEnv):
             terminated &= stepped
             truncated &= stepped
             steps[idx] = 0
-        self._add_step_info(info, out, terminated, stepped)
+        self._add_step_info(info, out, terminated, self._reported(stepped, terminated | truncated))
         if stepped is not None:
             add_columns(info, self._reset_columns(self._state), pending, n)
         self._autoreset = terminated | truncated
@@ -587,7 +597,8 @@ class WedgeTurnVectorEnv(VectorEnv):
         done = terminated | truncated
         self._state = out.state
         if not done.any():
-            self._add_step_info(info, out, terminated, None)
+            if self._step_info == "all":
+                self._add_step_info(info, out, terminated, None)
             return out.reward
         idx = np.flatnonzero(done)
         final_obs = self._observe()
@@ -598,7 +609,8 @@ class WedgeTurnVectorEnv(VectorEnv):
         self._add_step_info(final_info, out, terminated, done)
         self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
         steps[idx] = 0
-        self._add_step_info(info, out, terminated, ~done)
+        if self._step_info == "all":
+            self._add_step_info(info, out, terminated, ~done)
         add_columns(info, self._reset_columns(self._state), done, n)
         info["final_obs"], info["_final_obs"] = final, done.copy()
         info["final_info"], info["_final_info"] = final_info, done.copy()
@@ -624,7 +636,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         """DISABLED: no env resets within ``step``; the ones that ended wait for the user's
         ``reset(options={"reset_mask": ...})``.  Returns the rewards."""
         self._state = out.state
-        self._add_step_info(info, out, terminated, None)
+        self._add_step_info(info, out, terminated, self._reported(None, terminated | truncated))
         self._autoreset = terminated | truncated
         return out.reward
 
@@ -659,6 +671,24 @@ class WedgeTurnVectorEnv(VectorEnv):
             for r in self._renderers:
                 r.close()
             self._renderers = None
+
+    @property
+    def step_info(self) -> str:
+        """Which envs a step's info reports: ``"all"`` (Gymnasium's format) or ``"ended"``
+        (only the envs that ended, and the reset info of those that reset)."""
+        return self._step_info
+
+    @step_info.setter
+    def step_info(self, value: str) -> None:
+        if value not in STEP_INFO:
+            raise ValueError(f"step_info must be one of {', '.join(STEP_INFO)}, got {value!r}")
+        self._step_info = value
+
+    def _reported(self, mask: np.ndarray | None, ended: np.ndarray) -> np.ndarray | None:
+        """The envs (of ``mask``; None: all) whose step info this step reports."""
+        if self._step_info == "all":
+            return mask
+        return ended if mask is None else mask & ended
 
     # -- per-env views -----------------------------------------------------------------------
     @property
@@ -806,6 +836,8 @@ class WedgeTurnVectorEnv(VectorEnv):
         mask: np.ndarray | None,
     ) -> None:
         """Add the scalar env's step info (:func:`wedge_env.task.info`) for envs ``mask``."""
+        if mask is not None and not mask.any():
+            return
         n = self.num_envs
         # The state's arrays change in place at a reset, and the reset info's keys are
         # written over for the envs that reset: those are copied, the step's own new

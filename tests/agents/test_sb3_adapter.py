@@ -148,3 +148,69 @@ def test_ppo_trains_through_the_adapter():
     action, _ = model.predict(obs, deterministic=True)
     assert action.shape == (8, 5)
     venv.close()
+
+
+@pytest.mark.parametrize("mode", ["SameStep", "NextStep", "Disabled"])
+def test_step_info_ended_reports_only_the_envs_that_ended(mode: str) -> None:
+    """``step_info="ended"`` leaves out the running envs' step info and nothing else: the
+    ended envs' info (final_info in SAME_STEP), the reset info, the observations, rewards
+    and flags are those of ``"all"``, bit for bit."""
+    n, limit = 5, 40
+    kw = {"max_episode_steps": limit, "corridor_half_width": 1.5, "autoreset_mode": mode}
+    envs = [gym.make_vec("WedgeTurn-v2", n, vectorization_mode="vector_entry_point", **kw)
+            for _ in range(2)]  # fmt: skip
+    full, lean = (e.unwrapped for e in envs)
+    lean.step_info = "ended"
+    obs = [e.reset(seed=5)[0] for e in (full, lean)]
+    np.testing.assert_array_equal(*obs)
+    policy = StressPolicy(full.params, n, seed=5)
+    ended_steps, pending = 0, np.zeros(n, dtype=bool)
+    for _ in range(150):
+        a = policy(obs[0])
+        (o_f, r_f, te_f, tr_f, i_f), (o_l, r_l, te_l, tr_l, i_l) = (e.step(a) for e in (full, lean))
+        for x, y in ((o_f, o_l), (r_f, r_l), (te_f, te_l), (tr_f, tr_l)):
+            np.testing.assert_array_equal(x, y)
+        ended = te_f | tr_f
+        if mode == "SameStep":
+            reported = {k for k in i_l if not k.startswith("_")}
+            if ended.any():
+                ended_steps += 1
+                np.testing.assert_array_equal(i_l["_final_obs"], i_f["_final_obs"])
+                for i in np.flatnonzero(ended):
+                    np.testing.assert_array_equal(i_l["final_obs"][i], i_f["final_obs"][i])
+                assert i_l["final_info"].keys() == i_f["final_info"].keys()
+                for key, value in i_f["final_info"].items():
+                    np.testing.assert_array_equal(i_l["final_info"][key], value)
+                for key in reported - {"final_obs", "final_info"}:  # the reset info
+                    np.testing.assert_array_equal(i_l["_" + key], ended)
+                    np.testing.assert_array_equal(i_l[key][ended], i_f[key][ended])
+            else:
+                assert not reported
+        else:  # the ended envs' step info and the resetting envs' reset info, as in "all"
+            shown = ended | pending if mode == "NextStep" else ended
+            ended_steps += bool(ended.any())
+            for key in (k for k in i_f if not k.startswith("_")):
+                mask = i_f["_" + key] & shown
+                if not mask.any():
+                    assert key not in i_l
+                    continue
+                np.testing.assert_array_equal(i_l["_" + key], mask)
+                np.testing.assert_array_equal(i_l[key][mask], i_f[key][mask])
+            assert set(i_l) <= set(i_f)
+            pending = ended
+        if mode == "Disabled" and ended.any():
+            for e in (full, lean):
+                e.reset(options={"reset_mask": ended})
+        obs = [o_f, o_l]
+    assert ended_steps > 0
+
+
+def test_step_info_is_checked_and_excludes_full_info() -> None:
+    venv = gym.make_vec("WedgeTurn-v2", 2, vectorization_mode="vector_entry_point").unwrapped
+    with pytest.raises(ValueError, match="step_info must be one of all, ended, got 'none'"):
+        venv.step_info = "none"
+    assert venv.step_info == "all"
+    with pytest.raises(ValueError, match=r"full_info=True .* needs step_info='all'"):
+        make_sb3_vec_env("WedgeTurn-v2", 2, full_info=True, step_info="ended")
+    lean = make_sb3_vec_env("WedgeTurn-v2", 2, seed=0, step_info="ended")
+    assert lean.unwrapped.venv.step_info == "ended"

@@ -727,6 +727,8 @@ def test_periodic_evaluation_runs_its_episodes_side_by_side(tmp_path, env_kwargs
     evaluation.on_training_start({}, {})
     evaluation.on_step()
     lengths = np.load(npz)["ep_lengths"][0]
+    eval_s = np.load(npz)["eval_s"]  # the evaluation's own seconds, within wall_s
+    assert eval_s.shape == (1,) and 0 < eval_s[0] <= np.load(npz)["wall_s"][0]
     assert len(lengths) == 3 and set(batches) == {(3, venv.observation_space.shape[0])}
     assert len(batches) == -(-max(lengths) // k)  # one predict per decision, all rows at once
     assert k == 1 or max(lengths) > 40  # the default task's 1500-step limit, not the run's 10
@@ -740,3 +742,43 @@ def test_the_default_evaluation_interval_is_a_tenth_of_the_run() -> None:
     assert eval_interval(None, 1_000_000) == 100_000
     assert eval_interval(None, 50_000) == 10_000
     assert eval_interval(0, 1_000_000) == 0 and eval_interval(5_000, 1_000_000) == 5_000
+
+
+def test_evaluation_mode_keeps_predict_bit_for_bit_and_restores_the_policy() -> None:
+    """Inside ``evaluation_mode`` predict no longer switches modes per call; the actions are
+    predict's own, and afterwards set_training_mode is the class's method again."""
+    from stable_baselines3 import PPO, SAC
+
+    from wedge_env.agents.sb3 import make_sb3_vec_env
+    from wedge_env.training.callbacks import evaluation_mode
+
+    venv = make_sb3_vec_env(ENV_ID, 4, seed=0)
+    obs = np.random.default_rng(0).uniform(-1, 1, (50, 4, venv.observation_space.shape[0]))
+    for cls in (PPO, SAC):
+        model = cls("MlpPolicy", venv, seed=0, device="cpu")
+        policy, switches = model.policy, []
+        model.policy.train(True)  # as after an update
+        model.set_random_seed(0)
+        want = [model.predict(o.astype(np.float32), deterministic=d)[0]
+                for o in obs for d in (True, False)]  # fmt: skip
+        model.set_random_seed(0)
+        original = type(policy).set_training_mode
+
+        def counted(self, mode, switches=switches, original=original):
+            switches.append(mode)
+            original(self, mode)
+
+        type(policy).set_training_mode = counted
+        try:
+            with evaluation_mode(policy):
+                got = [model.predict(o.astype(np.float32), deterministic=d)[0]
+                       for o in obs for d in (True, False)]  # fmt: skip
+                assert not policy.training
+        finally:
+            type(policy).set_training_mode = original
+        assert switches == [False]  # once, not once per predict
+        for w, g in zip(want, got, strict=True):
+            np.testing.assert_array_equal(g, w)
+        assert "set_training_mode" not in vars(policy)
+        policy.set_training_mode(True)
+        assert policy.training
