@@ -94,6 +94,9 @@ class Args:
     """seeds of rejax PPO's time to beat the textbooks (0: none)"""
     beat_sac: bool = False
     """also time rejax SAC to beat the paper textbook (minutes)"""
+    eval_share: bool = True
+    """run the default PPO command (``training.train --algo ppo``: about half a minute;
+    --quick: 20k steps) and report its share of time in periodic evaluation"""
 
 
 def best_of(runs: dict[Any, Callable[[], float]], repeats: int) -> dict[Any, int]:
@@ -493,6 +496,38 @@ def machine() -> dict[str, Any]:
     }
 
 
+def bench_eval_share(quick: bool) -> dict[str, Any]:
+    """The default PPO command (``training.train --algo ppo``, its defaults but the run folder;
+    ``quick``: 20k steps) in a fresh process: the seconds of its periodic evaluations (their
+    ``eval_s`` in evaluations.npz, each with the best model's save) against the run's wall
+    seconds."""
+    import tempfile
+
+    import yaml
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "wedge_env.training.train", "--algo", "ppo", "--out", tmp,
+               "--name", "run", "--no-progress-bar", *(["--n-timesteps", "20000"] * quick)]  # fmt: skip
+        run = subprocess.run(cmd, capture_output=True, text=True)
+        if run.returncode:
+            raise RuntimeError(f"{' '.join(cmd)} failed: {run.stderr[-2000:]}")
+        folder = Path(tmp) / "run"
+        with np.load(folder / "evaluations.npz", allow_pickle=False) as ev:
+            eval_s, returns = ev["eval_s"], ev["results"].mean(axis=1)
+        result = yaml.safe_load((folder / "config.yaml").read_text())["result"]
+    wall = float(result["wall_time_s"])
+    return {
+        "command": " ".join(["python", *cmd[1:4], "--algo", "ppo"]),
+        "num_timesteps": int(result["num_timesteps"]),
+        "evaluations": len(eval_s),
+        "eval_s": float(eval_s.sum()),
+        "median_eval_s": float(np.median(eval_s)),
+        "wall_s": wall,
+        "share": float(eval_s.sum()) / wall,
+        "last_return": float(returns[-1]),
+    }
+
+
 def markdown(res: dict[str, Any]) -> str:
     m, s, mem, size = res["machine"], res["single"], res["memory"], Sizes(**res["sizes"])
     kinds = ("steps_per_s", "unwrapped_steps_per_s", "benchmark_step", "inits_per_s",
@@ -535,6 +570,15 @@ def markdown(res: dict[str, Any]) -> str:
             f"steps, {p['hyperparameters']}, both in VecMonitor, one torch thread.\n\n"
             + table(["VecEnv", "steps/s"], list(p["steps_per_s"].items()))
             + f"\nnative / DummyVecEnv = {p['native_over_dummy']:.3g}"
+        )
+    if e := res.get("eval_share"):
+        text.append(
+            f"## Time in periodic evaluation\n\n`{e['command']}` (its defaults, {ENV_ID}: "
+            f"{e['num_timesteps']:,} steps, {e['evaluations']} evaluations of 5 episodes side "
+            f"by side): {e['eval_s']:.1f} s of {e['wall_s']:.1f} s in evaluation, "
+            f"**{e['share']:.1%}** (median {e['median_eval_s']:.2f} s per evaluation, each "
+            f"with the best model's save; `eval_s` of the run's evaluations.npz). Last "
+            f"evaluation's mean return {e['last_return']:.1f}."
         )
     if "jax_env" in res:
         text += jax_markdown(res)
@@ -655,6 +699,9 @@ def main(args: Args) -> dict[str, Any]:
     res["memory"] = bench_memory(size.memory_envs)
     if args.ppo:
         res["ppo"] = bench_ppo(size)
+    if args.eval_share:
+        res["eval_share"] = bench_eval_share(args.quick)
+        print(f"default PPO command: {res['eval_share']['share']:.1%} in evaluation", flush=True)
     if args.jax and importlib.util.find_spec("rejax") is not None:
         res["jax_env"] = bench_jax_env(size, size.num_envs[-1:] if args.quick else JAX_ENVS)
         res["sac"] = bench_sac(size)

@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from wedge_env.training import benchmark
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -31,7 +33,13 @@ def test_quick_run_writes_positive_ratios(tmp_path: Path) -> None:
     assert data["memory"]["bytes_per_env"]["peak"] > 0
     assert data["ppo"]["native_over_dummy"] > 0
     assert all(ms > 0 for ms in data["profile"].values())
+    share = data["eval_share"]  # the default PPO command, 20k steps: two evaluations
+    assert share["num_timesteps"] >= 20000 and share["evaluations"] == 2
+    assert 0 < share["eval_s"] < share["wall_s"] and share["share"] == pytest.approx(
+        share["eval_s"] / share["wall_s"], rel=1e-3
+    )
     md = (tmp_path / "new" / "benchmarks.md").read_text()
+    assert "## Time in periodic evaluation" in md
     assert "goal" not in md.lower()
     assert (tmp_path / "new" / "benchmarks_scaling.png").read_bytes()[:8] == PNG
 
