@@ -506,8 +506,9 @@ def bench_eval_share(quick: bool) -> dict[str, Any]:
     import yaml
 
     with tempfile.TemporaryDirectory() as tmp:
+        short = ["--n-timesteps", "20000"] * quick
         cmd = [sys.executable, "-m", "wedge_env.training.train", "--algo", "ppo", "--out", tmp,
-               "--name", "run", "--no-progress-bar", *(["--n-timesteps", "20000"] * quick)]  # fmt: skip
+               "--name", "run", "--no-progress-bar", *short]  # fmt: skip
         run = subprocess.run(cmd, capture_output=True, text=True)
         if run.returncode:
             raise RuntimeError(f"{' '.join(cmd)} failed: {run.stderr[-2000:]}")
