@@ -19,6 +19,11 @@ weights with rejax's observation statistics inside) and evaluated deterministica
 ``--eval-episodes`` episodes of the native vector env, side by side (episode i reset with
 seed + 500000 + i, as ``training.train`` does; a run with a longer control interval acts on
 the default task every k steps).  rejax's own in-training evaluation is switched off.
+``--eval-env-id`` evaluates on another id of the same version (the same spaces) with the
+run's env kwargs: train on the task distribution and measure at the paper task,
+
+    python -m wedge_env.training.jax_train --env-id WedgeTurnRandomized-v2 \
+        --eval-env-id WedgeTurn-v2
 
 The run folder OUT/NAME/ (every file written atomically; folders staged, then renamed):
 
@@ -110,6 +115,9 @@ class JaxTrainArgs:
     """Deterministic episodes per evaluation (0: none)."""
     checkpoint_every: int = 5
     """Write checkpoints/STEPS/ every this many chunks; 0: never."""
+    eval_env_id: str | None = None
+    """The WedgeTurn id the periodic evaluation runs on, with the run's env kwargs (its spaces
+    must be --env-id's); None: --env-id."""
     stop_at: float | None = None
     """End training at the first evaluation whose mean return exceeds this."""
     out: Path = Path("runs")
@@ -162,6 +170,8 @@ def check_args(args: JaxTrainArgs) -> Setup:
         raise UserError(f"--env-id {args.env_id}: {one_line(exc)}") from None
     if not str(spec.entry_point).startswith("wedge_env."):
         raise UserError(f"--env-id {args.env_id}: not a WedgeTurn env (WedgeTurnJax runs those)")
+    if args.eval_env_id is not None:
+        check_eval_env(args.env_id, args.eval_env_id)
     path = args.hyperparams_file or HYPERPARAMS_DIR / f"rejax_{args.algo}.yml"
     hp = {
         **read_hyperparams(path, args.env_id),
@@ -185,6 +195,25 @@ def check_args(args: JaxTrainArgs) -> Setup:
         raise UserError(f"agent_kwargs.activation must be one of {', '.join(ACTIVATIONS)}")
     hp.update(total_timesteps=total, env_kwargs=env_kwargs)
     return Setup(path, env_kwargs, hp, rejax_config, activation)
+
+
+def check_eval_env(env_id: str, eval_env_id: str) -> None:
+    """Refuse an evaluation id that is no WedgeTurn env or whose spaces differ from the
+    training id's (another version: the policy could not act on it)."""
+    try:
+        spec = gym.spec(eval_env_id)
+    except gym.error.Error as exc:
+        raise UserError(f"--eval-env-id {eval_env_id}: {one_line(exc)}") from None
+    if not str(spec.entry_point).startswith("wedge_env."):
+        raise UserError(f"--eval-env-id {eval_env_id}: not a WedgeTurn env")
+    train_env, eval_env = gym.make(env_id), gym.make(eval_env_id)
+    for name in ("observation_space", "action_space"):
+        a, b = getattr(train_env, name), getattr(eval_env, name)
+        if a != b:
+            raise UserError(
+                f"--eval-env-id {eval_env_id}: its {name} {b} is not that of --env-id "
+                f"{env_id} ({a}); evaluate on an id of the same version"
+            )
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any]) -> tuple[Any, Any]:
@@ -379,6 +408,7 @@ def run_config(args: JaxTrainArgs, setup: Setup) -> dict[str, Any]:
         "algo": args.algo,
         "env_id": args.env_id,
         "env_kwargs": setup.env_kwargs,
+        "eval_env_id": args.eval_env_id or args.env_id,
         "seed": args.seed,
         "n_timesteps": setup.total,
         "n_envs": int(hp.get("num_envs", 64 if args.algo == "ppo" else 1)),
@@ -433,7 +463,8 @@ def after_chunk(
     if not args.eval_episodes:
         return True
     with clock.timing("eval"):
-        returns = evaluate_policy(p.policy, config, args.seed, args.eval_episodes)
+        on = config if args.eval_env_id is None else {**config, "env_id": args.eval_env_id}
+        returns = evaluate_policy(p.policy, on, args.seed, args.eval_episodes)
     h = p.history
     h["timesteps"].append(p.steps)
     h["results"].append(returns)

@@ -302,3 +302,39 @@ def test_a_linear_learning_rate_schedule_decays_to_zero_over_the_runs_updates() 
     bad = JaxTrainArgs(hyperparams=json.dumps({"learning_rate_schedule": "cosine"}))
     with pytest.raises(UserError, match="learning_rate_schedule must be one of"):
         check_args(bad)
+
+
+@needs_jax
+def test_the_evaluation_runs_on_eval_env_id(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """--eval-env-id: trained on the distribution, evaluated on the paper task's id (the run's
+    env kwargs kept), recorded in config.yaml; an id of another version is refused first."""
+    from wedge_env.training import jax_train
+    from wedge_env.training.cli import UserError
+
+    with pytest.raises(UserError, match="--eval-env-id WedgeTurn-v1: its observation_space"):
+        jax_train.main(jax_train.JaxTrainArgs(out=tmp_path, env_id="WedgeTurnRandomized-v2",
+                                              eval_env_id="WedgeTurn-v1"))  # fmt: skip
+    with pytest.raises(UserError, match="--eval-env-id Pendulum-v1: not a WedgeTurn env"):
+        jax_train.main(jax_train.JaxTrainArgs(out=tmp_path, eval_env_id="Pendulum-v1"))
+    assert not any(tmp_path.iterdir())
+    seen = []
+    real = jax_train.evaluate_policy
+
+    def recorded(policy, config, *a):
+        seen.append(dict(config))
+        return real(policy, config, *a)
+
+    monkeypatch.setattr(jax_train, "evaluate_policy", recorded)
+    args = jax_train.JaxTrainArgs(
+        env_id="WedgeTurnRandomized-v2", eval_env_id="WedgeTurn-v2", total_timesteps=256,
+        chunks=1, eval_episodes=2, checkpoint_every=0, out=tmp_path, name="run",
+        hyperparams=json.dumps(TINY), env_kwargs=json.dumps({"max_episode_steps": 50}),
+    )  # fmt: skip
+    assert jax_train.main(args) == 0
+    assert [(c["env_id"], c["env_kwargs"]) for c in seen] == [
+        ("WedgeTurn-v2", {"max_episode_steps": 50})
+    ]
+    config = yaml.safe_load((tmp_path / "run" / "config.yaml").read_text())
+    assert (config["env_id"], config["eval_env_id"]) == ("WedgeTurnRandomized-v2", "WedgeTurn-v2")

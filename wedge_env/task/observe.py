@@ -182,22 +182,27 @@ def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
     return low * inv.astype(np.float32), high * inv.astype(np.float32)
 
 
-def _values_function(size: int) -> Callable[..., list[Scalar]]:
-    """``f(ph, ep, tr, c, xp)``: the first ``size`` entries' values, the table's expressions
-    compiled into one function (one call per entry would cost as much as the rest of
-    :func:`observe`).  The expressions are this module's own constants."""
-    body = ", ".join(e.value for e in OBSERVATION[:size])
-    return eval(f"lambda ph, ep, tr, c, xp: [{body}]", {"__builtins__": {}})
+def _values_function(size: int, inv: tuple[float, ...] | None) -> Callable[..., list[Scalar]]:
+    """``f(ph, ep, tr, c, xp)``: the first ``size`` entries' values, each times its 1/scale
+    ``inv`` (v2; powers of two, so exact), the table's expressions compiled into one
+    function (one call per entry would cost as much as the rest of :func:`observe`).  The
+    expressions are this module's own constants."""
+    terms = [e.value for e in OBSERVATION[:size]]
+    if inv is not None:
+        terms = [f"({term}) * {scale!r}" for term, scale in zip(terms, inv, strict=True)]
+    return eval(f"lambda ph, ep, tr, c, xp: [{', '.join(terms)}]", {"__builtins__": {}})
 
 
-#: Task version -> the function of its observation's values.
-_VALUES = {v: _values_function(rules.obs_size) for v, rules in VERSIONS.items()}
 #: Task version -> 1/scale of its entries (None: observed unscaled).
 _INV_SCALE = {
     v: 1.0 / OBS_SCALE[: rules.obs_size] if rules.scaled_obs else None
     for v, rules in VERSIONS.items()
 }
-_INV_FLOATS = {v: None if inv is None else tuple(inv.tolist()) for v, inv in _INV_SCALE.items()}
+#: Task version -> the function of its observation's (scaled) values.
+_VALUES = {
+    v: _values_function(rules.obs_size, None if inv is None else tuple(inv.tolist()))
+    for (v, rules), inv in zip(VERSIONS.items(), _INV_SCALE.values(), strict=True)
+}
 
 
 def _values(state: TaskState, xp: Any, version: str) -> list[Scalar]:
@@ -232,11 +237,9 @@ def observe(
     batch shape of the state, then n).  ``beta_trig`` optionally passes (sin β, cos β) of
     the state's β (NumPy arrays)."""
     xp = array_namespace(state.phys.v)
-    inv = _INV_SCALE[version]  # powers of two: scaling commutes with the float32 cast
+    # The values come scaled (v2): by powers of two, which commute with the float32 cast.
     if xp is not np and xp is not FloatMath:  # JAX: clip in the state's dtype, then cast
         obs = xp.stack(xp.broadcast_arrays(*_values(state, xp, version)), axis=-1)
-        if inv is not None:
-            obs = obs * xp.asarray(inv, obs.dtype)
         return xp.minimum(xp.maximum(obs, low), high).astype(xp.float32)
     if xp is np:
         # Component-first (n, N) float32, each row cast from float64 as it is written (v2:
@@ -247,16 +250,10 @@ def observe(
         values = _values(state, known, version)
         obs = np.empty((len(values), np.shape(state.phys.v)[0]), dtype=np.float32)
         for i, value in enumerate(values):
-            if inv is None:
-                obs[i] = value
-            else:
-                np.multiply(value, inv[i], out=obs[i], casting="same_kind")
+            obs[i] = value
         np.maximum(obs, low[:, None], out=obs)
         np.minimum(obs, high[:, None], out=obs)
         return obs.T.copy()
-    values = _values(state, xp, version)
-    if inv is not None:  # one skier: scaled as floats (the same products as in NumPy)
-        values = [value * scale for value, scale in zip(values, _INV_FLOATS[version], strict=True)]
-    obs = np.array(values, dtype=np.float32)
+    obs = np.array(_values(state, xp, version), dtype=np.float32)
     np.maximum(obs, low, out=obs)
     return np.minimum(obs, high, out=obs)
