@@ -394,9 +394,12 @@ def textbook_targets() -> dict[str, float]:
     }
 
 
-def jax_run(algo: str, seed: int, extra: Sequence[str], folder: Path) -> dict[str, Any]:
-    """One ``training.jax_train`` run in a fresh process: its result, evaluations and the
-    process's CPU seconds."""
+def jax_run(
+    algo: str, seed: int, extra: Sequence[str], folder: Path, name: str | None = None
+) -> dict[str, Any]:
+    """One ``training.jax_train`` run (folder ``name``, default ALGO_sSEED) in a fresh process:
+    its result, evaluations and the process's CPU seconds."""
+    name = name or f"{algo}_s{seed}"
     cmd = [
         sys.executable,
         "-m",
@@ -408,7 +411,7 @@ def jax_run(algo: str, seed: int, extra: Sequence[str], folder: Path) -> dict[st
         "--out",
         str(folder),
         "--name",
-        f"{algo}_s{seed}",
+        name,
         "--checkpoint-every",
         "0",
         *extra,
@@ -420,11 +423,11 @@ def jax_run(algo: str, seed: int, extra: Sequence[str], folder: Path) -> dict[st
         raise RuntimeError(f"{' '.join(cmd)} failed: {run.stderr[-2000:]}")
     from wedge_env.agents.run import read_config
 
-    out = read_config(folder / f"{algo}_s{seed}")["result"]
+    out = read_config(folder / name)["result"]
     out["process_cpu_s"] = (
         after.children_user + after.children_system - before.children_user - before.children_system
     )
-    with np.load(folder / f"{algo}_s{seed}" / "evaluations.npz", allow_pickle=False) as ev:
+    with np.load(folder / name / "evaluations.npz", allow_pickle=False) as ev:
         out["curve"] = {k: ev[k].tolist() for k in ("timesteps", "wall_s", "cpu_s")}
         out["curve"]["returns"] = ev["results"].mean(axis=1).tolist()
     out["steps_per_s"] = out["num_timesteps"] / out["train_s"]
@@ -449,6 +452,11 @@ def first_beat(run: dict[str, Any], level: float) -> dict[str, Any] | None:
 REJAX_SHORT = {"ppo": ["--total-timesteps", "16384"], "sac": ["--total-timesteps", "40000"]}
 REJAX_BEAT = {"ppo": ["--chunks", "48", "--eval-episodes", "10"],
               "sac": ["--chunks", "15", "--eval-episodes", "10"]}  # fmt: skip
+#: The same PPO seeds trained on the task distribution (its entry), evaluated at the paper
+#: task every 250k steps until they beat the paper textbook: the fixed task holds PPO at a
+#: plateau of short turns (about 49) for millions of steps, the distribution does not.
+REJAX_DIST = ["--env-id", "WedgeTurnRandomized-v2", "--eval-env-id", ENV_ID, "--chunks", "96",
+              "--eval-episodes", "10"]  # fmt: skip
 
 
 def bench_rejax(args: Args, size: Sizes) -> dict[str, Any]:
@@ -472,7 +480,13 @@ def bench_rejax(args: Args, size: Sizes) -> dict[str, Any]:
             out[algo] = [
                 jax_run(algo, seed, extra, Path(tmp)) | {"timed": beat[algo]} for seed in seeds
             ]
-    for run in out["ppo"] + out["sac"]:
+        if beat["ppo"]:
+            extra = [*REJAX_DIST, "--stop-at", str(targets["textbook"])]
+            out["ppo_dist"] = [
+                jax_run("ppo", seed, extra, Path(tmp), f"ppo_dist_s{seed}") | {"timed": True}
+                for seed in range(args.beat_seeds)
+            ]
+    for run in out["ppo"] + out["sac"] + out.get("ppo_dist", []):
         run["beat"] = {name: first_beat(run, level) for name, level in targets.items()}
         print(
             f"  rejax: {run['steps_per_s']:.0f} steps/s, compile {run['compile_s']:.1f} s, "
@@ -646,15 +660,13 @@ def beat_markdown(rj: dict[str, Any]) -> str:
     head = ["run", "compile [s]", "compile CPU [s]"] + [
         f"{w} to beat {n} ({t[n]:.1f})" for n in t for w in ("steps", "train s", "train CPU s")
     ]
+    labels = {"ppo": f"rejax PPO on {ENV_ID}", "sac": f"rejax SAC on {ENV_ID}",
+              "ppo_dist": "rejax PPO on WedgeTurnRandomized-v2"}  # fmt: skip
     rows = [
-        [
-            f"rejax {name.upper()} seed {i}",
-            fmt(round(r["compile_s"], 1)),
-            fmt(round(r["compile_cpu_s"], 1)),
-        ]
+        [f"{label} seed {i}", fmt(round(r["compile_s"], 1)), fmt(round(r["compile_cpu_s"], 1))]
         + [cell(r["beat"][n], k) for n in t for k in ("steps", "train_s", "train_cpu_s")]
-        for name in ("ppo", "sac")
-        for i, r in enumerate(rj[name])
+        for name, label in labels.items()
+        for i, r in enumerate(rj.get(name, []))
         if r["timed"]
     ]
     if not rows:
@@ -666,7 +678,9 @@ def beat_markdown(rj: dict[str, Any]) -> str:
         "comparison's seeds 1000..1019 (recomputed here). *train s*: seconds of the training "
         "chunks up to it (wall; compile and evaluations excluded), *train CPU s* the process's "
         "CPU seconds of the same (all threads); the compile is on its own. PPO runs end at "
-        "the fitted textbook or its total steps.\n\n" + table(head, rows)
+        "the fitted textbook or its total steps. *on WedgeTurnRandomized-v2*: PPO's entry "
+        f"for the task distribution, evaluated at the paper task ({ENV_ID}, `--eval-env-id`) "
+        "every 250k steps and ended at the paper textbook.\n\n" + table(head, rows)
     )
 
 

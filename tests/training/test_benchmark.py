@@ -76,6 +76,12 @@ def test_time_to_beat_is_the_first_evaluation_above_the_level() -> None:
     targets = {"textbook": 80.7, "fitted": 111.0}
     run["beat"] = {n: benchmark.first_beat(run, v) for n, v in targets.items()}
     text = benchmark.beat_markdown({"targets": targets, "ppo": [run], "sac": []})
-    assert "| rejax PPO seed 0 | 12 | 11 | 200 | 2 | 3 | 300 | 3 | 4.5 |" in text
+    assert (
+        f"| rejax PPO on {benchmark.ENV_ID} seed 0 | 12 | 11 | 200 | 2 | 3 | 300 | 3 | 4.5 |"
+        in text
+    )
+    dist = {**run, "beat": {"textbook": run["beat"]["textbook"], "fitted": None}}
+    text = benchmark.beat_markdown({"targets": targets, "ppo": [], "sac": [], "ppo_dist": [dist]})
+    assert "| rejax PPO on WedgeTurnRandomized-v2 seed 0 | 12 | 11 | 200 | 2 | 3 | never |" in text
     short = {**run, "timed": False}
     assert "Not timed" in benchmark.beat_markdown({"targets": targets, "ppo": [short], "sac": []})
