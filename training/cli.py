@@ -188,6 +188,29 @@ EXTRA_MODULES: dict[str, str | None] = {
 }
 
 
+def check_eval_env(env_id: str, eval_env_id: str) -> None:
+    """Refuse an ``--eval-env-id`` that Gymnasium does not know or whose spaces differ from
+    ``env_id``'s (another version: the policy could not act on it), naming the difference."""
+    import gymnasium as gym
+
+    try:
+        gym.spec(eval_env_id)
+    except gym.error.Error as exc:
+        raise UserError(f"--eval-env-id {eval_env_id}: {one_line(exc)}") from None
+    train_env, eval_env = gym.make(env_id), gym.make(eval_env_id)
+    try:
+        for name in ("observation_space", "action_space"):
+            a, b = getattr(train_env, name), getattr(eval_env, name)
+            if a != b:
+                raise UserError(
+                    f"--eval-env-id {eval_env_id}: its {name} {b} is not that of --env-id "
+                    f"{env_id} ({a}); evaluate on an id of the same version"
+                )
+    finally:
+        train_env.close()
+        eval_env.close()
+
+
 def missing_extra(exc: BaseException, extra: str, what: str = "this command") -> str | None:
     """The one line for a module of an extra that is not installed, e.g. 'this command needs
     the [train] extra: pip install "wedge-env[train]" (No module named 'tyro')' (``extra``: the

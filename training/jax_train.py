@@ -71,7 +71,7 @@ import tyro
 import yaml
 
 import wedge_env
-from wedge_env.training.cli import UserError, env_kwargs_arg, one_line, run_cli
+from wedge_env.training.cli import UserError, check_eval_env, env_kwargs_arg, one_line, run_cli
 from wedge_env.training.hyperparams import HYPERPARAMS_DIR, hyperparams_name, read_hyperparams
 from wedge_env.training.report import atomic_write_bytes, write_staged, write_text
 
@@ -171,6 +171,9 @@ def check_args(args: JaxTrainArgs) -> Setup:
     if not str(spec.entry_point).startswith("wedge_env."):
         raise UserError(f"--env-id {args.env_id}: not a WedgeTurn env (WedgeTurnJax runs those)")
     if args.eval_env_id is not None:
+        spec = gym.spec(args.eval_env_id) if args.eval_env_id in gym.registry else None
+        if spec is not None and not str(spec.entry_point).startswith("wedge_env."):
+            raise UserError(f"--eval-env-id {args.eval_env_id}: not a WedgeTurn env")
         check_eval_env(args.env_id, args.eval_env_id)
     path = args.hyperparams_file or HYPERPARAMS_DIR / f"rejax_{args.algo}.yml"
     hp = {
@@ -195,25 +198,6 @@ def check_args(args: JaxTrainArgs) -> Setup:
         raise UserError(f"agent_kwargs.activation must be one of {', '.join(ACTIVATIONS)}")
     hp.update(total_timesteps=total, env_kwargs=env_kwargs)
     return Setup(path, env_kwargs, hp, rejax_config, activation)
-
-
-def check_eval_env(env_id: str, eval_env_id: str) -> None:
-    """Refuse an evaluation id that is no WedgeTurn env or whose spaces differ from the
-    training id's (another version: the policy could not act on it)."""
-    try:
-        spec = gym.spec(eval_env_id)
-    except gym.error.Error as exc:
-        raise UserError(f"--eval-env-id {eval_env_id}: {one_line(exc)}") from None
-    if not str(spec.entry_point).startswith("wedge_env."):
-        raise UserError(f"--eval-env-id {eval_env_id}: not a WedgeTurn env")
-    train_env, eval_env = gym.make(env_id), gym.make(eval_env_id)
-    for name in ("observation_space", "action_space"):
-        a, b = getattr(train_env, name), getattr(eval_env, name)
-        if a != b:
-            raise UserError(
-                f"--eval-env-id {eval_env_id}: its {name} {b} is not that of --env-id "
-                f"{env_id} ({a}); evaluate on an id of the same version"
-            )
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any]) -> tuple[Any, Any]:

@@ -61,7 +61,14 @@ import tyro
 import yaml
 
 import wedge_env
-from wedge_env.training.cli import UserError, env_kwargs_arg, import_gym_packages, one_line, run_cli
+from wedge_env.training.cli import (
+    UserError,
+    check_eval_env,
+    env_kwargs_arg,
+    import_gym_packages,
+    one_line,
+    run_cli,
+)
 from wedge_env.training.hyperparams import (
     HYPERPARAMS_DIR,
     MAX_ENVS,
@@ -119,6 +126,10 @@ class TrainArgs:
     by evaluations.npz's eval_s; one every 10000 steps took most of it)."""
     eval_episodes: int = 5
     """Episodes per evaluation."""
+    eval_env_id: str | None = None
+    """The env id the periodic evaluation runs on, with the run's env kwargs (its spaces must
+    be --env-id's), e.g. --env-id WedgeTurnRandomized-v2 --eval-env-id WedgeTurn-v2: train on
+    the task distribution, keep the model best at the paper task; None: --env-id."""
     save_freq: int = 100_000
     """Save a checkpoint every this many env steps (a kill -9 loses at most that); 0: never."""
     tensorboard: bool = True
@@ -156,6 +167,8 @@ def check_args(args: TrainArgs) -> dict[str, Any]:
         raise UserError(f"--n-envs must be <= {MAX_ENVS}, got {args.n_envs}")
     if args.name is not None and (Path(args.name).name != args.name or args.name in ("", "..")):
         raise UserError(f"--name must be a plain folder name, got {args.name!r}")
+    if args.eval_env_id is not None:
+        check_eval_env(args.env_id, args.eval_env_id)
     return env_kwargs_arg(args.env_kwargs)
 
 
@@ -344,6 +357,7 @@ def write_config(args: TrainArgs, exp: Experiment, run: Path) -> dict[str, Any]:
         "algo": args.algo,
         "env_id": args.env_id,
         "env_kwargs": exp.env_kwargs,
+        "eval_env_id": args.eval_env_id or args.env_id,
         "seed": args.seed,
         "n_envs": exp.n_envs,
         "vec": exp.vec,
@@ -420,17 +434,18 @@ def make_eval_env(args: TrainArgs, exp: Experiment) -> tuple[Any, int]:
     reset with seed + 500000 + i).  A WedgeTurn run with a longer control interval (dt = k ×
     the default, n_substeps = k) is evaluated on the default task acting every k steps
     (:class:`wedge_env.agents.run.DecisionInterval`), so that its returns compare with the
-    textbook at the env's own rate; otherwise on the training env."""
+    textbook at the env's own rate; otherwise on the training env.  ``--eval-env-id`` puts
+    that id in place of the training's, with the same env kwargs."""
     from wedge_env.agents.run import interval_of
     from wedge_env.agents.sb3 import make_monitored_vec_env
 
-    k, kwargs = 1, exp.env_kwargs
+    k, kwargs, env_id = 1, exp.env_kwargs, args.eval_env_id or args.env_id
     with contextlib.suppress(ValueError):  # a dt that is no multiple: the training env
-        k, kwargs = interval_of(args.env_id, exp.env_kwargs) if exp.wedge else (1, kwargs)
+        k, kwargs = interval_of(env_id, exp.env_kwargs) if exp.wedge else (1, kwargs)
     seed, vec = args.seed + EVAL_SEED_OFFSET, "dummy" if exp.vec == "subproc" else exp.vec
     # The evaluation reads the finished episodes' info only: no step info for the others.
     return make_monitored_vec_env(
-        args.env_id, args.eval_episodes, seed, kwargs, vec, step_info="ended"
+        env_id, args.eval_episodes, seed, kwargs, vec, step_info="ended"
     ), k
 
 

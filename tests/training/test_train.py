@@ -86,7 +86,8 @@ def tiny_file(folder: Path, algo: str = "ppo", **changes: object) -> Path:
     Pendulum-v1."""
     entry = {**TINY[algo], **changes}
     pendulum = {k: v for k, v in entry.items() if k != "env_kwargs"}
-    content = {ENV_ID: entry, "WedgeTurn-v0": entry, "Pendulum-v1": pendulum}
+    content = {ENV_ID: entry, "WedgeTurn-v0": entry, "WedgeTurnRandomized-v2": entry,
+               "Pendulum-v1": pendulum}  # fmt: skip
     path = folder / f"{algo}_tiny.yml"
     path.write_text(yaml.safe_dump(content))
     return path
@@ -782,3 +783,29 @@ def test_evaluation_mode_keeps_predict_bit_for_bit_and_restores_the_policy() -> 
         assert "set_training_mode" not in vars(policy)
         policy.set_training_mode(True)
         assert policy.training
+
+
+def test_eval_env_id_evaluates_on_another_id_of_the_same_spaces(tmp_path: Path) -> None:
+    """--eval-env-id: the periodic evaluation's env is that id with the run's env kwargs (here
+    the paper task while training on the distribution), named in config.yaml; an id of
+    another version or none Gymnasium knows is refused first."""
+    import dataclasses
+
+    from wedge_env.training import train
+
+    args = tiny_args(tmp_path, env_id="WedgeTurnRandomized-v2", eval_env_id="WedgeTurn-v1")
+    with pytest.raises(UserError, match="--eval-env-id WedgeTurn-v1: its observation_space"):
+        train.check_args(args)
+    with pytest.raises(UserError, match="--eval-env-id NoSuchEnv-v0: "):
+        train.check_args(dataclasses.replace(args, eval_env_id="NoSuchEnv-v0"))
+    args = dataclasses.replace(args, eval_env_id=ENV_ID, eval_episodes=2, eval_freq=128)
+    exp = train.hyperparameters(args, train.check_args(args))
+    venv, k = train.make_eval_env(args, exp)
+    venv.seed(500_000)
+    want = [gym.make(ENV_ID, max_episode_steps=40).reset(seed=500_000 + i)[0] for i in range(2)]
+    assert k == 1
+    np.testing.assert_array_equal(venv.reset(), np.stack(want))  # the paper task's resets
+    assert train.main(args) == 0
+    config = yaml.safe_load((tmp_path / "runs" / "run" / "config.yaml").read_text())
+    assert (config["env_id"], config["eval_env_id"]) == ("WedgeTurnRandomized-v2", ENV_ID)
+    assert np.load(tmp_path / "runs" / "run" / "evaluations.npz")["results"].shape[1] == 2
