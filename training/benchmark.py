@@ -16,8 +16,9 @@ autoreset) at 1k–16k envs, in a fresh process pinned to one core; the training
 of SB3 PPO and SAC and of rejax PPO and SAC (``training.jax_train``); and the time rejax
 PPO takes to beat the paper textbook and the fitted textbook (its mean returns on the
 comparison's seeds 1000..1019), in training wall and CPU seconds, with the compile on its
-own.  ``--beat-seeds N`` times N seeds of PPO, ``--beat-sac`` rejax SAC's time to beat the
-paper textbook too (up to its 600k steps: minutes).
+own.  ``--beat-seeds N`` times N seeds of PPO (on the paper task, and trained on the task
+distribution measured at the paper task), ``--beat-sac`` the same N seeds of rejax SAC's
+time to beat the paper textbook too (up to its 600k steps each: minutes).
 """
 
 from __future__ import annotations
@@ -93,7 +94,7 @@ class Args:
     beat_seeds: int = 1
     """seeds of rejax PPO's time to beat the textbooks (0: none)"""
     beat_sac: bool = False
-    """also time rejax SAC to beat the paper textbook (minutes)"""
+    """also time rejax SAC to beat the paper textbook, --beat-seeds seeds (minutes each)"""
     eval_share: bool = True
     """run the default PPO command (``training.train --algo ppo``: about half a minute;
     --quick: 20k steps) and report its share of time in periodic evaluation"""
@@ -473,7 +474,7 @@ def bench_rejax(args: Args, size: Sizes) -> dict[str, Any]:
     beat = {"ppo": args.beat_seeds > 0 and not args.quick, "sac": args.beat_sac}
     with tempfile.TemporaryDirectory() as tmp:
         for algo in ("ppo", "sac"):
-            seeds = range(max(args.beat_seeds, 1)) if beat[algo] and algo == "ppo" else [0]
+            seeds = range(max(args.beat_seeds, 1)) if beat[algo] else [0]
             extra = REJAX_BEAT[algo] + stop[algo] if beat[algo] else REJAX_SHORT[algo] + short
             if args.quick and not beat[algo]:
                 extra = ["--total-timesteps", "4096", *short]

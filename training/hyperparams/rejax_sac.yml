@@ -5,14 +5,19 @@
 # agent_kwargs; num_epochs is the gradient steps per iteration of num_envs env steps; polyak is
 # 1 - SB3's tau.  As SB3's tuned SAC (hyperparams/sac.yml), it decides every 0.08 s; the
 # evaluation acts on the default task every 4 steps.
-# WedgeTurn-v2 (the default id): v1's values, not tuned on v2 yet.
+# WedgeTurn-v2 (the default id): v1's values with 16 envs and minibatches of 256, for wall
+# time: one gradient step per 16 decisions instead of 8, each on half the batch, trains at
+# 7.8k env-steps/s against 2.9k here (40k-step runs, one core). Trials on the paper task
+# (seeds 0-4, one core each, 2026-12-24): the paper textbook beaten after 340k-540k decisions,
+# 73-78 s of training for the two seeds timed on a quiet machine; v1's values needed
+# 200k-440k decisions but 93-214 s (results/benchmarks.md, --beat-sac).
 WedgeTurn-v2:
   total_timesteps: 600000
-  num_envs: 8
+  num_envs: 16
   num_epochs: 1
   buffer_size: 300000
   fill_buffer: 10000
-  batch_size: 512
+  batch_size: 256
   learning_rate: 0.00106
   gamma: 0.95
   polyak: 0.995
