@@ -4,7 +4,7 @@
     python -m wedge_env.training.generalist --results results/generalist
 
 It reads what ``python -m wedge_env.training.evaluate`` wrote (results/README.md names the
-commands): the grid comparison ``RESULTS/comparison.json`` (27 tasks × 3 seeds of
+commands): the grid comparison ``RESULTS/comparison.json`` (28 tasks × 3 seeds of
 :mod:`wedge_env.grid`), and, where present, the paper-task comparisons
 ``RESULTS/paper_v2/comparison.json`` (the generalists, both textbooks and the audit's best rules
 on WedgeTurn-v2) and ``RESULTS/paper_v1/comparison.json`` (the v1 specialists on their own
@@ -217,7 +217,8 @@ def figure_aggregate(doc: dict[str, Any], path: Path) -> Path:
         profiles, cis = library.create_performance_profile(
             {n: (s if len(s) > 1 else s.T) for n, s in scores.items()}, taus, reps=200
         )
-    title = "The grid's episodes (27 tasks × 3 seeds) by normalised score; a group's seeds faint"
+    title = (f"The grid's episodes ({len(grid.GRID)} tasks × {len(grid.GRID_SEEDS)} seeds) by "
+             "normalised score; a group's seeds faint")  # fmt: skip
     fig, axes = new_figure(1, 2, width=12.0, row_height=4.4, title=title)
     ax = axes[0, 0]
     for n in names:

@@ -11,6 +11,23 @@
 # (seeds 0-4, one core each, 2026-12-24): the paper textbook beaten after 340k-540k decisions,
 # 73-78 s of training for the two seeds timed on a quiet machine; v1's values needed
 # 200k-440k decisions but 93-214 s (results/benchmarks.md, --beat-sac).
+# WedgeTurnRandomized-v2 (the task distribution): WedgeTurn-v2's entry unchanged, untuned on the
+# distribution; the JAX SAC generalists gen_jsac_s0..s4 (results/models/) ran it.
+WedgeTurnRandomized-v2:
+  total_timesteps: 600000
+  num_envs: 16
+  num_epochs: 1
+  buffer_size: 300000
+  fill_buffer: 10000
+  batch_size: 256
+  learning_rate: 0.00106
+  gamma: 0.95
+  polyak: 0.995
+  normalize_observations: true
+  hidden_layer_sizes: [128, 128]
+  agent_kwargs: {activation: relu}
+  env_kwargs: {dt: 0.08, n_substeps: 4, max_episode_steps: 375}
+
 WedgeTurn-v2:
   total_timesteps: 600000
   num_envs: 16
