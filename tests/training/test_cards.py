@@ -29,7 +29,7 @@ def docs() -> dict:
 def test_every_committed_run_has_its_current_card(docs, monkeypatch):
     monkeypatch.chdir(ROOT)  # the cards name their folders relative to the checkout
     folders = sorted({p.parent for n in ("model.zip", "policy.npz") for p in MODELS.glob(f"*/{n}")})
-    assert len(folders) == 25  # ppo/sac_s0..4 (v1), gen_ppo/gen_sac/gen_jppo_s0..4
+    assert len(folders) == 30  # ppo/sac_s0..4 (v1), gen_ppo/gen_sac/gen_jppo/gen_jsac_s0..4
     for folder in folders:
         text = cards.card(folder.relative_to(ROOT), docs)
         assert (folder / cards.CARD).read_text(encoding="utf-8") == text, (

@@ -11,32 +11,33 @@
 # results/tuning/ppo.md), trained for the trial's 1M env steps. How its 5 seeds compare with
 # the textbooks: results/comparison.md. WedgeTurn-v0's values were tuned on v0
 # (results/tuning.md).
-# WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): WedgeTurn-v2's values with
-# what helped rejax PPO on the distribution (results/generalist/tuning.md): 4 epochs and a
-# learning rate of 1e-3 decayed linearly to 0; without observation normalisation (v2's
-# observation is scaled by known ranges, so a model needs no VecNormalize statistics for it).
-# The SB3 generalists gen_ppo_s0..s4 (results/models/) ran it for 6M steps; the first trial
-# (0.6.0, 2 epochs at a constant 1.7e-3) is in results/generalist/tuning.md.
+# WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): the best trial of the Optuna
+# study on the distribution (search space training/hyperparams/search/ppo.yml; every trial in
+# results/tuning/distribution/ppo.md): 7 epochs of 16 minibatches, a learning rate of 2e-3
+# decayed linearly to 0, clip 0.2, entropy 0.01, lambda 0.9, [128, 128], without observation
+# normalisation (v2's observation is scaled by known ranges, so a model needs no VecNormalize
+# statistics for it), 3M steps as in the study. The SB3 generalists gen_ppo_s0..s4
+# (results/models/) ran it; the entry before the study (4 epochs, lin_1e-3, 6M steps) is in
+# results/generalist/tuning.md.
 WedgeTurnRandomized-v2:
-  n_timesteps: !!float 6e6
+  n_timesteps: !!float 3e6
   policy: MlpPolicy
   n_envs: 32
   n_steps: 128
-  n_epochs: 4
+  n_epochs: 7
   gamma: 0.98
-  gae_lambda: 0.95
-  learning_rate: lin_1e-3
-  clip_range: 0.1
-  ent_coef: 0.001
+  gae_lambda: 0.9
+  learning_rate: lin_2e-3
+  clip_range: 0.2
+  ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 0.5
   normalize: {norm_obs: false, norm_reward: true}
   policy_kwargs:
     log_std_init: -1.0673784542873874
-    net_arch: [64, 64]
-  batch_size: 512
+    net_arch: [128, 128]
+  batch_size: 256
 
-# WedgeTurn-v2 (the default id): v1's values, not tuned on v2 yet.
 WedgeTurn-v2:
   n_timesteps: !!float 1e6
   policy: MlpPolicy

@@ -1,0 +1,52 @@
+library: rejax
+algo: sac
+env_id: WedgeTurnRandomized-v2
+env_kwargs:
+  dt: 0.08
+  n_substeps: 4
+  max_episode_steps: 375
+eval_env_id: WedgeTurnRandomized-v2
+seed: 1
+n_timesteps: 600000
+n_envs: 16
+normalize: true
+device: cpu
+chunks: 15
+hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
+hyperparams:
+  total_timesteps: 600000
+  num_envs: 16
+  num_epochs: 1
+  buffer_size: 300000
+  fill_buffer: 10000
+  batch_size: 256
+  learning_rate: 0.00106
+  gamma: 0.95
+  polyak: 0.995
+  normalize_observations: true
+  hidden_layer_sizes:
+  - 128
+  - 128
+  agent_kwargs:
+    activation: relu
+  env_kwargs:
+    dt: 0.08
+    n_substeps: 4
+    max_episode_steps: 375
+wedge_env_version: 0.7.0
+git_commit: 2b9ba930a2ab7fbd2470f95d45650f95e87c04f7
+versions:
+  python: 3.11.7
+  jax: 0.10.2
+  rejax: '?'
+  gymnasium: 1.4.0
+created: 2026-12-24T05:26:52+0000
+result:
+  num_timesteps: 600000
+  stopped_by: null
+  compile_s: 11.569
+  compile_cpu_s: 11.548
+  train_s: 96.705
+  train_cpu_s: 96.589
+  eval_s: 7.72
+  last_eval_return: 79.764
