@@ -533,7 +533,7 @@ def bench_eval_share(quick: bool) -> dict[str, Any]:
         result = yaml.safe_load((folder / "config.yaml").read_text())["result"]
     wall = float(result["wall_time_s"])
     return {
-        "command": " ".join(["python", *cmd[1:4], "--algo", "ppo"]),
+        "command": " ".join(["python", *cmd[1:5], *short]),
         "num_timesteps": int(result["num_timesteps"]),
         "evaluations": len(eval_s),
         "eval_s": float(eval_s.sum()),
@@ -705,7 +705,9 @@ def check(args: Args) -> None:
 def main(args: Args) -> dict[str, Any]:
     check(args)
     size, start = QUICK if args.quick else FULL, time.perf_counter()
-    res: dict[str, Any] = {"command": COMMAND + " --quick" * args.quick, "sizes": size._asdict()}
+    flags = " --quick" * args.quick + f" --beat-seeds {args.beat_seeds}" * (args.beat_seeds != 1)
+    flags += " --beat-sac" * args.beat_sac
+    res: dict[str, Any] = {"command": COMMAND + flags, "sizes": size._asdict()}
     res.update(date=time.strftime("%Y-%m-%d %H:%M"), machine=machine())
     res["single"] = bench_single(size)
     print(f"single env: {res['single']['ratios']}\nvector env", flush=True)
