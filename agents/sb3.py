@@ -63,15 +63,18 @@ class SB3VecEnvAdapter(VecEnv):
     its result for each index.  ``env_is_wrapped`` is False for every wrapper.
     """
 
-    def __init__(self, venv: WedgeTurnVectorEnv, full_info: bool = False, step_info: str = "all"):
+    def __init__(
+        self, venv: WedgeTurnVectorEnv, full_info: bool = False, step_info: str | None = None
+    ):
         if venv.autoreset_mode != AutoresetMode.SAME_STEP:
             raise ValueError("SB3VecEnvAdapter needs a vector env with SAME_STEP autoreset")
-        if full_info and step_info != "all":
+        if step_info is not None:  # None: the vector env's own
+            venv.step_info = step_info
+        if full_info and venv.step_info != "all":
             raise ValueError(
                 f"full_info=True gives every env its step info: it needs step_info='all', "
-                f"got step_info={step_info!r}"
+                f"got step_info={venv.step_info!r}"
             )
-        venv.step_info = step_info
         self.venv = venv
         self.full_info = full_info
         self._actions: np.ndarray | None = None

@@ -94,7 +94,8 @@ class Args:
     beat_seeds: int = 1
     """seeds of rejax PPO's time to beat the textbooks (0: none)"""
     beat_sac: bool = False
-    """also time rejax SAC to beat the paper textbook, --beat-seeds seeds (minutes each)"""
+    """also time rejax SAC to beat the paper textbook, --beat-seeds seeds (at least one;
+    minutes each)"""
     eval_share: bool = True
     """run the default PPO command (``training.train --algo ppo``: about half a minute;
     --quick: 20k steps) and report its share of time in periodic evaluation"""

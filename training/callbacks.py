@@ -200,7 +200,8 @@ class Evaluation(EvalCallback):
             self.model = ActingEvery(model, self.decision_interval)  # type: ignore[assignment]
         start = time.perf_counter()
         try:
-            with evaluation_mode(model.policy, self.n_calls % self.eval_freq == 0):
+            due = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0  # as the parent
+            with evaluation_mode(model.policy, due):
                 keep_going = super()._on_step()
         finally:
             self.model, self.log_path = model, None
@@ -227,11 +228,15 @@ def evaluation_mode(policy: Any, active: bool = True) -> Iterator[None]:
         yield
         return
     policy.set_training_mode(False)
+    own = vars(policy).get("set_training_mode")  # an instance's own, e.g. an outer block's
     policy.set_training_mode = _keep_mode
     try:
         yield
     finally:
-        del policy.set_training_mode  # the class's method again
+        if own is None:
+            del policy.set_training_mode  # the class's method again
+        else:
+            policy.set_training_mode = own
 
 
 def _keep_mode(mode: bool) -> None:

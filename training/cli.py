@@ -193,10 +193,11 @@ def check_eval_env(env_id: str, eval_env_id: str) -> None:
     ``env_id``'s (another version: the policy could not act on it), naming the difference."""
     import gymnasium as gym
 
-    try:
-        gym.spec(eval_env_id)
-    except gym.error.Error as exc:
-        raise UserError(f"--eval-env-id {eval_env_id}: {one_line(exc)}") from None
+    for flag, name in (("--env-id", env_id), ("--eval-env-id", eval_env_id)):
+        try:
+            gym.spec(name)
+        except gym.error.Error as exc:
+            raise UserError(f"{flag} {name}: {one_line(exc)}") from None
     train_env, eval_env = gym.make(env_id), gym.make(eval_env_id)
     try:
         for name in ("observation_space", "action_space"):

@@ -167,7 +167,7 @@ def check_args(args: TrainArgs) -> dict[str, Any]:
         raise UserError(f"--n-envs must be <= {MAX_ENVS}, got {args.n_envs}")
     if args.name is not None and (Path(args.name).name != args.name or args.name in ("", "..")):
         raise UserError(f"--name must be a plain folder name, got {args.name!r}")
-    if args.eval_env_id is not None:
+    if args.eval_env_id is not None and not args.resume:  # resumed: once the run's env is known
         check_eval_env(args.env_id, args.eval_env_id)
     return env_kwargs_arg(args.env_kwargs)
 
@@ -518,9 +518,10 @@ def resume_files(args: TrainArgs, norm: Any) -> dict[str, str]:
 
 
 def resume_env(args: TrainArgs, env_kwargs: dict[str, Any]) -> dict[str, Any]:
-    """The env of the run to resume: its saved env id and env kwargs, unless the command line
-    names another id (``--env-id``) or kwargs (merged over the saved ones).  Sets
-    ``args.env_id``; returns the env kwargs."""
+    """The env of the run to resume: its saved env id, evaluation env id and env kwargs,
+    unless the command line names another id (``--env-id``, ``--eval-env-id``) or kwargs
+    (merged over the saved ones).  Sets ``args.env_id`` and ``args.eval_env_id`` (checked
+    against the env); returns the env kwargs."""
     from wedge_env.agents.run import CONFIG, read_config, verify_files
 
     try:
@@ -531,6 +532,10 @@ def resume_env(args: TrainArgs, env_kwargs: dict[str, Any]) -> dict[str, Any]:
     if args.env_id == wedge_env.ENV_ID and saved["env_id"] != args.env_id:
         print(f"--resume: on the run's env {saved['env_id']} (give --env-id for another)")
         args.env_id = saved["env_id"]
+    if args.eval_env_id is None and saved.get("eval_env_id", saved["env_id"]) != saved["env_id"]:
+        args.eval_env_id = saved["eval_env_id"]  # the run evaluated on another id: that one
+    if args.eval_env_id is not None:
+        check_eval_env(args.env_id, args.eval_env_id)
     return {**(saved.get("env_kwargs") or {}), **env_kwargs}
 
 

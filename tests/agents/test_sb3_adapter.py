@@ -181,7 +181,9 @@ def test_step_info_ended_reports_only_the_envs_that_ended(mode: str) -> None:
                 assert i_l["final_info"].keys() == i_f["final_info"].keys()
                 for key, value in i_f["final_info"].items():
                     np.testing.assert_array_equal(i_l["final_info"][key], value)
-                for key in reported - {"final_obs", "final_info"}:  # the reset info
+                reset_keys = set(full._reset_keys)  # the reset info's keys
+                assert reported - {"final_obs", "final_info"} == reset_keys and reset_keys
+                for key in reset_keys:  # the reset info, as in "all"
                     np.testing.assert_array_equal(i_l["_" + key], ended)
                     np.testing.assert_array_equal(i_l[key][ended], i_f[key][ended])
             else:
@@ -214,3 +216,8 @@ def test_step_info_is_checked_and_excludes_full_info() -> None:
         make_sb3_vec_env("WedgeTurn-v2", 2, full_info=True, step_info="ended")
     lean = make_sb3_vec_env("WedgeTurn-v2", 2, seed=0, step_info="ended")
     assert lean.unwrapped.venv.step_info == "ended"
+    from wedge_env.agents.sb3 import SB3VecEnvAdapter
+
+    assert SB3VecEnvAdapter(lean.unwrapped.venv).venv.step_info == "ended"  # None: kept
+    with pytest.raises(ValueError, match="needs step_info='all', got step_info='ended'"):
+        SB3VecEnvAdapter(lean.unwrapped.venv, full_info=True)

@@ -783,6 +783,9 @@ def test_evaluation_mode_keeps_predict_bit_for_bit_and_restores_the_policy() -> 
         assert "set_training_mode" not in vars(policy)
         policy.set_training_mode(True)
         assert policy.training
+        with evaluation_mode(policy), evaluation_mode(policy):  # nested: the outer one's back
+            assert not policy.training
+        assert "set_training_mode" not in vars(policy)
 
 
 def test_eval_env_id_evaluates_on_another_id_of_the_same_spaces(tmp_path: Path) -> None:
@@ -808,4 +811,16 @@ def test_eval_env_id_evaluates_on_another_id_of_the_same_spaces(tmp_path: Path) 
     assert train.main(args) == 0
     config = yaml.safe_load((tmp_path / "runs" / "run" / "config.yaml").read_text())
     assert (config["env_id"], config["eval_env_id"]) == ("WedgeTurnRandomized-v2", ENV_ID)
+    # Resumed: the run's env and evaluation env come back, and a flag is checked against them.
+    resume = dataclasses.replace(args, env_id=ENV_ID, eval_env_id=None, name="again",
+                                 resume=tmp_path / "runs" / "run", n_timesteps=64)  # fmt: skip
+    assert train.main(resume) == 0
+    again = yaml.safe_load((tmp_path / "runs" / "again" / "config.yaml").read_text())
+    assert (again["env_id"], again["eval_env_id"]) == ("WedgeTurnRandomized-v2", ENV_ID)
+    bad = dataclasses.replace(resume, eval_env_id="WedgeTurn-v1", name="bad")
+    with pytest.raises(UserError, match="--eval-env-id WedgeTurn-v1: its observation_space"):
+        train.main(bad)
+    assert not (tmp_path / "runs" / "bad").exists()
+    eval_env, _ = train.make_eval_env(args, exp)  # the periodic evaluation builds no step info
+    assert eval_env.unwrapped.venv.step_info == "ended"
     assert np.load(tmp_path / "runs" / "run" / "evaluations.npz")["results"].shape[1] == 2
