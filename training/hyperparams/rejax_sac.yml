@@ -11,12 +11,14 @@
 # (seeds 0-4, one core each, 2026-12-24): the paper textbook beaten after 340k-540k decisions,
 # 73-78 s of training for the two seeds timed on a quiet machine; v1's values needed
 # 200k-440k decisions but 93-214 s (results/benchmarks.md, --beat-sac).
-# WedgeTurnRandomized-v2 (the task distribution): WedgeTurn-v2's entry unchanged, untuned on the
-# distribution; the JAX SAC generalists gen_jsac_s0..s4 (results/models/) ran it.
+# WedgeTurnRandomized-v2 (the task distribution): WedgeTurn-v2's entry with 2 gradient steps per
+# 16 decisions (SB3 SAC's update-to-data ratio, hyperparams/sac.yml): with 1, five seeds scored
+# 0.686 on the evaluation grid (0.54-0.80); with 2, the weakest of them 0.882 (seed 2;
+# results/generalist/tuning.md). The JAX SAC generalists gen_jsac_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
   total_timesteps: 600000
   num_envs: 16
-  num_epochs: 1
+  num_epochs: 2
   buffer_size: 300000
   fill_buffer: 10000
   batch_size: 256

@@ -16,7 +16,7 @@ hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
   total_timesteps: 600000
   num_envs: 16
-  num_epochs: 1
+  num_epochs: 2
   buffer_size: 300000
   fill_buffer: 10000
   batch_size: 256
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: 4e613a31863ae94a5f63940d4ea0eee6991349c9
+git_commit: f06d6f874ecdc02def784d3407d1993da6c5c11c
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T05:24:48+0000
+created: 2026-12-24T06:12:01+0000
 result:
   num_timesteps: 600000
   stopped_by: null
-  compile_s: 11.623
-  compile_cpu_s: 11.465
-  train_s: 100.205
-  train_cpu_s: 99.703
-  eval_s: 8.034
-  last_eval_return: 80.597
+  compile_s: 10.893
+  compile_cpu_s: 10.891
+  train_s: 192.444
+  train_cpu_s: 192.219
+  eval_s: 7.773
+  last_eval_return: 99.703

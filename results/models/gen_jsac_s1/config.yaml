@@ -16,7 +16,7 @@ hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
   total_timesteps: 600000
   num_envs: 16
-  num_epochs: 1
+  num_epochs: 2
   buffer_size: 300000
   fill_buffer: 10000
   batch_size: 256
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: 2b9ba930a2ab7fbd2470f95d45650f95e87c04f7
+git_commit: f06d6f874ecdc02def784d3407d1993da6c5c11c
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T05:26:52+0000
+created: 2026-12-24T06:13:02+0000
 result:
   num_timesteps: 600000
   stopped_by: null
-  compile_s: 11.569
-  compile_cpu_s: 11.548
-  train_s: 96.705
-  train_cpu_s: 96.589
-  eval_s: 7.72
-  last_eval_return: 79.764
+  compile_s: 11.068
+  compile_cpu_s: 10.932
+  train_s: 195.556
+  train_cpu_s: 194.602
+  eval_s: 7.924
+  last_eval_return: 105.947

@@ -16,7 +16,7 @@ hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
   total_timesteps: 600000
   num_envs: 16
-  num_epochs: 1
+  num_epochs: 2
   buffer_size: 300000
   fill_buffer: 10000
   batch_size: 256
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: 2b9ba930a2ab7fbd2470f95d45650f95e87c04f7
+git_commit: 6695c2f368ac82b9502f3b7516ab547c6defc18d
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T05:28:52+0000
+created: 2026-12-24T06:07:28+0000
 result:
   num_timesteps: 600000
   stopped_by: null
-  compile_s: 10.998
-  compile_cpu_s: 10.949
-  train_s: 93.776
-  train_cpu_s: 93.191
-  eval_s: 7.656
-  last_eval_return: 67.419
+  compile_s: 11.769
+  compile_cpu_s: 11.748
+  train_s: 226.542
+  train_cpu_s: 193.107
+  eval_s: 10.955
+  last_eval_return: 104.415

@@ -16,7 +16,7 @@ hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
   total_timesteps: 600000
   num_envs: 16
-  num_epochs: 1
+  num_epochs: 2
   buffer_size: 300000
   fill_buffer: 10000
   batch_size: 256
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: 2b9ba930a2ab7fbd2470f95d45650f95e87c04f7
+git_commit: f06d6f874ecdc02def784d3407d1993da6c5c11c
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T05:30:49+0000
+created: 2026-12-24T06:16:40+0000
 result:
   num_timesteps: 600000
   stopped_by: null
-  compile_s: 11.543
-  compile_cpu_s: 11.501
-  train_s: 95.563
-  train_cpu_s: 95.211
-  eval_s: 7.67
-  last_eval_return: 96.671
+  compile_s: 11.413
+  compile_cpu_s: 11.412
+  train_s: 187.161
+  train_cpu_s: 186.739
+  eval_s: 7.62
+  last_eval_return: 101.237

@@ -16,7 +16,7 @@ hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
   total_timesteps: 600000
   num_envs: 16
-  num_epochs: 1
+  num_epochs: 2
   buffer_size: 300000
   fill_buffer: 10000
   batch_size: 256
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: 2b9ba930a2ab7fbd2470f95d45650f95e87c04f7
+git_commit: f06d6f874ecdc02def784d3407d1993da6c5c11c
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T05:32:48+0000
+created: 2026-12-24T06:17:46+0000
 result:
   num_timesteps: 600000
   stopped_by: null
-  compile_s: 10.731
-  compile_cpu_s: 10.662
-  train_s: 94.151
-  train_cpu_s: 93.572
-  eval_s: 7.557
-  last_eval_return: 82.185
+  compile_s: 10.859
+  compile_cpu_s: 10.715
+  train_s: 192.674
+  train_cpu_s: 192.083
+  eval_s: 7.806
+  last_eval_return: 91.58
