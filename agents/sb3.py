@@ -36,6 +36,16 @@ def _same_options(a: dict[str, Any], b: dict[str, Any]) -> bool:
         return a is b
 
 
+def _check_step_info(full_info: bool, step_info: str) -> None:
+    """Refuse a vector env that leaves out step info under an adapter that gives every env
+    its step info."""
+    if full_info and step_info != "all":
+        raise ValueError(
+            f"full_info=True gives every env its step info: it needs step_info='all', "
+            f"got step_info={step_info!r}"
+        )
+
+
 class SB3VecEnvAdapter(VecEnv):
     """An SB3 ``VecEnv`` over :class:`WedgeTurnVectorEnv` (in SAME_STEP autoreset mode).
 
@@ -70,11 +80,7 @@ class SB3VecEnvAdapter(VecEnv):
             raise ValueError("SB3VecEnvAdapter needs a vector env with SAME_STEP autoreset")
         if step_info is not None:  # None: the vector env's own
             venv.step_info = step_info
-        if full_info and venv.step_info != "all":
-            raise ValueError(
-                f"full_info=True gives every env its step info: it needs step_info='all', "
-                f"got step_info={venv.step_info!r}"
-            )
+        _check_step_info(full_info, venv.step_info)
         self.venv = venv
         self.full_info = full_info
         self._actions: np.ndarray | None = None
@@ -163,6 +169,8 @@ class SB3VecEnvAdapter(VecEnv):
                 "the native vector env shares its attributes across envs: set_attr "
                 f"{attr_name!r} on all envs (indices=None), not on {ids}"
             )
+        if attr_name == "step_info":
+            _check_step_info(self.full_info, value)
         setattr(self.venv, attr_name, value)
 
     def env_method(

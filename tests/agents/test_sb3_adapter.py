@@ -221,3 +221,7 @@ def test_step_info_is_checked_and_excludes_full_info() -> None:
     assert SB3VecEnvAdapter(lean.unwrapped.venv).venv.step_info == "ended"  # None: kept
     with pytest.raises(ValueError, match="needs step_info='all', got step_info='ended'"):
         SB3VecEnvAdapter(lean.unwrapped.venv, full_info=True)
+    full = make_sb3_vec_env("WedgeTurn-v2", 2, full_info=True, monitor=False)
+    with pytest.raises(ValueError, match="needs step_info='all', got step_info='ended'"):
+        full.set_attr("step_info", "ended")
+    assert full.venv.step_info == "all"
