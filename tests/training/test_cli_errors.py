@@ -336,9 +336,22 @@ def test_a_sigint_storm_exits_130_quietly(argv, delay, tmp_path):
     while proc.poll() is None and not loaded(proc.pid, "libtorch") and time.monotonic() < end:
         time.sleep(0.05)
     time.sleep(delay)
+    masks = signal_masks(proc.pid)  # for the message: how the command handles SIGINT now
     for _ in range(10):
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)
         time.sleep(0.02)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130 and "Traceback" not in err, (proc.returncode, err[-2000:])
+    assert proc.returncode == 130 and "Traceback" not in err, (proc.returncode, err[-2000:], masks)
+
+
+def signal_masks(pid: int) -> dict[str, str]:
+    """The SigBlk/SigIgn/SigCgt masks of a running process (hex; bit 1 is SIGINT), or {}."""
+    try:
+        with open(f"/proc/{pid}/status") as status:
+            lines = status.read().splitlines()
+    except OSError:
+        return {}
+    return dict(
+        line.split(":\t", 1) for line in lines if line.startswith(("SigBlk", "SigIgn", "SigCgt"))
+    )
