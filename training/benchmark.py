@@ -519,7 +519,7 @@ def bench_eval_share(quick: bool) -> dict[str, Any]:
     seconds."""
     import tempfile
 
-    import yaml
+    from wedge_env.agents.run import read_config
 
     with tempfile.TemporaryDirectory() as tmp:
         short = ["--n-timesteps", "20000"] * quick
@@ -530,18 +530,19 @@ def bench_eval_share(quick: bool) -> dict[str, Any]:
             raise RuntimeError(f"{' '.join(cmd)} failed: {run.stderr[-2000:]}")
         folder = Path(tmp) / "run"
         with np.load(folder / "evaluations.npz", allow_pickle=False) as ev:
-            eval_s, returns = ev["eval_s"], ev["results"].mean(axis=1)
-        result = yaml.safe_load((folder / "config.yaml").read_text())["result"]
+            eval_s, results = ev["eval_s"], ev["results"]
+        result = read_config(folder)["result"]
     wall = float(result["wall_time_s"])
     return {
         "command": " ".join(["python", *cmd[1:5], *short]),
         "num_timesteps": int(result["num_timesteps"]),
         "evaluations": len(eval_s),
+        "episodes": int(results.shape[1]),
         "eval_s": float(eval_s.sum()),
         "median_eval_s": float(np.median(eval_s)),
         "wall_s": wall,
         "share": float(eval_s.sum()) / wall,
-        "last_return": float(returns[-1]),
+        "last_return": float(results[-1].mean()),
     }
 
 
@@ -591,8 +592,8 @@ def markdown(res: dict[str, Any]) -> str:
     if e := res.get("eval_share"):
         text.append(
             f"## Time in periodic evaluation\n\n`{e['command']}` (its defaults, {ENV_ID}: "
-            f"{e['num_timesteps']:,} steps, {e['evaluations']} evaluations of 5 episodes side "
-            f"by side): {e['eval_s']:.1f} s of {e['wall_s']:.1f} s in evaluation, "
+            f"{e['num_timesteps']:,} steps, {e['evaluations']} evaluations of {e['episodes']} "
+            f"episodes side by side): {e['eval_s']:.1f} s of {e['wall_s']:.1f} s in evaluation, "
             f"**{e['share']:.1%}** (median {e['median_eval_s']:.2f} s per evaluation, each "
             f"with the best model's save; `eval_s` of the run's evaluations.npz). Last "
             f"evaluation's mean return {e['last_return']:.1f}."

@@ -597,8 +597,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         done = terminated | truncated
         self._state = out.state
         if not done.any():
-            if self._step_info == "all":
-                self._add_step_info(info, out, terminated, None)
+            self._add_step_info(info, out, terminated, self._reported(None, done))
             return out.reward
         idx = np.flatnonzero(done)
         final_obs = self._observe()
@@ -609,8 +608,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         self._add_step_info(final_info, out, terminated, done)
         self._write(idx, self._draw_initial(idx, self.reset_options, self._generators))
         steps[idx] = 0
-        if self._step_info == "all":
-            self._add_step_info(info, out, terminated, ~done)
+        self._add_step_info(info, out, terminated, self._reported(~done, done))
         add_columns(info, self._reset_columns(self._state), done, n)
         info["final_obs"], info["_final_obs"] = final, done.copy()
         info["final_info"], info["_final_info"] = final_info, done.copy()
