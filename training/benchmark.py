@@ -18,7 +18,9 @@ PPO takes to beat the paper textbook and the fitted textbook (its mean returns o
 comparison's seeds 1000..1019), in training wall and CPU seconds, with the compile on its
 own.  ``--beat-seeds N`` times N seeds of PPO (on the paper task, and trained on the task
 distribution measured at the paper task), ``--beat-sac`` the same N seeds of rejax SAC's
-time to beat the paper textbook too (up to its 600k steps each: minutes).
+time to beat the paper textbook too (up to its 600k steps each: minutes).  The same N seeds
+of SB3 PPO (``training.train``) are timed on both routes too (``--no-sb3-beat``: not),
+in training seconds with the periodic evaluations' own seconds taken out and with them.
 """
 
 from __future__ import annotations
@@ -96,6 +98,10 @@ class Args:
     beat_sac: bool = False
     """also time rejax SAC to beat the paper textbook, --beat-seeds seeds (at least one;
     minutes each)"""
+    sb3_beat: bool = True
+    """time SB3 PPO (``training.train``) to beat the textbooks, --beat-seeds seeds, on the
+    paper task and trained on the task distribution (about a minute a seed; not with
+    --quick)"""
     eval_share: bool = True
     """run the default PPO command (``training.train --algo ppo``: about half a minute;
     --quick: 20k steps) and report its share of time in periodic evaluation"""
@@ -443,7 +449,8 @@ def first_beat(run: dict[str, Any], level: float) -> dict[str, Any] | None:
     if not above:
         return None
     i = above[0]
-    return {"steps": c["timesteps"][i], "train_s": c["wall_s"][i], "train_cpu_s": c["cpu_s"][i]}
+    beat = {"steps": c["timesteps"][i], "train_s": c["wall_s"][i], "train_cpu_s": c["cpu_s"][i]}
+    return beat | ({"with_eval_s": c["with_eval_s"][i]} if "with_eval_s" in c else {})
 
 
 #: jax_train's arguments in the benchmark: the short runs (throughput only) and the runs
@@ -496,6 +503,99 @@ def bench_rejax(args: Args, size: Sizes) -> dict[str, Any]:
             flush=True,
         )
     return out
+
+
+#: SB3 PPO's runs timed to beat the textbooks (``training.train --algo ppo``, the packaged
+#: entries, one torch thread): an evaluation of 10 episodes every 50k steps, no checkpoints
+#: or TensorBoard.  On the paper task (its entry's 1M steps, ended at the fitted textbook) and
+#: trained on the task distribution, evaluated at the paper task (its entry, ended at the
+#: paper textbook: the route that leaves the fixed task's plateau of short turns).
+SB3_BEAT = ["--algo", "ppo", "--eval-freq", "50000", "--eval-episodes", "10", "--save-freq",
+            "0", "--no-tensorboard", "--no-progress-bar"]  # fmt: skip
+SB3_ROUTES = {
+    "fixed": ([], "fitted"),
+    "dist": (["--env-id", "WedgeTurnRandomized-v2", "--eval-env-id", ENV_ID], "textbook"),
+}
+
+
+def sb3_curve(npz: Path) -> dict[str, list[float]]:
+    """A training run's evaluations (``training.train``'s evaluations.npz) as a curve of
+    training seconds: wall and CPU seconds from the start of ``learn`` to each evaluation,
+    less the evaluations' own seconds up to it (``with_eval_s``: the wall seconds with them)."""
+    with np.load(npz, allow_pickle=False) as ev:
+        return {
+            "timesteps": ev["timesteps"].tolist(),
+            "wall_s": (ev["wall_s"] - np.cumsum(ev["eval_s"])).tolist(),
+            "cpu_s": (ev["cpu_s"] - np.cumsum(ev["eval_cpu_s"])).tolist(),
+            "with_eval_s": ev["wall_s"].tolist(),
+            "returns": ev["results"].mean(axis=1).tolist(),
+        }
+
+
+def bench_sb3_beat(seeds: int, targets: dict[str, float]) -> dict[str, Any]:
+    """SB3 PPO's time to beat the textbooks, ``seeds`` seeds of each route of ``SB3_ROUTES``,
+    each run a ``training.train`` process."""
+    import tempfile
+
+    from wedge_env.agents.run import read_config
+
+    out: dict[str, Any] = {"targets": targets, "args": SB3_BEAT}
+    with tempfile.TemporaryDirectory() as tmp:
+        for route, (extra, stop) in SB3_ROUTES.items():
+            out[route] = []
+            for seed in range(seeds):
+                name = f"{route}_s{seed}"
+                cmd = [sys.executable, "-m", "wedge_env.training.train", *SB3_BEAT, *extra,
+                       "--stop-at", str(targets[stop]), "--seed", str(seed), "--out", tmp,
+                       "--name", name]  # fmt: skip
+                run = subprocess.run(cmd, capture_output=True, text=True)
+                if run.returncode:
+                    raise RuntimeError(f"{' '.join(cmd)} failed: {run.stderr[-2000:]}")
+                curve = sb3_curve(Path(tmp) / name / "evaluations.npz")
+                steps = int(read_config(Path(tmp) / name)["result"]["num_timesteps"])
+                beat = {n: first_beat({"curve": curve}, level) for n, level in targets.items()}
+                out[route].append({"seed": seed, "num_timesteps": steps, "beat": beat})
+                print(f"  SB3 PPO {name}: {steps} steps, beat {beat}", flush=True)
+    return out
+
+
+def sb3_beat_markdown(sb: dict[str, Any]) -> str:
+    t = sb["targets"]
+    labels = {"fixed": f"on {ENV_ID}", "dist": "on WedgeTurnRandomized-v2"}
+    keys = ("steps", "train_s", "train_cpu_s", "with_eval_s")
+    names = ("steps", "train s", "train CPU s", "wall s with evaluations")
+    head = ["run", "steps run"] + [f"{w} to beat {n} ({t[n]:.1f})" for n in t for w in names]
+    rows = [
+        [f"SB3 PPO {labels[route]} seed {r['seed']}", r["num_timesteps"]]
+        + ["never" if r["beat"][n] is None else fmt(round(r["beat"][n][k], 1))
+           for n in t for k in keys]
+        for route in labels
+        for r in sb[route]
+    ]  # fmt: skip
+    medians = []
+    for route, label in labels.items():
+        for n in t:
+            times = [
+                math.inf if r["beat"][n] is None else r["beat"][n]["train_s"] for r in sb[route]
+            ]
+            beaten = sum(map(math.isfinite, times))
+            median = float(np.median(times))
+            shown = f"{median:.1f} s" if math.isfinite(median) else "never (most seeds)"
+            level = {"textbook": "paper", "fitted": "fitted"}.get(n, n)
+            medians.append(
+                f"{label}, the {level} textbook: {beaten} of {len(times)} seeds, median {shown}"
+            )
+    return (
+        "## Time to beat the textbooks (SB3 PPO)\n\n`python -m wedge_env.training.train "
+        f"{' '.join(sb['args'])} --stop-at LEVEL`, the packaged hyper-parameter entries, one "
+        "torch thread. *train s*: wall seconds from the start of `learn` to the first "
+        "evaluation above the level, less the evaluations' own seconds (`eval_s` of "
+        "evaluations.npz; *train CPU s* the same in CPU seconds); *wall s with evaluations*: "
+        f"without that subtraction. *on {ENV_ID}*: the paper task, run to the fitted textbook "
+        "or its 1M steps; *on WedgeTurnRandomized-v2*: trained on the task distribution, "
+        f"evaluated at the paper task (`--eval-env-id {ENV_ID}`), ended at the paper "
+        "textbook.\n\n" + table(head, rows) + "\n" + "".join(f"- {m}\n" for m in medians)
+    )
 
 
 def machine() -> dict[str, Any]:
@@ -598,6 +698,8 @@ def markdown(res: dict[str, Any]) -> str:
             f"with the best model's save; `eval_s` of the run's evaluations.npz). Last "
             f"evaluation's mean return {e['last_return']:.1f}."
         )
+    if "sb3_beat" in res:
+        text.append(sb3_beat_markdown(res["sb3_beat"]))
     if "jax_env" in res:
         text += jax_markdown(res)
     return "\n\n".join(t.rstrip() for t in text) + "\n"
@@ -722,6 +824,8 @@ def main(args: Args) -> dict[str, Any]:
     if args.eval_share:
         res["eval_share"] = bench_eval_share(args.quick)
         print(f"default PPO command: {res['eval_share']['share']:.1%} in evaluation", flush=True)
+    if args.sb3_beat and args.beat_seeds > 0 and not args.quick:
+        res["sb3_beat"] = bench_sb3_beat(args.beat_seeds, textbook_targets())
     if args.jax and importlib.util.find_spec("rejax") is not None:
         res["jax_env"] = bench_jax_env(size, size.num_envs[-1:] if args.quick else JAX_ENVS)
         res["sac"] = bench_sac(size)

@@ -39,7 +39,7 @@ from wedge_env.agents.run import (
     stats_to_npz,
 )
 from wedge_env.task import TERMINATION_REASONS
-from wedge_env.training.cli import UserError
+from wedge_env.training.cli import Interrupted
 from wedge_env.training.report import atomic_write_bytes, write_staged, write_text
 
 
@@ -74,14 +74,6 @@ def save_staged(model: BaseAlgorithm, folder: Path, config_text: str,
     (the previous one moved aside first, then removed): a reader finds the previous folder
     or the new one, each complete."""
     write_staged(folder, lambda staging: save_model(model, staging, config_text, replay_buffer))
-
-
-class Interrupted(UserError):
-    """SIGINT or SIGTERM before training started (exit status 128 + the signal)."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(f"stopped by {signal.Signals(signum).name} before training")
-        self.exit_code = 128 + signum
 
 
 class StopOnSignal(BaseCallback):
@@ -171,7 +163,9 @@ class Evaluation(EvalCallback):
     """SB3's EvalCallback with ``evaluations.npz`` written atomically to ``npz_path``, plus
     ``wall_s``: the seconds from the start of ``learn`` to the end of each evaluation, and
     ``eval_s``: the seconds each evaluation took (with the best model's save), so that a
-    run's share of time in evaluation is ``eval_s.sum()`` over its training time.
+    run's share of time in evaluation is ``eval_s.sum()`` over its training time; ``cpu_s``
+    and ``eval_cpu_s``: the same in the process's CPU seconds (all threads).  Training's
+    own seconds up to evaluation i are then ``wall_s[i] - eval_s[:i + 1].sum()``.
 
     Give it one eval env per episode (a VecEnv of ``n_eval_episodes`` envs): the episodes
     then run side by side, one batched ``predict`` per step.  With ``decision_interval``
@@ -186,10 +180,12 @@ class Evaluation(EvalCallback):
         self.decision_interval = decision_interval
         self.wall_s: list[float] = []
         self.eval_s: list[float] = []
+        self.cpu_s: list[float] = []
+        self.eval_cpu_s: list[float] = []
 
     def _on_training_start(self) -> None:
         super()._on_training_start()
-        self.started = time.perf_counter()
+        self.started, self.started_cpu = time.perf_counter(), time.process_time()
 
     def _on_step(self) -> bool:
         # The parent appends to its history and np.savez's it only when log_path is set:
@@ -198,7 +194,7 @@ class Evaluation(EvalCallback):
         model = self.model
         if self.decision_interval > 1:  # the parent evaluates self.model: act through k
             self.model = ActingEvery(model, self.decision_interval)  # type: ignore[assignment]
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         try:
             due = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0  # as the parent
             with evaluation_mode(model.policy, due):
@@ -206,13 +202,18 @@ class Evaluation(EvalCallback):
         finally:
             self.model, self.log_path = model, None
         if buffer.tell():  # an evaluation ran and was written
-            end = time.perf_counter()
+            end, end_cpu = time.perf_counter(), time.process_time()
             self.wall_s.append(end - self.started)
             self.eval_s.append(end - start)
+            self.cpu_s.append(end_cpu - self.started_cpu)
+            self.eval_cpu_s.append(end_cpu - start_cpu)
             buffer.seek(0)
             history = dict(np.load(buffer))
+            times = {
+                k: np.array(getattr(self, k)) for k in ("wall_s", "eval_s", "cpu_s", "eval_cpu_s")
+            }
             out = io.BytesIO()
-            np.savez(out, **history, wall_s=np.array(self.wall_s), eval_s=np.array(self.eval_s))
+            np.savez(out, **history, **times)
             atomic_write_bytes(self.npz_path, out.getvalue())
         return keep_going
 

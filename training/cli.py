@@ -25,6 +25,14 @@ class UserError(Exception):
     exit_code = 2
 
 
+class Interrupted(UserError):
+    """SIGINT or SIGTERM before training started (exit status 128 + the signal)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"stopped by {signal.Signals(signum).name} before training")
+        self.exit_code = 128 + signum
+
+
 def parse_args(args_type: Any, prog: str, **kwargs: Any) -> Any:
     """``tyro.cli(args_type, prog=prog)``, with tyro's boxed parse errors as one line on
     stderr ("PROG: error: ..."; exit 2); ``--help`` prints as usual."""
@@ -93,8 +101,12 @@ def run_checked(
 def ctrl_c_storm() -> Iterator[list[bool]]:
     """While a command runs, the first SIGINT raises KeyboardInterrupt as usual and the rest of a
     storm is ignored (SIGINT and SIGTERM), so no second interrupt lands in the exit path.  A
-    KeyboardInterrupt that Python reports as unraisable (raised inside a weakref callback of an
-    import lock) is not printed; the yielded list is then non-empty and the caller exits 130.
+    KeyboardInterrupt or :class:`Interrupted` (training's handler) that Python reports as
+    unraisable (raised inside a weakref callback of an import lock), or a later SIGINT of
+    the storm that Python can no longer hand to a handler (:func:`storm_leftover`), is not
+    printed; the
+    yielded list is then non-empty (KeyboardInterrupt) and the caller exits 130, or training's
+    handler has recorded the signal and its command exits with it.
     Handlers that are not the default are left alone (training's own, a test's)."""
     interrupted: list[bool] = []
     if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
@@ -108,7 +120,7 @@ def ctrl_c_storm() -> Iterator[list[bool]]:
         raise KeyboardInterrupt
 
     def unraisable(info: Any) -> None:
-        if not issubclass(info.exc_type, KeyboardInterrupt):
+        if not storm_leftover(info.exc_type, info.exc_value):
             previous_hook(info)
 
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -133,16 +145,39 @@ def ctrl_c_storm() -> Iterator[list[bool]]:
                 signal.signal(signo, handler)
 
 
+def storm_leftover(kind: type[BaseException], exc: BaseException | None) -> bool:
+    """Whether an exception Python reports as unraisable is the trace of a Ctrl-C storm: a
+    KeyboardInterrupt or training's :class:`Interrupted` raised inside a callback, or CPython's
+    OSError for a SIGINT/SIGTERM that arrived before its handler was set to be ignored
+    (bpo-43406: "Signal 2 ignored due to race condition")."""
+    if issubclass(kind, (KeyboardInterrupt, Interrupted)):
+        return True
+    races = {
+        f"Signal {int(s)} ignored due to race condition" for s in (signal.SIGINT, signal.SIGTERM)
+    }
+    return issubclass(kind, OSError) and str(exc) in races
+
+
 #: A write that failed for the output's place, not for the program: a full disk or quota, a
 #: file over RLIMIT_FSIZE, a read-only file system.
 OUTPUT_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS)
 
 
 def quiet_exit(code: int) -> None:
-    """Exit with ``code`` and no traceback, ignoring further SIGINT/SIGTERM (a Ctrl-C storm)."""
+    """Exit with ``code`` and no traceback, ignoring further SIGINT/SIGTERM (a Ctrl-C storm).
+
+    CPython (3.8+, bpo-1054041) sets a process-wide flag when a KeyboardInterrupt leaves the
+    code of an ``exec``/``eval`` of a string (dataclasses and namedtuple build their methods
+    so: a Ctrl-C during an import often lands there), and ``Py_RunMain`` then ends the
+    process by SIGINT after finalising, even though the program caught the interrupt and
+    raised SystemExit: exit -2 with nothing printed, 3 in 40 loaded runs here.  Every string
+    ``exec`` clears the flag first and sets it only if it is interrupted itself, so one
+    that cannot be (``"pass"``, with SIGINT now ignored) clears it; the exit status is then
+    ``code``."""
     for signum in (signal.SIGINT, signal.SIGTERM):
         with contextlib.suppress(ValueError):  # not the main thread
             signal.signal(signum, signal.SIG_IGN)
+    exec("pass")  # clears CPython's "unhandled KeyboardInterrupt" flag (above)
     raise SystemExit(code) from None
 
 

@@ -45,6 +45,7 @@ from __future__ import annotations
 import contextlib
 import importlib.util
 import json
+import math
 import platform
 import signal
 import subprocess
@@ -130,6 +131,9 @@ class TrainArgs:
     """The env id the periodic evaluation runs on, with the run's env kwargs (its spaces must
     be --env-id's), e.g. --env-id WedgeTurnRandomized-v2 --eval-env-id WedgeTurn-v2: train on
     the task distribution, keep the model best at the paper task; None: --env-id."""
+    stop_at: float | None = None
+    """End training at the first periodic evaluation whose mean return exceeds this (as
+    jax_train's --stop-at; SB3's StopTrainingOnRewardThreshold); None: run all steps."""
     save_freq: int = 100_000
     """Save a checkpoint every this many env steps (a kill -9 loses at most that); 0: never."""
     tensorboard: bool = True
@@ -167,6 +171,11 @@ def check_args(args: TrainArgs) -> dict[str, Any]:
         raise UserError(f"--n-envs must be <= {MAX_ENVS}, got {args.n_envs}")
     if args.name is not None and (Path(args.name).name != args.name or args.name in ("", "..")):
         raise UserError(f"--name must be a plain folder name, got {args.name!r}")
+    if args.stop_at is not None and (args.eval_freq == 0 or not math.isfinite(args.stop_at)):
+        raise UserError(
+            f"--stop-at needs periodic evaluations (--eval-freq > 0) and a finite return, "
+            f"got --stop-at {args.stop_at} --eval-freq {args.eval_freq}"
+        )
     if args.eval_env_id is not None and not args.resume:  # resumed: once the run's env is known
         check_eval_env(args.env_id, args.eval_env_id)
     return env_kwargs_arg(args.env_kwargs)
@@ -358,6 +367,7 @@ def write_config(args: TrainArgs, exp: Experiment, run: Path) -> dict[str, Any]:
         "env_id": args.env_id,
         "env_kwargs": exp.env_kwargs,
         "eval_env_id": args.eval_env_id or args.env_id,
+        "stop_at": args.stop_at,
         "seed": args.seed,
         "n_envs": exp.n_envs,
         "vec": exp.vec,
@@ -387,7 +397,11 @@ def make_callbacks(
 ) -> list[Any]:
     """Step 5: the signal stop, env metrics (WedgeTurn), checkpoints, the periodic evaluation
     and the progress bar."""
-    from stable_baselines3.common.callbacks import ProgressBarCallback
+    from stable_baselines3.common.callbacks import (
+        CallbackList,
+        ProgressBarCallback,
+        StopTrainingOnRewardThreshold,
+    )
     from stable_baselines3.common.vec_env import VecNormalize
 
     from wedge_env.training.callbacks import Checkpoints, EnvMetrics, Evaluation, SaveTo
@@ -404,6 +418,9 @@ def make_callbacks(
         if exp.norm is not None:  # EvalCallback copies the training statistics each time
             frozen = {**exp.norm, "training": False, "norm_reward": False}
             eval_env = VecNormalize(eval_env, **frozen)
+        if args.stop_at is not None:  # after the evaluation (and its best model's save)
+            threshold = StopTrainingOnRewardThreshold(args.stop_at)
+            after_eval = threshold if after_eval is None else CallbackList([after_eval, threshold])
         callbacks.append(
             Evaluation(
                 eval_env,

@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from wedge_env.training import benchmark
@@ -85,3 +86,31 @@ def test_time_to_beat_is_the_first_evaluation_above_the_level() -> None:
     assert "| rejax PPO on WedgeTurnRandomized-v2 seed 0 | 12 | 11 | 200 | 2 | 3 | never |" in text
     short = {**run, "timed": False}
     assert "Not timed" in benchmark.beat_markdown({"targets": targets, "ppo": [short], "sac": []})
+
+
+def test_sb3_time_to_beat_takes_the_evaluations_out(tmp_path: Path) -> None:
+    """SB3 PPO's time to beat a textbook is the wall (and CPU) seconds to the first evaluation
+    above it less the evaluations' own seconds up to it; a level never passed is "never",
+    and a route's median counts it as infinite."""
+    npz = tmp_path / "evaluations.npz"
+    np.savez(npz, timesteps=np.array([50_000, 100_000, 150_000]),
+             results=np.array([[40.0, 50.0], [80.0, 82.0], [90.0, 95.0]]),
+             wall_s=np.array([6.0, 12.0, 18.0]), eval_s=np.array([1.0, 1.0, 2.0]),
+             cpu_s=np.array([5.0, 10.0, 15.0]), eval_cpu_s=np.array([0.5, 0.5, 1.0]))  # fmt: skip
+    curve = benchmark.sb3_curve(npz)
+    assert curve["wall_s"] == [5.0, 10.0, 14.0] and curve["cpu_s"] == [4.5, 9.0, 13.0]
+    beat = benchmark.first_beat({"curve": curve}, 80.4)  # the mean of 80 and 82
+    assert beat == {"steps": 100_000, "train_s": 10.0, "train_cpu_s": 9.0, "with_eval_s": 12.0}
+    assert benchmark.first_beat({"curve": curve}, 110.7) is None
+    targets = {"textbook": 80.4, "fitted": 110.7}
+    runs = [
+        {"seed": s, "num_timesteps": 150_000, "beat": {"textbook": beat if s < 2 else None,
+                                                       "fitted": None}}
+        for s in range(3)
+    ]  # fmt: skip
+    md = benchmark.sb3_beat_markdown(
+        {"targets": targets, "args": benchmark.SB3_BEAT, "fixed": runs, "dist": runs[:2]}
+    )
+    assert "| SB3 PPO on WedgeTurn-v2 seed 2 | 150000 | never |" in md
+    assert "the paper textbook: 2 of 3 seeds, median 10.0 s" in md
+    assert "on WedgeTurnRandomized-v2, the fitted textbook: 0 of 2 seeds, median never" in md

@@ -316,6 +316,18 @@ def loaded(pid: int, library: str) -> bool:
         return library in maps.read()
 
 
+def catches_sigint(pid: int) -> bool:
+    """Whether the process has a handler of its own for SIGINT now (its SigCgt mask)."""
+    return bool(int(signal_masks(pid).get("SigCgt", "0"), 16) >> (signal.SIGINT - 1) & 1)
+
+
+def default_sigint() -> None:
+    """In the child before exec: SIGINT at its default, as in a terminal.  A runner that
+    starts the tests in the background (``make test &`` in a non-interactive shell) leaves
+    SIGINT ignored, which every child inherits; Python then keeps it ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize(
     "argv",
     [
@@ -327,16 +339,23 @@ def loaded(pid: int, library: str) -> bool:
 )  # fmt: skip
 @pytest.mark.parametrize("delay", [0.0, 1.5])
 def test_a_sigint_storm_exits_130_quietly(argv, delay, tmp_path):
-    """Ten SIGINTs 20 ms apart, ``delay`` s after the command has imported torch (from then
-    on the command handles them): exit 130, no traceback."""
+    """Ten SIGINTs 20 ms apart, ``delay`` s after the command has imported torch and Python
+    has installed its SIGINT handler (from then on the command handles them; before it, any
+    Python program dies by the signal): exit 130, no traceback."""
     out = ["--out", str(tmp_path / "out")]
     cmd = [sys.executable, "-m", f"wedge_env.training.{argv[0]}", *argv[1:], *out]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        preexec_fn=default_sigint,
+    )  # fmt: skip
     end = time.monotonic() + 120
-    while proc.poll() is None and not loaded(proc.pid, "libtorch") and time.monotonic() < end:
+    while proc.poll() is None and time.monotonic() < end:
+        if loaded(proc.pid, "libtorch") and catches_sigint(proc.pid):
+            break
         time.sleep(0.05)
     time.sleep(delay)
     masks = signal_masks(proc.pid)  # for the message: how the command handles SIGINT now
+    assert proc.poll() is None, "the command ended before the storm"
     for _ in range(10):
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)
@@ -355,3 +374,47 @@ def signal_masks(pid: int) -> dict[str, str]:
     return dict(
         line.split(":\t", 1) for line in lines if line.startswith(("SigBlk", "SigIgn", "SigCgt"))
     )
+
+
+def test_an_interrupt_python_cannot_raise_is_not_reported(monkeypatch):
+    """Inside a command, a KeyboardInterrupt or a training's Interrupted raised where Python
+    can only report it as unraisable (a weakref callback of an import lock, caught in a
+    loaded storm) is not printed (the signal is recorded and the command exits with it), nor
+    CPython's OSError for a storm's SIGINT that arrived as its handler was being set to be
+    ignored (seen once in 60 loaded storms); any other unraisable exception, another
+    OSError included, still reaches the previous hook."""
+    from types import SimpleNamespace
+
+    from wedge_env.training.cli import Interrupted, ctrl_c_storm
+
+    seen: list = []
+    monkeypatch.setattr(sys, "unraisablehook", seen.append)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # a terminal's
+    try:
+        race = OSError(f"Signal {int(signal.SIGINT)} ignored due to race condition")
+        other = OSError("Signal 2 is something else")
+        with ctrl_c_storm():
+            for exc in (KeyboardInterrupt(), Interrupted(signal.SIGINT), race, ValueError(), other):
+                sys.unraisablehook(SimpleNamespace(exc_type=type(exc), exc_value=exc))
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert [type(info.exc_value) for info in seen] == [ValueError, OSError]
+    assert seen[1].exc_value is other
+    assert sys.unraisablehook == seen.append
+
+
+def test_an_interrupt_inside_exec_still_exits_130(tmp_path):
+    """A KeyboardInterrupt that leaves an ``exec`` of a string (where a Ctrl-C during the
+    import of a dataclass or namedtuple lands) sets CPython's flag that ends a ``python -m``
+    process by SIGINT after it exits; quiet_exit clears it: 130, as when the interrupt lands
+    anywhere else (the storm test's -2 in loaded runs)."""
+    (tmp_path / "interrupted_exec.py").write_text(
+        "from wedge_env.training.cli import quiet_exit\n"
+        "try:\n"
+        "    exec('raise KeyboardInterrupt')\n"
+        "except KeyboardInterrupt:\n"
+        "    quiet_exit(130)\n"
+    )
+    res = subprocess.run([sys.executable, "-m", "interrupted_exec"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert (res.returncode, res.stderr) == (130, "")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import importlib.util
+import math
 import os
 import shutil
 import signal
@@ -728,8 +729,9 @@ def test_periodic_evaluation_runs_its_episodes_side_by_side(tmp_path, env_kwargs
     evaluation.on_training_start({}, {})
     evaluation.on_step()
     lengths = np.load(npz)["ep_lengths"][0]
-    eval_s = np.load(npz)["eval_s"]  # the evaluation's own seconds, within wall_s
-    assert eval_s.shape == (1,) and 0 < eval_s[0] <= np.load(npz)["wall_s"][0]
+    times = np.load(npz)  # each evaluation's own seconds, within those since the start
+    assert times["eval_s"].shape == (1,) and 0 < times["eval_s"][0] <= times["wall_s"][0]
+    assert times["eval_cpu_s"].shape == (1,) and 0 < times["eval_cpu_s"][0] <= times["cpu_s"][0]
     assert len(lengths) == 3 and set(batches) == {(3, venv.observation_space.shape[0])}
     assert len(batches) == -(-max(lengths) // k)  # one predict per decision, all rows at once
     assert k == 1 or max(lengths) > 40  # the default task's 1500-step limit, not the run's 10
@@ -824,3 +826,30 @@ def test_eval_env_id_evaluates_on_another_id_of_the_same_spaces(tmp_path: Path) 
     eval_env, _ = train.make_eval_env(args, exp)  # the periodic evaluation builds no step info
     assert eval_env.unwrapped.venv.step_info == "ended"
     assert np.load(tmp_path / "runs" / "run" / "evaluations.npz")["results"].shape[1] == 2
+
+
+def test_stop_at_ends_training_at_the_first_evaluation_above_it(tmp_path: Path) -> None:
+    """--stop-at: training ends after the first periodic evaluation whose mean return exceeds
+    it (that model is the best one, saved), recorded in config.yaml; a level no run reaches
+    runs every step; without evaluations, or not finite, it is refused before any work."""
+    import dataclasses
+
+    from wedge_env.training import train
+
+    args = tiny_args(tmp_path, eval_freq=128, eval_episodes=1, n_timesteps=1024, stop_at=-1e9)
+    assert train.main(args) == 0
+    run = tmp_path / "runs" / "run"
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    evaluations = np.load(run / "evaluations.npz")["timesteps"]
+    assert config["stop_at"] == -1e9 and len(evaluations) == 1
+    assert config["result"]["num_timesteps"] == evaluations[0] < 1024
+    assert (run / "best").is_dir()
+    assert train.main(dataclasses.replace(args, stop_at=1e9, name="all")) == 0
+    evaluations = np.load(tmp_path / "runs" / "all" / "evaluations.npz")["timesteps"]
+    assert evaluations[-1] >= 1024 - 128 and len(evaluations) > 1
+    for bad in (
+        dataclasses.replace(args, eval_freq=0),
+        dataclasses.replace(args, stop_at=math.nan),
+    ):
+        with pytest.raises(UserError, match="--stop-at needs periodic evaluations"):
+            train.check_args(bad)
