@@ -94,13 +94,13 @@ class Args:
     jax: bool = True
     """measure the JAX env and rejax training (where the [jax] extra is installed)"""
     beat_seeds: int = 1
-    """seeds of rejax PPO's time to beat the textbooks (0: none)"""
+    """seeds of rejax PPO's and SB3 PPO's time to beat the textbooks (0: none)"""
     beat_sac: bool = False
     """also time rejax SAC to beat the paper textbook, --beat-seeds seeds (at least one;
     minutes each)"""
     sb3_beat: bool = True
     """time SB3 PPO (``training.train``) to beat the textbooks, --beat-seeds seeds, on the
-    paper task and trained on the task distribution (about a minute a seed; not with
+    paper task and trained on the task distribution (1–2 minutes a seed; not with
     --quick)"""
     eval_share: bool = True
     """run the default PPO command (``training.train --algo ppo``: about half a minute;
@@ -559,31 +559,47 @@ def bench_sb3_beat(seeds: int, targets: dict[str, float]) -> dict[str, Any]:
     return out
 
 
+#: The textbooks' levels, lowest first.
+LEVELS = ("textbook", "fitted")
+
+
+def sb3_timed(route: str, level: str) -> bool:
+    """Whether a route's runs are timed to ``level``: they run on past the levels below the
+    one they stop at (``SB3_ROUTES``), not past it."""
+    stop = SB3_ROUTES[route][1]
+    return level == stop or LEVELS.index(level) < LEVELS.index(stop)
+
+
 def sb3_beat_markdown(sb: dict[str, Any]) -> str:
     t = sb["targets"]
     labels = {"fixed": f"on {ENV_ID}", "dist": "on WedgeTurnRandomized-v2"}
     keys = ("steps", "train_s", "train_cpu_s", "with_eval_s")
     names = ("steps", "train s", "train CPU s", "wall s with evaluations")
     head = ["run", "steps run"] + [f"{w} to beat {n} ({t[n]:.1f})" for n in t for w in names]
+
+    def cell(route: str, beat: dict[str, Any] | None, level: str, key: str) -> Any:
+        if not sb3_timed(route, level):
+            return "–"
+        return "never" if beat is None else fmt(round(beat[key], 1))
+
     rows = [
         [f"SB3 PPO {labels[route]} seed {r['seed']}", r["num_timesteps"]]
-        + ["never" if r["beat"][n] is None else fmt(round(r["beat"][n][k], 1))
-           for n in t for k in keys]
+        + [cell(route, r["beat"][n], n, k) for n in t for k in keys]
         for route in labels
         for r in sb[route]
-    ]  # fmt: skip
+    ]
     medians = []
     for route, label in labels.items():
-        for n in t:
+        for n in (n for n in t if sb3_timed(route, n)):
             times = [
                 math.inf if r["beat"][n] is None else r["beat"][n]["train_s"] for r in sb[route]
             ]
             beaten = sum(map(math.isfinite, times))
             median = float(np.median(times))
-            shown = f"{median:.1f} s" if math.isfinite(median) else "never (most seeds)"
+            shown = f"median {median:.1f} s" if math.isfinite(median) else "no median"
             level = {"textbook": "paper", "fitted": "fitted"}.get(n, n)
             medians.append(
-                f"{label}, the {level} textbook: {beaten} of {len(times)} seeds, median {shown}"
+                f"{label}, the {level} textbook: {beaten} of {len(times)} seeds, {shown}"
             )
     return (
         "## Time to beat the textbooks (SB3 PPO)\n\n`python -m wedge_env.training.train "
@@ -594,7 +610,11 @@ def sb3_beat_markdown(sb: dict[str, Any]) -> str:
         f"without that subtraction. *on {ENV_ID}*: the paper task, run to the fitted textbook "
         "or its 1M steps; *on WedgeTurnRandomized-v2*: trained on the task distribution, "
         f"evaluated at the paper task (`--eval-env-id {ENV_ID}`), ended at the paper "
-        "textbook.\n\n" + table(head, rows) + "\n" + "".join(f"- {m}\n" for m in medians)
+        "textbook (–: not timed). The median counts a seed that never beats a level as "
+        "infinite (no median: half the seeds or more never did).\n\n"
+        + table(head, rows)
+        + "\n"
+        + "".join(f"- {m}\n" for m in medians)
     )
 
 
@@ -810,7 +830,7 @@ def main(args: Args) -> dict[str, Any]:
     check(args)
     size, start = QUICK if args.quick else FULL, time.perf_counter()
     flags = " --quick" * args.quick + f" --beat-seeds {args.beat_seeds}" * (args.beat_seeds != 1)
-    flags += " --beat-sac" * args.beat_sac
+    flags += " --beat-sac" * args.beat_sac + " --no-sb3-beat" * (not args.sb3_beat)
     res: dict[str, Any] = {"command": COMMAND + flags, "sizes": size._asdict()}
     res.update(date=time.strftime("%Y-%m-%d %H:%M"), machine=machine())
     res["single"] = bench_single(size)

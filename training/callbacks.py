@@ -170,14 +170,24 @@ class Evaluation(EvalCallback):
     Give it one eval env per episode (a VecEnv of ``n_eval_episodes`` envs): the episodes
     then run side by side, one batched ``predict`` per step.  With ``decision_interval``
     k > 1 the model acts every k-th step of the eval env and holds its action in between
-    (:class:`wedge_env.agents.run.DecisionInterval`)."""
+    (:class:`wedge_env.agents.run.DecisionInterval`).  With ``stop_at`` training ends after
+    the first evaluation whose mean return exceeds it (``reached_stop_at`` is then True);
+    SB3's ``StopTrainingOnRewardThreshold`` stops at the best mean reaching it instead, and
+    needs its parent wired through a ``CallbackList`` only since SB3 2.4."""
 
     def __init__(
-        self, eval_env: Any, npz_path: Path, decision_interval: int = 1, **kwargs: Any
+        self,
+        eval_env: Any,
+        npz_path: Path,
+        decision_interval: int = 1,
+        stop_at: float | None = None,
+        **kwargs: Any,
     ) -> None:
         super().__init__(eval_env, **kwargs)
         self.npz_path = npz_path
         self.decision_interval = decision_interval
+        self.stop_at = stop_at
+        self.reached_stop_at = False
         self.wall_s: list[float] = []
         self.eval_s: list[float] = []
         self.cpu_s: list[float] = []
@@ -215,6 +225,8 @@ class Evaluation(EvalCallback):
             out = io.BytesIO()
             np.savez(out, **history, **times)
             atomic_write_bytes(self.npz_path, out.getvalue())
+            if self.stop_at is not None and self.last_mean_reward > self.stop_at:
+                self.reached_stop_at, keep_going = True, False
         return keep_going
 
 

@@ -143,6 +143,8 @@ def ctrl_c_storm() -> Iterator[list[bool]]:
         if not interrupted and not ignored:
             for signo, handler in previous.items():
                 signal.signal(signo, handler)
+        elif ignored:  # however the command ends now (a UserError's exit 2, ...)
+            clear_unhandled_interrupt()
 
 
 def storm_leftover(kind: type[BaseException], exc: BaseException | None) -> bool:
@@ -165,20 +167,33 @@ OUTPUT_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS)
 
 def quiet_exit(code: int) -> None:
     """Exit with ``code`` and no traceback, ignoring further SIGINT/SIGTERM (a Ctrl-C storm).
+    A signal still pending (``signal.signal`` runs pending handlers first: a second Ctrl-C
+    under Python's default handler raises KeyboardInterrupt there) does not stop it."""
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        while True:
+            try:
+                signal.signal(signum, signal.SIG_IGN)
+                break
+            except KeyboardInterrupt:  # a pending one, handled now: set it again
+                continue
+            except ValueError:  # not the main thread
+                break
+    clear_unhandled_interrupt()
+    raise SystemExit(code) from None
+
+
+def clear_unhandled_interrupt() -> None:
+    """Clear CPython's record of an unhandled KeyboardInterrupt, once SIGINT is ignored.
 
     CPython (3.8+, bpo-1054041) sets a process-wide flag when a KeyboardInterrupt leaves the
     code of an ``exec``/``eval`` of a string (dataclasses and namedtuple build their methods
-    so: a Ctrl-C during an import often lands there), and ``Py_RunMain`` then ends the
-    process by SIGINT after finalising, even though the program caught the interrupt and
-    raised SystemExit: exit -2 with nothing printed, 3 in 40 loaded runs here.  Every string
-    ``exec`` clears the flag first and sets it only if it is interrupted itself, so one
-    that cannot be (``"pass"``, with SIGINT now ignored) clears it; the exit status is then
-    ``code``."""
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        with contextlib.suppress(ValueError):  # not the main thread
-            signal.signal(signum, signal.SIG_IGN)
-    exec("pass")  # clears CPython's "unhandled KeyboardInterrupt" flag (above)
-    raise SystemExit(code) from None
+    so: a Ctrl-C during an import often lands there), and under ``python -m``
+    ``Py_RunMain`` then ends the process by SIGINT after finalising, even though the program
+    caught the interrupt and raised SystemExit: exit -2 with nothing printed, 3 in 40 loaded
+    runs here (the console scripts and ``-c`` exit through another path).  Every string
+    ``exec`` clears the flag first and sets it only if it is interrupted itself, so one that
+    cannot be (``"pass"``, with SIGINT ignored) clears it."""
+    exec("pass")
 
 
 def invoked(prog: str) -> str:

@@ -133,7 +133,8 @@ class TrainArgs:
     the task distribution, keep the model best at the paper task; None: --env-id."""
     stop_at: float | None = None
     """End training at the first periodic evaluation whose mean return exceeds this (as
-    jax_train's --stop-at; SB3's StopTrainingOnRewardThreshold); None: run all steps."""
+    jax_train's --stop-at; config.yaml's result then says stopped_by: stop_at); None: run
+    all steps.  --resume does not restore it: give it again."""
     save_freq: int = 100_000
     """Save a checkpoint every this many env steps (a kill -9 loses at most that); 0: never."""
     tensorboard: bool = True
@@ -397,11 +398,7 @@ def make_callbacks(
 ) -> list[Any]:
     """Step 5: the signal stop, env metrics (WedgeTurn), checkpoints, the periodic evaluation
     and the progress bar."""
-    from stable_baselines3.common.callbacks import (
-        CallbackList,
-        ProgressBarCallback,
-        StopTrainingOnRewardThreshold,
-    )
+    from stable_baselines3.common.callbacks import ProgressBarCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
     from wedge_env.training.callbacks import Checkpoints, EnvMetrics, Evaluation, SaveTo
@@ -418,9 +415,6 @@ def make_callbacks(
         if exp.norm is not None:  # EvalCallback copies the training statistics each time
             frozen = {**exp.norm, "training": False, "norm_reward": False}
             eval_env = VecNormalize(eval_env, **frozen)
-        if args.stop_at is not None:  # after the evaluation (and its best model's save)
-            threshold = StopTrainingOnRewardThreshold(args.stop_at)
-            after_eval = threshold if after_eval is None else CallbackList([after_eval, threshold])
         callbacks.append(
             Evaluation(
                 eval_env,
@@ -430,6 +424,7 @@ def make_callbacks(
                 n_eval_episodes=args.eval_episodes,
                 callback_on_new_best=SaveTo(run / "best", yaml.safe_dump(config, sort_keys=False)),
                 callback_after_eval=after_eval,
+                stop_at=args.stop_at,
                 verbose=0,
             )
         )
@@ -500,6 +495,8 @@ def learn_and_save(
     except Exception as exc:
         error = exc
     stopped = one_line(error) if error else stop.signum and signal.Signals(stop.signum).name
+    if not stopped and any(getattr(c, "reached_stop_at", False) for c in callbacks):
+        stopped = "stop_at"
     config["result"] = {"num_timesteps": int(model.num_timesteps), "stopped_by": stopped}
     config["result"]["wall_time_s"] = round(time.time() - started, 2)
     text = yaml.safe_dump(config, sort_keys=False)

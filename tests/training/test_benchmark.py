@@ -112,5 +112,8 @@ def test_sb3_time_to_beat_takes_the_evaluations_out(tmp_path: Path) -> None:
         {"targets": targets, "args": benchmark.SB3_BEAT, "fixed": runs, "dist": runs[:2]}
     )
     assert "| SB3 PPO on WedgeTurn-v2 seed 2 | 150000 | never |" in md
-    assert "the paper textbook: 2 of 3 seeds, median 10.0 s" in md
-    assert "on WedgeTurnRandomized-v2, the fitted textbook: 0 of 2 seeds, median never" in md
+    assert "on WedgeTurn-v2, the paper textbook: 2 of 3 seeds, median 10.0 s" in md
+    assert "on WedgeTurn-v2, the fitted textbook: 0 of 3 seeds, no median" in md
+    # The distribution's runs end at the paper textbook: not timed to the fitted one.
+    assert "| SB3 PPO on WedgeTurnRandomized-v2 seed 1 | 150000 | 100000 | 10 | 9 | 12 | – |" in md
+    assert "on WedgeTurnRandomized-v2, the fitted" not in md

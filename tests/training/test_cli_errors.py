@@ -355,12 +355,17 @@ def test_a_sigint_storm_exits_130_quietly(argv, delay, tmp_path):
         time.sleep(0.05)
     time.sleep(delay)
     masks = signal_masks(proc.pid)  # for the message: how the command handles SIGINT now
-    assert proc.poll() is None, "the command ended before the storm"
-    for _ in range(10):
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-        time.sleep(0.02)
-    _, err = proc.communicate(timeout=120)
+    try:
+        if proc.poll() is not None:
+            pytest.fail(f"ended before the storm: {proc.returncode}, {proc.stderr.read()[-2000:]}")
+        assert catches_sigint(proc.pid), f"no SIGINT handler after 120 s: {masks}"
+        for _ in range(10):
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+            time.sleep(0.02)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
     assert proc.returncode == 130 and "Traceback" not in err, (proc.returncode, err[-2000:], masks)
 
 

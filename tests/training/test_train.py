@@ -843,10 +843,12 @@ def test_stop_at_ends_training_at_the_first_evaluation_above_it(tmp_path: Path) 
     evaluations = np.load(run / "evaluations.npz")["timesteps"]
     assert config["stop_at"] == -1e9 and len(evaluations) == 1
     assert config["result"]["num_timesteps"] == evaluations[0] < 1024
-    assert (run / "best").is_dir()
+    assert config["result"]["stopped_by"] == "stop_at" and (run / "best").is_dir()
     assert train.main(dataclasses.replace(args, stop_at=1e9, name="all")) == 0
     evaluations = np.load(tmp_path / "runs" / "all" / "evaluations.npz")["timesteps"]
     assert evaluations[-1] >= 1024 - 128 and len(evaluations) > 1
+    config = yaml.safe_load((tmp_path / "runs" / "all" / "config.yaml").read_text())
+    assert config["result"]["stopped_by"] is None
     for bad in (
         dataclasses.replace(args, eval_freq=0),
         dataclasses.replace(args, stop_at=math.nan),
