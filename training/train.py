@@ -305,6 +305,12 @@ def hyperparameters(args: TrainArgs, env_kwargs: dict[str, Any]) -> Experiment:
     hp.update({"env_kwargs": env_kwargs} if env_kwargs else {})
     if not hp["n_timesteps"]:
         raise UserError(f"{where}: no n_timesteps; add it or pass --n-timesteps")
+    freq = eval_interval(args.eval_freq, hp["n_timesteps"])
+    if args.stop_at is not None and freq > hp["n_timesteps"]:
+        raise UserError(
+            f"--stop-at: no periodic evaluation runs in {hp['n_timesteps']} steps (one every "
+            f"{freq}: lower --eval-freq)"
+        )
     check_limits(hp, where + " with the command line's values")
     exp = Experiment(spec, path, hp, env_kwargs, n_envs, norm, vec=args.vec or "")
     exp.vec = exp.vec or ("native" if exp.wedge else "dummy")

@@ -831,7 +831,8 @@ def test_eval_env_id_evaluates_on_another_id_of_the_same_spaces(tmp_path: Path) 
 def test_stop_at_ends_training_at_the_first_evaluation_above_it(tmp_path: Path) -> None:
     """--stop-at: training ends after the first periodic evaluation whose mean return exceeds
     it (that model is the best one, saved), recorded in config.yaml; a level no run reaches
-    runs every step; without evaluations, or not finite, it is refused before any work."""
+    runs every step; without evaluations, or not finite, it is refused before any work,
+    and where the evaluation interval is longer than the run, when its steps are known."""
     import dataclasses
 
     from wedge_env.training import train
@@ -855,3 +856,6 @@ def test_stop_at_ends_training_at_the_first_evaluation_above_it(tmp_path: Path) 
     ):
         with pytest.raises(UserError, match="--stop-at needs periodic evaluations"):
             train.check_args(bad)
+    rare = dataclasses.replace(args, eval_freq=2048, name="rare")  # past the run's 1024 steps
+    with pytest.raises(UserError, match="--stop-at: no periodic evaluation runs in 1024 steps"):
+        train.main(rare)
