@@ -402,6 +402,13 @@ def textbook_targets() -> dict[str, float]:
     }
 
 
+def run_child(cmd: list[str]) -> None:
+    """Run a benchmark's command in a fresh process; a failure raises with its stderr's end."""
+    run = subprocess.run(cmd, capture_output=True, text=True)
+    if run.returncode:
+        raise RuntimeError(f"{' '.join(cmd)} failed: {run.stderr[-2000:]}")
+
+
 def jax_run(
     algo: str, seed: int, extra: Sequence[str], folder: Path, name: str | None = None
 ) -> dict[str, Any]:
@@ -425,10 +432,8 @@ def jax_run(
         *extra,
     ]
     before = os.times()
-    run = subprocess.run(cmd, capture_output=True, text=True)
+    run_child(cmd)
     after = os.times()
-    if run.returncode:
-        raise RuntimeError(f"{' '.join(cmd)} failed: {run.stderr[-2000:]}")
     from wedge_env.agents.run import read_config
 
     out = read_config(folder / name)["result"]
@@ -548,9 +553,7 @@ def bench_sb3_beat(seeds: int, targets: dict[str, float]) -> dict[str, Any]:
                 cmd = [sys.executable, "-m", "wedge_env.training.train", *SB3_BEAT, *extra,
                        "--stop-at", str(targets[stop]), "--seed", str(seed), "--out", tmp,
                        "--name", name]  # fmt: skip
-                run = subprocess.run(cmd, capture_output=True, text=True)
-                if run.returncode:
-                    raise RuntimeError(f"{' '.join(cmd)} failed: {run.stderr[-2000:]}")
+                run_child(cmd)
                 curve = sb3_curve(Path(tmp) / name / "evaluations.npz")
                 steps = int(read_config(Path(tmp) / name)["result"]["num_timesteps"])
                 beat = {n: first_beat({"curve": curve}, level) for n, level in targets.items()}
@@ -645,9 +648,7 @@ def bench_eval_share(quick: bool) -> dict[str, Any]:
         short = ["--n-timesteps", "20000"] * quick
         cmd = [sys.executable, "-m", "wedge_env.training.train", "--algo", "ppo", "--out", tmp,
                "--name", "run", "--no-progress-bar", *short]  # fmt: skip
-        run = subprocess.run(cmd, capture_output=True, text=True)
-        if run.returncode:
-            raise RuntimeError(f"{' '.join(cmd)} failed: {run.stderr[-2000:]}")
+        run_child(cmd)
         folder = Path(tmp) / "run"
         with np.load(folder / "evaluations.npz", allow_pickle=False) as ev:
             eval_s, results = ev["eval_s"], ev["results"]

@@ -104,9 +104,8 @@ def ctrl_c_storm() -> Iterator[list[bool]]:
     KeyboardInterrupt or :class:`Interrupted` (training's handler) that Python reports as
     unraisable (raised inside a weakref callback of an import lock), or a later SIGINT of
     the storm that Python can no longer hand to a handler (:func:`storm_leftover`), is not
-    printed; the
-    yielded list is then non-empty (KeyboardInterrupt) and the caller exits 130, or training's
-    handler has recorded the signal and its command exits with it.
+    printed; the yielded list is then non-empty (KeyboardInterrupt) and the caller exits 130,
+    or training's handler has recorded the signal and its command exits with it.
     Handlers that are not the default are left alone (training's own, a test's)."""
     interrupted: list[bool] = []
     if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
