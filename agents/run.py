@@ -478,10 +478,12 @@ class DecisionInterval:
         self._last: np.ndarray | None = None
 
     @classmethod
-    def for_default_task(cls, run: RunPolicy) -> tuple[Any, dict[str, Any]]:
-        """The run as a policy for its env id's default control rate, and its env arguments
-        without the interval ones (:func:`interval_of`)."""
-        k, kwargs = interval_of(run.env_id, run.env_kwargs)
+    def for_default_task(
+        cls, run: RunPolicy, env_id: str | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """The run as a policy for the default control rate of its env id (or ``env_id``),
+        and its env arguments without the interval ones (:func:`interval_of`)."""
+        k, kwargs = interval_of(env_id or run.env_id, run.env_kwargs)
         return (run if k == 1 else cls(run, k)), kwargs
 
     def predict(

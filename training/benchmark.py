@@ -21,20 +21,26 @@ distribution measured at the paper task), ``--beat-sac`` the same N seeds of rej
 time to beat the paper textbook too (up to its 600k steps each: minutes).  The same N seeds
 of SB3 PPO (``training.train``) are timed on both routes too (``--no-sb3-beat``: not),
 in training seconds with the periodic evaluations' own seconds taken out and with them.
+
+A benchmark stopped before its end (Ctrl-C, SIGTERM, an error) writes the sections that
+finished to ``OUT/benchmarks.partial.json`` (the form of benchmarks.json) and leaves the
+last complete benchmarks.md as it was.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import importlib.util
 import math
 import os
 import platform
+import signal
 import subprocess
 import sys
 import time
 import timeit
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -827,13 +833,12 @@ def check(args: Args) -> None:
     writable_folder(args.out)
 
 
-def main(args: Args) -> dict[str, Any]:
-    check(args)
-    size, start = QUICK if args.quick else FULL, time.perf_counter()
-    flags = " --quick" * args.quick + f" --beat-seeds {args.beat_seeds}" * (args.beat_seeds != 1)
-    flags += " --beat-sac" * args.beat_sac + " --no-sb3-beat" * (not args.sb3_beat)
-    res: dict[str, Any] = {"command": COMMAND + flags, "sizes": size._asdict()}
-    res.update(date=time.strftime("%Y-%m-%d %H:%M"), machine=machine())
+#: What a stopped benchmark leaves: the sections that finished (benchmarks.json's form).
+PARTIAL = "benchmarks.partial.json"
+
+
+def run_sections(args: Args, size: Sizes, res: dict[str, Any]) -> None:
+    """Run the benchmark's sections in order, each one's figures put in ``res`` as it ends."""
     res["single"] = bench_single(size)
     print(f"single env: {res['single']['ratios']}\nvector env", flush=True)
     res["vector"] = bench_vector(size)
@@ -851,6 +856,46 @@ def main(args: Args) -> dict[str, Any]:
         res["jax_env"] = bench_jax_env(size, size.num_envs[-1:] if args.quick else JAX_ENVS)
         res["sac"] = bench_sac(size)
         res["rejax"] = bench_rejax(args, size)
+
+
+@contextlib.contextmanager
+def sigterm_exits() -> Iterator[None]:
+    """SIGTERM raises SystemExit(143) while the block runs (Python's default would end the
+    process at once, losing what the benchmark has measured); the old handler after it."""
+
+    def on_sigterm(signum: int, frame: Any) -> None:
+        raise SystemExit(128 + signum)
+
+    try:
+        previous = signal.signal(signal.SIGTERM, on_sigterm)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def main(args: Args) -> dict[str, Any]:
+    check(args)
+    size, start = QUICK if args.quick else FULL, time.perf_counter()
+    flags = " --quick" * args.quick + f" --beat-seeds {args.beat_seeds}" * (args.beat_seeds != 1)
+    flags += " --beat-sac" * args.beat_sac + " --no-sb3-beat" * (not args.sb3_beat)
+    res: dict[str, Any] = {"command": COMMAND + flags, "sizes": size._asdict()}
+    res.update(date=time.strftime("%Y-%m-%d %H:%M"), machine=machine())
+    partial = args.out / PARTIAL
+    try:
+        with sigterm_exits():
+            run_sections(args, size, res)
+    except BaseException:  # Ctrl-C, SIGTERM, an error: keep the sections that finished
+        done = [k for k in res if k not in ("command", "sizes", "date", "machine")]
+        res["stopped_after_s"] = time.perf_counter() - start
+        write_json(partial, rounded(res))
+        print(f"benchmark stopped; finished sections ({', '.join(done) or 'none'}) are in "
+              f"{partial}", file=sys.stderr, flush=True)  # fmt: skip
+        raise
+    partial.unlink(missing_ok=True)
     res["elapsed_s"] = time.perf_counter() - start
     write_json(args.out / "benchmarks.json", rounded(res))
     write_text(args.out / "benchmarks.md", markdown(res))

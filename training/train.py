@@ -467,20 +467,24 @@ def make_eval_env(args: TrainArgs, exp: Experiment) -> tuple[Any, int]:
     ), k
 
 
-def evaluation_returns(policy: Any, seed: int, episodes: int) -> np.ndarray:
+def evaluation_returns(
+    policy: Any, seed: int, episodes: int, env_id: str | None = None
+) -> np.ndarray:
     """Deterministic returns of a loaded run (``RunPolicy``) on ``episodes`` episodes of the
     evaluation seeds (seed + 500000 + i), side by side, on the default task acting every k
     steps where the run decides every k (else on its own env): the periodic evaluation's
     episodes, for a policy outside ``learn`` (``training.tune``'s budget objective,
-    ``training.jax_train``)."""
+    ``training.jax_train``).  ``env_id`` (train's ``--eval-env-id``) puts that id in place of
+    the run's, with the same env kwargs."""
     from wedge_env.agents.run import DecisionInterval
     from wedge_env.training.evaluate import rollout
 
+    env_id = env_id or policy.env_id
     agent, kwargs = policy, policy.env_kwargs
     with contextlib.suppress(ValueError):  # a dt that is no multiple: the run's own env
-        agent, kwargs = DecisionInterval.for_default_task(policy)
+        agent, kwargs = DecisionInterval.for_default_task(policy, env_id)
     seeds = [seed + EVAL_SEED_OFFSET + i for i in range(episodes)]
-    return np.array([e["return"] for e in rollout(agent, policy.env_id, kwargs, seeds)])
+    return np.array([e["return"] for e in rollout(agent, env_id, kwargs, seeds)])
 
 
 def learn_and_save(

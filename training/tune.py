@@ -36,7 +36,7 @@ from typing import Any, Literal
 import yaml
 
 import wedge_env
-from wedge_env.training.cli import UserError, one_line, run_cli
+from wedge_env.training.cli import UserError, check_eval_env, one_line, run_cli
 from wedge_env.training.hyperparams import HYPERPARAMS_DIR, check_limits, read_file
 from wedge_env.training.report import fmt, markdown_table, writable_folder, write_json, write_text
 from wedge_env.training.train import Algo, TrainArgs
@@ -75,6 +75,10 @@ class TuneArgs:
     its n_timesteps are done); its value is the mean return of the model it ends with on
     objective_evals × eval_episodes episodes of the evaluation seeds.  The periodic
     evaluations still run (pruning) and count against the budget."""
+    eval_env_id: str | None = None
+    """Evaluate every trial on this id instead of ENV_ID, with the same env kwargs (its
+    periodic evaluations, the pruning and the budget objective: train's --eval-env-id), e.g.
+    a study on WedgeTurnRandomized-v2 scored at the paper task WedgeTurn-v2."""
 
 
 def read_space(path: Path, env_id: str) -> dict[str, Any]:
@@ -177,6 +181,8 @@ def check(args: TuneArgs) -> tuple[str, str]:
         raise UserError(
             "--n-trials and --heartbeat must be >= 0, --seed in [0, 2**32) and --timeout > 0"
         )
+    if args.eval_env_id is not None:
+        check_eval_env(args.env_id, args.eval_env_id)
     writable_folder(folder, "--out")
     for flag, path in (("--best", args.best), ("--report", args.report)):
         if path is not None:
@@ -281,6 +287,7 @@ def make_objective(args: TuneArgs, space: dict[str, Any], folder: Path, storage:
             out=folder, name=run_name, eval_freq=int(trial_opts.get("eval_freq", 100_000)),
             eval_episodes=int(trial_opts.get("eval_episodes", 5)), tensorboard=False,
             progress_bar=False, save_freq=0,  # a killed trial is run again, not resumed
+            eval_env_id=args.eval_env_id,
         )  # fmt: skip
         trial.set_user_attr("hyperparams", hp)
         pruning = Pruning(trial)
@@ -298,7 +305,9 @@ def make_objective(args: TuneArgs, space: dict[str, Any], folder: Path, storage:
             raise optuna.TrialPruned()
         if args.budget is not None:
             episodes = keep * train_args.eval_episodes
-            returns = evaluation_returns(load_run(folder / run_name), args.seed, episodes)
+            returns = evaluation_returns(
+                load_run(folder / run_name), args.seed, episodes, args.eval_env_id
+            )
             value = float(returns.mean())
             trial.set_user_attr("budget_return", value)
             return value

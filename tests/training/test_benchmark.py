@@ -16,7 +16,10 @@ PNG = b"\x89PNG\r\n\x1a\n"
 
 
 def test_quick_run_writes_positive_ratios(tmp_path: Path) -> None:
+    (tmp_path / "new").mkdir()
+    (tmp_path / "new" / benchmark.PARTIAL).write_text("{}")  # an earlier run's, stopped
     benchmark.main(benchmark.Args(out=tmp_path / "new", quick=True, jax=False))
+    assert not (tmp_path / "new" / benchmark.PARTIAL).exists()
     data = json.loads((tmp_path / "new" / "benchmarks.json").read_text())
     assert {"command", "machine", "sizes", "single", "vector", "profile", "memory", "ppo"} <= set(
         data
@@ -117,3 +120,40 @@ def test_sb3_time_to_beat_takes_the_evaluations_out(tmp_path: Path) -> None:
     # The distribution's runs end at the paper textbook: not timed to the fitted one.
     assert "| SB3 PPO on WedgeTurnRandomized-v2 seed 1 | 150000 | 100000 | 10 | 9 | 12 | – |" in md
     assert "on WedgeTurnRandomized-v2, the fitted" not in md
+
+
+@pytest.mark.parametrize("stop", [KeyboardInterrupt, RuntimeError])
+def test_a_stopped_run_keeps_its_finished_sections(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, stop: type[BaseException]
+) -> None:
+    """A benchmark stopped in its second section writes the first one's figures to
+    benchmarks.partial.json and no benchmarks.md; a finished run removes the partial file."""
+    out = tmp_path / "out"
+    monkeypatch.setattr(benchmark, "bench_single", lambda size: {"ratios": {"a / b": 1.5}})
+
+    def stopped(size: object) -> None:
+        raise stop("stopped here")
+
+    monkeypatch.setattr(benchmark, "bench_vector", stopped)
+    with pytest.raises(stop):
+        benchmark.main(benchmark.Args(out=out, quick=True, jax=False))
+    data = json.loads((out / benchmark.PARTIAL).read_text())
+    assert data["single"] == {"ratios": {"a / b": 1.5}} and "vector" not in data
+    assert data["stopped_after_s"] >= 0 and not (out / "benchmarks.md").exists()
+
+
+def test_sigterm_exits_with_143_inside_the_sections() -> None:
+    import os
+    import signal
+
+    def before(signum: int, frame: object) -> None:
+        raise AssertionError("the benchmark's handler was not in place")
+
+    previous = signal.signal(signal.SIGTERM, before)
+    try:
+        with pytest.raises(SystemExit) as exc, benchmark.sigterm_exits():
+            os.kill(os.getpid(), signal.SIGTERM)
+        assert exc.value.code == 143
+        assert signal.getsignal(signal.SIGTERM) is before
+    finally:
+        signal.signal(signal.SIGTERM, previous)

@@ -42,3 +42,28 @@ def test_a_budget_ends_each_trial_and_scores_its_last_model(tmp_path: Path, cloc
 
     run = load_run(tmp_path / "out" / f"{ENV_ID}_ppo" / "trial_000")
     assert trial.value == pytest.approx(evaluation_returns(run, 0, 2).mean())
+
+
+def test_an_eval_env_id_scores_every_trial_on_that_task(tmp_path: Path) -> None:
+    """--eval-env-id: a study on the task distribution whose trials are evaluated, pruned and
+    scored at the paper task (train's --eval-env-id); another version's id is refused."""
+    from wedge_env.agents.run import load_run, read_config
+    from wedge_env.training.cli import UserError
+    from wedge_env.training.train import evaluation_returns
+
+    space = tmp_path / "space.yml"
+    space.write_text(yaml.safe_dump({"WedgeTurnRandomized-v2": SPACE[ENV_ID]}))
+    args = tune.TuneArgs(
+        env_id="WedgeTurnRandomized-v2", eval_env_id="WedgeTurn-v2", space=space, n_trials=1,
+        out=tmp_path / "out", budget=("wall", 1.0),
+    )  # fmt: skip
+    trial = tune.main(args).trials[0]
+    folder = tmp_path / "out" / "WedgeTurnRandomized-v2_ppo" / "trial_000"
+    assert read_config(folder)["eval_env_id"] == "WedgeTurn-v2"
+    run = load_run(folder)
+    at_paper = evaluation_returns(run, 0, 2, "WedgeTurn-v2").mean()
+    assert trial.value == pytest.approx(at_paper)
+    assert at_paper != pytest.approx(evaluation_returns(run, 0, 2).mean())  # not its own env
+    with pytest.raises(UserError, match="eval"):
+        tune.check(tune.TuneArgs(env_id="WedgeTurnRandomized-v2", eval_env_id="NoSuchTask-v2",
+                                 out=tmp_path / "bad"))  # fmt: skip
