@@ -517,10 +517,10 @@ def bench_rejax(args: Args, size: Sizes) -> dict[str, Any]:
 
 
 #: SB3 PPO's runs timed to beat the textbooks (``training.train --algo ppo``, the packaged
-#: entries, one torch thread): an evaluation of 10 episodes every 50k steps, no checkpoints
-#: or TensorBoard.  On the paper task (its entry's 1M steps, ended at the fitted textbook) and
-#: trained on the task distribution, evaluated at the paper task (its entry, ended at the
-#: paper textbook: the route that leaves the fixed task's plateau of short turns).
+#: entries, one torch thread): an evaluation of 10 episodes every 50k decisions, no
+#: checkpoints or TensorBoard.  On the paper task (its entry's 1M decisions of 0.04 s, ended
+#: at the fitted textbook) and trained on the task distribution, evaluated at the paper task
+#: (its entry, ended at the paper textbook).
 SB3_BEAT = ["--algo", "ppo", "--eval-freq", "50000", "--eval-episodes", "10", "--save-freq",
             "0", "--no-tensorboard", "--no-progress-bar"]  # fmt: skip
 SB3_ROUTES = {

@@ -36,8 +36,8 @@ class Args:
 
     seed: int = 0
     env_id: str = "WedgeTurn-v1"
-    """the env to train and compare on: v1, whose ppo.yml entry is tuned (WedgeTurn-v2's is
-    v1's values, untuned: 500k steps on v2 gave 47 against the paper textbook's 80)"""
+    """the env to train and compare on: v1, the env of the committed comparison's PPO seeds
+    (results/comparison.md)"""
     n_timesteps: int | None = 500_000
     """env steps to train (every tuned seed beat the paper textbook by 500k); None: the
     hyper-parameter file's 1M"""

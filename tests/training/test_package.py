@@ -85,7 +85,8 @@ def test_the_wheel_holds_every_file_of_the_package_folders(dist):
 
 def test_an_unpacked_wheel_reads_its_hyperparameters_and_search_spaces(dist, tmp_path):
     """What train, demo and tune open at run time, read through their own readers from the
-    unpacked wheel (outside the repo), for every algorithm the CLIs take."""
+    unpacked wheel (outside the repo), for every algorithm the CLIs take and every entry of
+    every search space."""
     script = (
         "import sys, typing, wedge_env\n"
         "from wedge_env.training.train import Algo\n"
@@ -95,8 +96,11 @@ def test_an_unpacked_wheel_reads_its_hyperparameters_and_search_spaces(dist, tmp
         "for algo in typing.get_args(Algo):\n"
         "    read_hyperparams(HYPERPARAMS_DIR / f'{algo}.yml', wedge_env.ENV_ID)\n"
         "spaces = sorted(p.stem for p in (HYPERPARAMS_DIR / 'search').glob('*.yml'))\n"
+        "import yaml\n"
         "for algo in spaces:\n"
-        "    read_space(HYPERPARAMS_DIR / 'search' / f'{algo}.yml', wedge_env.ENV_ID)\n"
+        "    path = HYPERPARAMS_DIR / 'search' / f'{algo}.yml'\n"
+        "    for env_id in yaml.safe_load(path.read_text()):\n"
+        "        read_space(path, env_id)\n"
         "print(' '.join(spaces))\n"
     )
     stdout = run_in_wheel(dist, tmp_path, script)

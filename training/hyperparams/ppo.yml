@@ -38,24 +38,36 @@ WedgeTurnRandomized-v2:
     net_arch: [128, 128]
   batch_size: 256
 
+# WedgeTurn-v2 (the default id): tuned for wall time (issue 18). Trial 24 of the Optuna study
+# wall_distribution (python -m wedge_env.training.tune --env-id WedgeTurnRandomized-v2
+# --eval-env-id WedgeTurn-v2 --space training/hyperparams/search/ppo_wall.yml --budget wall 25;
+# every trial in results/tuning/wall_distribution/ppo.md): 64 envs x 64 steps, one batch of
+# 2048 split in 2, 8 epochs, lr 1e-3 decayed linearly to 0, clip 0.3, entropy 0.01, lambda 0.9,
+# [64, 64], no observation normalisation; deciding every 0.04 s (dt 0.04 with 2 RK4
+# sub-steps, 750 decisions an episode: the same 30 s), for 1M decisions. Chosen over the
+# study's best trial, and over deciding every 0.02 s, on five seeds each
+# (results/tuning/wall_distribution/validation.md): every 0.02 s, one seed in five stayed at
+# the short-turn plateau (about 49) on both trials; every 0.04 s it beats the paper textbook
+# on this task in 5 of 5 seeds.
 WedgeTurn-v2:
   n_timesteps: !!float 1e6
   policy: MlpPolicy
-  n_envs: 32
-  n_steps: 128
-  n_epochs: 2
+  n_envs: 64
+  n_steps: 64
+  n_epochs: 8
   gamma: 0.98
-  gae_lambda: 0.95
-  learning_rate: 0.0017105267238723216
-  clip_range: 0.1
-  ent_coef: 0.001
+  gae_lambda: 0.9
+  learning_rate: lin_1e-3
+  clip_range: 0.3
+  ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 0.5
-  normalize: {norm_obs: true, norm_reward: true}
+  normalize: {norm_obs: false, norm_reward: true}
   policy_kwargs:
-    log_std_init: -1.0673784542873874
+    log_std_init: -1.0405401857063277
     net_arch: [64, 64]
-  batch_size: 512
+  batch_size: 2048
+  env_kwargs: {dt: 0.04, n_substeps: 2, max_episode_steps: 750}
 
 WedgeTurn-v1:
   n_timesteps: !!float 1e6
