@@ -33,7 +33,7 @@ reproduce: $(STAMP)
 	$(PY) -m wedge_env.training.reproduce_paper
 
 demo: $(STAMP)
-	$(PY) -m wedge_env.training.demo --generalist results/models/gen_jppo_s2
+	$(PY) -m wedge_env.training.demo --generalist results/models/gen_jppo_s1
 
 # The task audit: every built-in policy on seeds 0-4 (results/audit/comparison.md), then a fresh
 # CMA-ES search of the rule families' ceiling (from their default starts) and the table of every

@@ -8,7 +8,7 @@ the committed multi-seed comparison in results/ stays as it is).
 2. evaluate its best model as ``ppo_demo`` beside textbook, fitted, straight and random with
    :mod:`wedge_env.training.evaluate`, writing OUT/comparison.md, OUT/comparison.json and
    OUT/figures/, and printing the summary table (policy, mean return, IQM [95 % CI]);
-3. with ``--generalist RUN`` (``make demo`` passes the committed ``results/models/gen_jppo_s2``,
+3. with ``--generalist RUN`` (``make demo`` passes the committed ``results/models/gen_jppo_s1``,
    the rejax seed with the best return on its own training evaluations): evaluate that
    generalist, trained on ``WedgeTurnRandomized-v2``, on the fixed evaluation grid beside the
    fitted textbook and the straight wedge (OUT/generalist/, its summary printed).  It trains
@@ -52,7 +52,7 @@ class Args:
     results/demo)"""
     generalist: Path | None = None
     """a generalist's run folder to evaluate on the grid afterwards (``make demo``:
-    results/models/gen_jppo_s2); None: none"""
+    results/models/gen_jppo_s1); None: none"""
     progress_bar: bool = True
 
 

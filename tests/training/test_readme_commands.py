@@ -207,7 +207,7 @@ def test_every_readme_command_runs(workdir: Path, wheel_python: Path) -> None:
 def test_demo_trains_and_compares(workdir: Path) -> None:
     command = (f"python -m wedge_env.training.demo --n-timesteps 4096 --episodes 2 "
                f"--runs {workdir}/demo_runs --out {workdir}/demo --no-progress-bar "
-               f"--generalist {ROOT}/results/models/gen_jppo_s2")  # fmt: skip
+               f"--generalist {ROOT}/results/models/gen_jppo_s1")  # fmt: skip
     result = run(command, workdir, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
     assert "ppo_demo" in (workdir / "demo" / "comparison.md").read_text()
@@ -237,9 +237,9 @@ def test_make_demo_writes_only_into_ignored_folders() -> None:
     from wedge_env.training.demo import Args
 
     assert make_recipe("demo") == (
-        "python -m wedge_env.training.demo --generalist results/models/gen_jppo_s2"
+        "python -m wedge_env.training.demo --generalist results/models/gen_jppo_s1"
     )
-    assert (ROOT / "results/models/gen_jppo_s2/config.yaml").is_file()
+    assert (ROOT / "results/models/gen_jppo_s1/config.yaml").is_file()
     outputs = [str(Args().runs), str(Args().out)]
     res = subprocess.run(["git", "-C", str(ROOT), "check-ignore", "--no-index", *outputs],
                          capture_output=True, text=True)  # fmt: skip

@@ -9,9 +9,11 @@
 # over the run with optax), and it treats the time limit as a termination.
 # WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): tuned in short one-seed
 # trials (results/generalist/tuning.md): v2's values with 4 epochs and a learning rate of 1e-3
-# decayed linearly to 0 over the run (learning_rate_schedule: a jax_train key), the trial that
-# learned fastest and steadiest, run for 24M steps (trial t8 on the feasible distribution: grid
-# score 0.928 against 0.909 at 6M, seed 0); the generalists gen_jppo_s0..s4 (results/models/) ran it.
+# decayed linearly to 0 over the run (learning_rate_schedule: a jax_train key), deciding every
+# 0.04 s (dt 0.04 with 2 RK4 sub-steps, 750 decisions an episode: the same 30 s) for 24M
+# decisions. Deciding every 0.02 s for 24M decisions, the five seeds scored 0.92-0.98 over
+# the grid; every 0.04 s for 12M decisions 0.94-1.01; for 24M, seed 3 (the weakest at 12M)
+# 1.03. The generalists gen_jppo_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
   total_timesteps: 24000000
   num_envs: 32
@@ -32,6 +34,7 @@ WedgeTurnRandomized-v2:
   log_std_init: -1.07
   action_mean_scale: 0.01
   agent_kwargs: {activation: tanh, hidden_layer_sizes: [64, 64]}
+  env_kwargs: {dt: 0.04, n_substeps: 2, max_episode_steps: 750}
 
 # WedgeTurn-v2 (the default id): the distribution's entry (4 epochs, lr 1e-3 linearly to 0 over
 # 24M steps). Two one-seed trials here beat the paper textbook after 17-23 s and the fitted

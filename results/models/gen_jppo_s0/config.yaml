@@ -1,7 +1,11 @@
 library: rejax
 algo: ppo
 env_id: WedgeTurnRandomized-v2
-env_kwargs: {}
+env_kwargs:
+  dt: 0.04
+  n_substeps: 2
+  max_episode_steps: 750
+eval_env_id: WedgeTurnRandomized-v2
 seed: 0
 n_timesteps: 24000000
 n_envs: 32
@@ -33,21 +37,24 @@ hyperparams:
     hidden_layer_sizes:
     - 64
     - 64
-  env_kwargs: {}
+  env_kwargs:
+    dt: 0.04
+    n_substeps: 2
+    max_episode_steps: 750
 wedge_env_version: 0.7.0
-git_commit: 58be35da54b207596c22a1451f9f092c7f9308a4
+git_commit: b57abbe065194f76ea72348004db20306fad8c9d
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T02:02:04+0000
+created: 2026-12-24T18:53:09+0000
 result:
   num_timesteps: 24084480
   stopped_by: null
-  compile_s: 9.451
-  compile_cpu_s: 9.172
-  train_s: 115.282
-  train_cpu_s: 114.003
-  eval_s: 12.827
-  last_eval_return: 109.023
+  compile_s: 18.595
+  compile_cpu_s: 18.254
+  train_s: 240.503
+  train_cpu_s: 218.184
+  eval_s: 26.753
+  last_eval_return: 113.596

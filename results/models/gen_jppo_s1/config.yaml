@@ -1,7 +1,11 @@
 library: rejax
 algo: ppo
 env_id: WedgeTurnRandomized-v2
-env_kwargs: {}
+env_kwargs:
+  dt: 0.04
+  n_substeps: 2
+  max_episode_steps: 750
+eval_env_id: WedgeTurnRandomized-v2
 seed: 1
 n_timesteps: 24000000
 n_envs: 32
@@ -33,21 +37,24 @@ hyperparams:
     hidden_layer_sizes:
     - 64
     - 64
-  env_kwargs: {}
+  env_kwargs:
+    dt: 0.04
+    n_substeps: 2
+    max_episode_steps: 750
 wedge_env_version: 0.7.0
-git_commit: 58be35da54b207596c22a1451f9f092c7f9308a4
+git_commit: 6c1787b196400993fe41cdd98febad0c2bf610f2
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T02:02:04+0000
+created: 2026-12-24T18:58:02+0000
 result:
   num_timesteps: 24084480
   stopped_by: null
-  compile_s: 9.192
-  compile_cpu_s: 9.01
-  train_s: 115.007
-  train_cpu_s: 114.355
-  eval_s: 12.7
-  last_eval_return: 110.898
+  compile_s: 15.741
+  compile_cpu_s: 15.721
+  train_s: 190.061
+  train_cpu_s: 189.243
+  eval_s: 18.831
+  last_eval_return: 115.783
