@@ -861,9 +861,11 @@ def run_sections(args: Args, size: Sizes, res: dict[str, Any]) -> None:
 @contextlib.contextmanager
 def sigterm_exits() -> Iterator[None]:
     """SIGTERM raises SystemExit(143) while the block runs (Python's default would end the
-    process at once, losing what the benchmark has measured); the old handler after it."""
+    process at once, losing what the benchmark has measured), and is ignored from then on;
+    the old handler after it, unless a stop has set SIGTERM to be ignored."""
 
     def on_sigterm(signum: int, frame: Any) -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one: not during the exit
         raise SystemExit(128 + signum)
 
     try:
@@ -873,8 +875,9 @@ def sigterm_exits() -> Iterator[None]:
         return
     try:
         yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    finally:  # unless a stop set SIGTERM to be ignored (this handler, or a Ctrl-C storm's)
+        if signal.getsignal(signal.SIGTERM) is on_sigterm:
+            signal.signal(signal.SIGTERM, previous)
 
 
 def main(args: Args) -> dict[str, Any]:
@@ -891,15 +894,19 @@ def main(args: Args) -> dict[str, Any]:
     except BaseException:  # Ctrl-C, SIGTERM, an error: keep the sections that finished
         done = [k for k in res if k not in ("command", "sizes", "date", "machine")]
         res["stopped_after_s"] = time.perf_counter() - start
-        write_json(partial, rounded(res))
-        print(f"benchmark stopped; finished sections ({', '.join(done) or 'none'}) are in "
-              f"{partial}", file=sys.stderr, flush=True)  # fmt: skip
+        try:
+            write_json(partial, rounded(res))
+            where = f"are in {partial}"
+        except OSError as exc:  # the stop's own exception is the one to report
+            where = f"could not be written to {partial}: {exc.strerror or exc}"
+        print(f"benchmark stopped; finished sections ({', '.join(done) or 'none'}) {where}",
+              file=sys.stderr, flush=True)  # fmt: skip
         raise
-    partial.unlink(missing_ok=True)
     res["elapsed_s"] = time.perf_counter() - start
     write_json(args.out / "benchmarks.json", rounded(res))
     write_text(args.out / "benchmarks.md", markdown(res))
     plot_scaling(res["vector"], args.out / "benchmarks_scaling.png")
+    partial.unlink(missing_ok=True)  # only now: the complete files are written
     print(f"wrote {args.out}/benchmarks.md, .json and benchmarks_scaling.png", flush=True)
     return res
 

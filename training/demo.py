@@ -11,7 +11,8 @@ the committed multi-seed comparison in results/ stays as it is).
 3. with ``--generalist RUN`` (``make demo`` passes the committed ``results/models/gen_jppo_s1``,
    the rejax seed with the best return on its own training evaluations): evaluate that
    generalist, trained on ``WedgeTurnRandomized-v2``, on the fixed evaluation grid beside the
-   fitted textbook and the straight wedge (OUT/generalist/, its summary printed).  It trains
+   fitted textbook and the straight wedge, on the registered task (``--default-task``;
+   OUT/generalist/, its summary printed).  It trains
    no generalist: it evaluates a committed one (NumPy only, about 20 s).
 """
 
@@ -76,7 +77,7 @@ def main(args: Args, command: str = PROG) -> dict:
         grid = evaluate.Args(policies=("fitted", "straight"), grid=True, env_id=DISTRIBUTION_ID,
                              run=(f"generalist={args.generalist}",), reference="fitted",
                              out=args.out / "generalist", figures=False,
-                             progress=args.progress_bar)  # fmt: skip
+                             default_task=True, progress=args.progress_bar)  # fmt: skip
         evaluate.check(grid)
         if not (args.generalist / "config.yaml").is_file():
             raise UserError(f"--generalist {args.generalist}: not a run folder (no config.yaml)")

@@ -191,12 +191,12 @@ def run_policy(text: str, args: Args, kwargs: dict[str, Any]) -> Policy:
     except Exception as exc:  # a file the user named: any failure to load it is theirs
         raise UserError(f"--run {text}: {type(exc).__name__}: {exc}") from None
     agent, run_kwargs = run, run.env_kwargs
+    env_id = args.env_id or run.env_id
     if args.default_task:
         try:
-            agent, run_kwargs = DecisionInterval.for_default_task(run)
+            agent, run_kwargs = DecisionInterval.for_default_task(run, env_id)
         except ValueError as exc:
             raise UserError(f"--run {text}: --default-task: {exc}") from None
-    env_id = args.env_id or run.env_id
     return Policy(name, "run", agent, env_id, {**run_kwargs, **kwargs}, path)
 
 

@@ -159,6 +159,7 @@ def main(args: TuneArgs) -> Any:
     study = open_study(args, name, storage, space.get("trial", {}))
     if args.n_trials:
         same_space(study, {"file": str(space_path), **space}, space_path)
+        same_objective(study, args)
         objective = make_objective(args, space, args.out / name, storage)
         study.optimize(objective, n_trials=args.n_trials, timeout=args.timeout, catch=())
     if args.best is not None:
@@ -260,6 +261,26 @@ def same_space(study: Any, space: dict[str, Any], path: Path) -> None:
         raise UserError(
             f"--space {path}: study {study.study_name!r} was made with another search space "
             f"({stored.get('file')}); use that one or another --study-name"
+        )
+
+
+def same_objective(study: Any, args: TuneArgs) -> None:
+    """Store how a new study's trials are scored (--eval-env-id, --budget); refuse other
+    values for an existing study (its trials' values would not compare, nor --best).  A
+    study made before these were stored gets them from the first process that runs it."""
+    objective = {
+        "eval_env_id": args.eval_env_id,
+        "budget": None if args.budget is None else [args.budget[0], float(args.budget[1])],
+    }
+    stored = study.user_attrs.get("objective")
+    if stored is None:
+        study.set_user_attr("objective", objective)
+    elif stored != objective:
+        raise UserError(
+            f"study {study.study_name!r} scores its trials with --eval-env-id "
+            f"{stored['eval_env_id']} --budget {stored['budget']}, not --eval-env-id "
+            f"{objective['eval_env_id']} --budget {objective['budget']}; use those or another "
+            "--study-name"
         )
 
 

@@ -151,9 +151,13 @@ def test_sigterm_exits_with_143_inside_the_sections() -> None:
 
     previous = signal.signal(signal.SIGTERM, before)
     try:
+        with benchmark.sigterm_exits():
+            assert signal.getsignal(signal.SIGTERM) is not before
+        assert signal.getsignal(signal.SIGTERM) is before  # no stop: the old handler back
         with pytest.raises(SystemExit) as exc, benchmark.sigterm_exits():
             os.kill(os.getpid(), signal.SIGTERM)
         assert exc.value.code == 143
-        assert signal.getsignal(signal.SIGTERM) is before
+        # stopped: a second SIGTERM during the partial write and the exit is ignored
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN
     finally:
         signal.signal(signal.SIGTERM, previous)

@@ -3,6 +3,7 @@ is the return of the model it ends with."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -67,3 +68,8 @@ def test_an_eval_env_id_scores_every_trial_on_that_task(tmp_path: Path) -> None:
     with pytest.raises(UserError, match="eval"):
         tune.check(tune.TuneArgs(env_id="WedgeTurnRandomized-v2", eval_env_id="NoSuchTask-v2",
                                  out=tmp_path / "bad"))  # fmt: skip
+    # the same study, scored another way: refused before any trial runs
+    for other in ({"eval_env_id": None}, {"budget": ("wall", 2.0)}):
+        with pytest.raises(UserError, match="scores its trials with --eval-env-id WedgeTurn-v2"):
+            tune.main(dataclasses.replace(args, **other))
+    assert len(tune.main(dataclasses.replace(args, n_trials=0)).trials) == 1

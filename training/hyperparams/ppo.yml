@@ -41,8 +41,8 @@ WedgeTurnRandomized-v2:
 # WedgeTurn-v2 (the default id): tuned for wall time (issue 18). Trial 24 of the Optuna study
 # wall_distribution (python -m wedge_env.training.tune --env-id WedgeTurnRandomized-v2
 # --eval-env-id WedgeTurn-v2 --space training/hyperparams/search/ppo_wall.yml --budget wall 25;
-# every trial in results/tuning/wall_distribution/ppo.md): 64 envs x 64 steps, one batch of
-# 2048 split in 2, 8 epochs, lr 1e-3 decayed linearly to 0, clip 0.3, entropy 0.01, lambda 0.9,
+# every trial in results/tuning/wall_distribution/ppo.md): 64 envs x 64 steps, 2 minibatches
+# of 2048, 8 epochs, lr 1e-3 decayed linearly to 0, clip 0.3, entropy 0.01, lambda 0.9,
 # [64, 64], no observation normalisation; deciding every 0.04 s (dt 0.04 with 2 RK4
 # sub-steps, 750 decisions an episode: the same 30 s), for 1M decisions. Chosen over the
 # study's best trial, and over deciding every 0.02 s, on five seeds each

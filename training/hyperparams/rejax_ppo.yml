@@ -13,7 +13,8 @@
 # 0.04 s (dt 0.04 with 2 RK4 sub-steps, 750 decisions an episode: the same 30 s) for 24M
 # decisions. Deciding every 0.02 s for 24M decisions, the five seeds scored 0.92-0.98 over
 # the grid; every 0.04 s for 12M decisions 0.94-1.01; for 24M, seed 3 (the weakest at 12M)
-# 1.03. The generalists gen_jppo_s0..s4 (results/models/) ran it.
+# 1.03 (each on its own dt-0.04 env). The generalists gen_jppo_s0..s4 (results/models/) ran
+# it: 0.98-1.02 on the registered task (results/generalist/report.md).
 WedgeTurnRandomized-v2:
   total_timesteps: 24000000
   num_envs: 32
@@ -36,8 +37,8 @@ WedgeTurnRandomized-v2:
   agent_kwargs: {activation: tanh, hidden_layer_sizes: [64, 64]}
   env_kwargs: {dt: 0.04, n_substeps: 2, max_episode_steps: 750}
 
-# WedgeTurn-v2 (the default id): the distribution's entry (4 epochs, lr 1e-3 linearly to 0 over
-# 24M steps). Two one-seed trials here beat the paper textbook after 17-23 s and the fitted
+# WedgeTurn-v2 (the default id): the distribution's entry as it was before it decided every
+# 0.04 s (4 epochs, lr 1e-3 linearly to 0 over 24M steps of 0.02 s). Two one-seed trials here beat the paper textbook after 17-23 s and the fitted
 # textbook after 60-68 s of training; v1's values (2 epochs, 1.7e-3) beat the paper textbook
 # in 2 of 5 seeds (results/benchmarks.md of 2026-12-24 02:51).
 WedgeTurn-v2:
