@@ -22,6 +22,7 @@ import yaml
 
 from wedge_env.agents.jax_policy import POLICY, MLPPolicy, ObsStats, export_policy, policy_from_npz
 from wedge_env.agents.run import CHECKSUMS, CONFIG, checksums_text, load_run, verify_checksums
+from wedge_env.training.hyperparams import HYPERPARAMS_DIR, read_hyperparams
 
 HAS_JAX = all(importlib.util.find_spec(m) is not None for m in ("jax", "rejax", "gymnax"))
 needs_jax = pytest.mark.skipif(not HAS_JAX, reason="needs the [jax] extra (jax, gymnax, rejax)")
@@ -333,8 +334,10 @@ def test_the_evaluation_runs_on_eval_env_id(
         hyperparams=json.dumps(TINY), env_kwargs=json.dumps({"max_episode_steps": 50}),
     )  # fmt: skip
     assert jax_train.main(args) == 0
+    # the distribution's entry decides every 0.04 s: its env kwargs, then --env-kwargs
+    entry = read_hyperparams(HYPERPARAMS_DIR / "rejax_ppo.yml", "WedgeTurnRandomized-v2")
     assert [(c["env_id"], c["env_kwargs"]) for c in seen] == [
-        ("WedgeTurn-v2", {"max_episode_steps": 50})
+        ("WedgeTurn-v2", {**entry["env_kwargs"], "max_episode_steps": 50})
     ]
     config = yaml.safe_load((tmp_path / "run" / "config.yaml").read_text())
     assert (config["env_id"], config["eval_env_id"]) == ("WedgeTurnRandomized-v2", "WedgeTurn-v2")
