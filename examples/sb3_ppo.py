@@ -27,11 +27,10 @@ import gymnasium as gym
 import torch
 import yaml
 from stable_baselines3 import PPO
-from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
 import wedge_env
-from wedge_env.agents.run import DecisionInterval, RunPolicy
+from wedge_env.agents.run import DecisionInterval, RunPolicy, constructor_kwargs
 from wedge_env.agents.sb3 import SB3VecEnvAdapter
 
 
@@ -39,14 +38,10 @@ def main(n_timesteps: int = 500_000, episodes: int = 20, max_episode_steps: int 
          seed: int = 0) -> dict:  # fmt: skip
     path = resources.files("wedge_env.training") / "hyperparams" / "ppo.yml"
     hp = dict(yaml.safe_load(path.read_text())[wedge_env.ENV_ID])  # plain YAML, rl-zoo3's keys
-    n_envs, normalize, policy = hp.pop("n_envs"), hp.pop("normalize"), hp.pop("policy")
-    hp.pop("n_timesteps")  # the tuned budget (1M decisions); this example's is --n-timesteps
+    n_envs, normalize, policy = hp["n_envs"], hp["normalize"], hp.pop("policy")
     kwargs = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
     # The entry decides every 0.04 s: dt 0.04 with 2 RK4 sub-steps, 750 decisions an episode.
-    train_kwargs = {**hp.pop("env_kwargs", {}), **kwargs}
-    for key in ("learning_rate", "clip_range"):  # rl-zoo3's lin_X: from X to 0 over the run
-        if isinstance(hp.get(key), str):
-            hp[key] = LinearSchedule(float(hp[key].removeprefix("lin_")), 0.0, 1.0)
+    train_kwargs = {**hp.get("env_kwargs", {}), **kwargs}
     torch.set_num_threads(1)  # small nets: more threads only contend (wedge-train's default)
 
     # SB3 resets finished envs within the step (SAME_STEP), as the adapter requires.
@@ -57,7 +52,11 @@ def main(n_timesteps: int = 500_000, episodes: int = 20, max_episode_steps: int 
     env.seed(seed)
     env = VecNormalize(env, gamma=hp["gamma"], **normalize)
 
-    model = PPO(policy, env, seed=seed, device="cpu", **hp)
+    # PPO's arguments as rl-zoo3 reads the entry (lin_X: a schedule from X to 0 over the run);
+    # it leaves out n_envs, normalize, env_kwargs and the tuned budget n_timesteps (1M
+    # decisions; this example's is --n-timesteps).
+    ppo_kwargs = constructor_kwargs(hp, n_actions=venv.single_action_space.shape[0])
+    model = PPO(policy, env, seed=seed, device="cpu", **ppo_kwargs)
     start = time.perf_counter()
     model.learn(total_timesteps=n_timesteps)
     elapsed = time.perf_counter() - start

@@ -38,8 +38,8 @@ WedgeTurnRandomized-v2:
   env_kwargs: {dt: 0.04, n_substeps: 2, max_episode_steps: 750}
 
 # WedgeTurn-v2 (the default id): the distribution's entry as it was before it decided every
-# 0.04 s (4 epochs, lr 1e-3 linearly to 0 over 24M steps of 0.02 s). Two one-seed trials here beat the paper textbook after 17-23 s and the fitted
-# textbook after 60-68 s of training; v1's values (2 epochs, 1.7e-3) beat the paper textbook
+# 0.04 s (4 epochs, lr 1e-3 linearly to 0 over 24M steps of 0.02 s). Two one-seed trials here
+# beat the paper textbook after 17-23 s and the fitted textbook after 60-68 s of training; v1's values (2 epochs, 1.7e-3) beat the paper textbook
 # in 2 of 5 seeds (results/benchmarks.md of 2026-12-24 02:51).
 WedgeTurn-v2:
   total_timesteps: 24000000
