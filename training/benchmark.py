@@ -465,16 +465,17 @@ def first_beat(run: dict[str, Any], level: float) -> dict[str, Any] | None:
 
 
 #: jax_train's arguments in the benchmark: the short runs (throughput only) and the runs
-#: timed to beat the textbooks (PPO with its file's schedule, 24M steps on WedgeTurn-v2, an
-#: evaluation every 0.5M, unless it beats the fitted textbook first; SAC, with --beat-sac, to
-#: its file's 600k unless it beats the paper textbook first).  A shorter total would shorten
-#: the learning-rate schedule with it and time another configuration.
+#: timed to beat the textbooks (PPO with its file's schedule, 24M decisions of 0.04 s on
+#: WedgeTurn-v2, an evaluation every 0.5M, unless it beats the fitted textbook first; SAC,
+#: with --beat-sac, to its file's 600k unless it beats the paper textbook first).  A shorter
+#: total would shorten the learning-rate schedule with it and time another configuration.
 REJAX_SHORT = {"ppo": ["--total-timesteps", "16384"], "sac": ["--total-timesteps", "40000"]}
 REJAX_BEAT = {"ppo": ["--chunks", "48", "--eval-episodes", "10"],
               "sac": ["--chunks", "15", "--eval-episodes", "10"]}  # fmt: skip
 #: The same PPO seeds trained on the task distribution (its entry), evaluated at the paper
-#: task every 250k steps until they beat the paper textbook: the fixed task holds PPO at a
-#: plateau of short turns (about 49) for millions of steps, the distribution does not.
+#: task every 250k decisions until they beat the paper textbook (deciding every 0.02 s, the
+#: fixed task held PPO at a plateau of short turns, about 49, for millions of steps, and the
+#: distribution did not).
 REJAX_DIST = ["--env-id", "WedgeTurnRandomized-v2", "--eval-env-id", ENV_ID, "--chunks", "96",
               "--eval-episodes", "10"]  # fmt: skip
 
@@ -812,7 +813,7 @@ def beat_markdown(rj: dict[str, Any]) -> str:
         "CPU seconds of the same (all threads); the compile is on its own. PPO runs end at "
         "the fitted textbook or its total steps. *on WedgeTurnRandomized-v2*: PPO's entry "
         f"for the task distribution, evaluated at the paper task ({ENV_ID}, `--eval-env-id`) "
-        "every 250k steps and ended at the paper textbook.\n\n" + table(head, rows)
+        "every 250k decisions and ended at the paper textbook.\n\n" + table(head, rows)
     )
 
 

@@ -37,10 +37,14 @@ WedgeTurnRandomized-v2:
   agent_kwargs: {activation: tanh, hidden_layer_sizes: [64, 64]}
   env_kwargs: {dt: 0.04, n_substeps: 2, max_episode_steps: 750}
 
-# WedgeTurn-v2 (the default id): the distribution's entry as it was before it decided every
-# 0.04 s (4 epochs, lr 1e-3 linearly to 0 over 24M steps of 0.02 s). Two one-seed trials here
-# beat the paper textbook after 17-23 s and the fitted textbook after 60-68 s of training; v1's values (2 epochs, 1.7e-3) beat the paper textbook
-# in 2 of 5 seeds (results/benchmarks.md of 2026-12-24 02:51).
+# WedgeTurn-v2 (the default id): the distribution's entry, the same values deciding every
+# 0.04 s for 24M decisions (copied: the YAML reader refuses aliases). Two one-seed trials here
+# (seeds 0 and 3, the other core busy) beat the paper textbook at their first evaluation (0.5M
+# decisions, 4.8-5.4 s of training) and the fitted textbook after 46-47 s. Deciding every
+# 0.02 s (the same values, 24M steps), seed 3 stayed at the short-turn plateau (about 49) and
+# the others beat the paper textbook after 17.6-24.4 s (results/benchmarks.md of 2026-12-24
+# 17:04); v1's values (2 epochs, 1.7e-3) beat it in 2 of 5 seeds (results/benchmarks.md of
+# 2026-12-24 02:51).
 WedgeTurn-v2:
   total_timesteps: 24000000
   num_envs: 32
@@ -61,6 +65,7 @@ WedgeTurn-v2:
   log_std_init: -1.07
   action_mean_scale: 0.01
   agent_kwargs: {activation: tanh, hidden_layer_sizes: [64, 64]}
+  env_kwargs: {dt: 0.04, n_substeps: 2, max_episode_steps: 750}
 
 # WedgeTurn-v1: SB3's tuned entry (hyperparams/ppo.yml) in rejax's terms.
 WedgeTurn-v1:
