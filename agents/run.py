@@ -483,7 +483,7 @@ class DecisionInterval:
     ) -> tuple[Any, dict[str, Any]]:
         """The run as a policy for the default control rate of its env id (or ``env_id``),
         and its env arguments without the interval ones (:func:`interval_of`)."""
-        k, kwargs = interval_of(env_id or run.env_id, run.env_kwargs)
+        k, kwargs = interval_of(env_id or run.env_id, run.env_kwargs, run.env_id)
         return (run if k == 1 else cls(run, k)), kwargs
 
     def predict(
@@ -509,15 +509,20 @@ class DecisionInterval:
         return (self._last[0] if single else self._last.copy()), None
 
 
-def interval_of(env_id: str, env_kwargs: dict[str, Any]) -> tuple[int, dict[str, Any]]:
+def interval_of(
+    env_id: str, env_kwargs: dict[str, Any], run_env_id: str | None = None
+) -> tuple[int, dict[str, Any]]:
     """(k, the env arguments without the interval ones) for a run made with ``dt = k × the
-    default dt`` and ``n_substeps = k``; ValueError for any other dt.  The default dt is
-    that of the registered env's arguments, read without building an env."""
+    default dt`` of ``env_id`` and ``n_substeps = k``; ValueError for any other dt.  The run
+    was made on ``run_env_id`` (default ``env_id``) with ``env_kwargs``: where these leave
+    ``dt`` or ``n_substeps`` out, that id's defaults are the run's.  The defaults are read from
+    the registered envs' arguments, without building an env."""
     from wedge_env.task import make_task_params
 
     with superseded_ids_allowed():
         default_dt = make_task_params(**gym.spec(env_id).kwargs).dt
-    dt, n_sub = env_kwargs.get("dt", default_dt), env_kwargs.get("n_substeps", 1)
+        own = make_task_params(**gym.spec(run_env_id or env_id).kwargs)
+    dt, n_sub = env_kwargs.get("dt", own.dt), env_kwargs.get("n_substeps", own.n_substeps)
     k = round(dt / default_dt)
     if k < 1 or abs(k * default_dt - dt) > 1e-9 or (k > 1 and n_sub != k):
         raise ValueError(f"dt {dt} with n_substeps {n_sub} is no whole multiple of {default_dt}")

@@ -459,7 +459,7 @@ def make_eval_env(args: TrainArgs, exp: Experiment) -> tuple[Any, int]:
 
     k, kwargs, env_id = 1, exp.env_kwargs, args.eval_env_id or args.env_id
     with contextlib.suppress(ValueError):  # a dt that is no multiple: the training env
-        k, kwargs = interval_of(env_id, exp.env_kwargs) if exp.wedge else (1, kwargs)
+        k, kwargs = interval_of(env_id, exp.env_kwargs, args.env_id) if exp.wedge else (1, kwargs)
     seed, vec = args.seed + EVAL_SEED_OFFSET, "dummy" if exp.vec == "subproc" else exp.vec
     # The evaluation reads the finished episodes' info only: no step info for the others.
     return make_monitored_vec_env(

@@ -3,6 +3,7 @@ task (every k-th step, its last action held in between, per row)."""
 
 from __future__ import annotations
 
+import dataclasses
 from types import SimpleNamespace
 
 import gymnasium as gym
@@ -66,6 +67,20 @@ def test_interval_of_reads_the_default_dt_without_building_an_env(monkeypatch):
     monkeypatch.setattr(gym, "make", refuse)
     assert interval_of("WedgeTurn-v1", {"dt": 0.06, "n_substeps": 3}) == (3, {})
     assert interval_of("WedgeTurn-v0", {"slope_deg": 8.0}) == (1, {"slope_deg": 8.0})
+
+
+def test_interval_of_counts_the_run_ids_own_default_dt(monkeypatch):
+    """A run made on an id whose default dt is 0.04 s, without a dt of its own, decides every
+    2 steps of another id's 0.02 s: the run's defaults come from its own id, not the eval id."""
+    spec = gym.spec("WedgeTurn-v2")
+    monkeypatch.setitem(gym.registry, "WedgeTurnCoarse-v2", dataclasses.replace(
+        spec, id="WedgeTurnCoarse-v2", name="WedgeTurnCoarse",
+        kwargs={**spec.kwargs, "dt": 0.04, "n_substeps": 2}))  # fmt: skip
+    assert interval_of("WedgeTurn-v2", {}, "WedgeTurnCoarse-v2") == (2, {})
+    assert interval_of("WedgeTurnCoarse-v2", {}) == (1, {})
+    run = SimpleNamespace(env_id="WedgeTurnCoarse-v2", env_kwargs={"slope_deg": 8.0})
+    policy, kwargs = DecisionInterval.for_default_task(run, "WedgeTurn-v2")
+    assert policy.k == 2 and kwargs == {"slope_deg": 8.0}
 
 
 def test_decision_interval_on_the_native_env_matches_the_scalar_env_acting_every_k_steps():
