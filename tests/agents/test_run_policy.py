@@ -73,9 +73,9 @@ def test_interval_of_counts_the_run_ids_own_default_dt(monkeypatch):
     """A run made on an id whose default dt is 0.04 s, without a dt of its own, decides every
     2 steps of another id's 0.02 s: the run's defaults come from its own id, not the eval id."""
     spec = gym.spec("WedgeTurn-v2")
-    monkeypatch.setitem(gym.registry, "WedgeTurnCoarse-v2", dataclasses.replace(
-        spec, id="WedgeTurnCoarse-v2", name="WedgeTurnCoarse",
-        kwargs={**spec.kwargs, "dt": 0.04, "n_substeps": 2}))  # fmt: skip
+    coarse = dataclasses.replace(spec, id="WedgeTurnCoarse-v2",
+                                 kwargs={**spec.kwargs, "dt": 0.04, "n_substeps": 2})  # fmt: skip
+    monkeypatch.setitem(gym.registry, "WedgeTurnCoarse-v2", coarse)
     assert interval_of("WedgeTurn-v2", {}, "WedgeTurnCoarse-v2") == (2, {})
     assert interval_of("WedgeTurnCoarse-v2", {}) == (1, {})
     run = SimpleNamespace(env_id="WedgeTurnCoarse-v2", env_kwargs={"slope_deg": 8.0})
