@@ -515,14 +515,23 @@ def interval_of(
     """(k, the env arguments without the interval ones) for a run made with ``dt = k × the
     default dt`` of ``env_id`` and ``n_substeps = k``; ValueError for any other dt.  The run
     was made on ``run_env_id`` (default ``env_id``) with ``env_kwargs``: where these leave
-    ``dt`` or ``n_substeps`` out, that id's defaults are the run's.  The defaults are read from
-    the registered envs' arguments, without building an env."""
+    ``dt`` or ``n_substeps`` out, that id's defaults are the run's (ValueError where it is not
+    registered).  The defaults are read from the registered envs' arguments, without building
+    an env.  ``env_id``'s own steps are assumed to be of one RK4 sub-step, as every
+    registered id's are."""
     from wedge_env.task import make_task_params
 
     with superseded_ids_allowed():
-        default_dt = make_task_params(**gym.spec(env_id).kwargs).dt
-        own = make_task_params(**gym.spec(run_env_id or env_id).kwargs)
-    dt, n_sub = env_kwargs.get("dt", own.dt), env_kwargs.get("n_substeps", own.n_substeps)
+        default = make_task_params(**gym.spec(env_id).kwargs)
+        own = default
+        if run_env_id not in (None, env_id) and not {"dt", "n_substeps"} <= env_kwargs.keys():
+            try:
+                own = make_task_params(**gym.spec(run_env_id).kwargs)
+            except gym.error.Error as exc:
+                raise ValueError(f"the run's env id {run_env_id!r}: {exc}") from None
+    dt = env_kwargs.get("dt", own.dt)
+    n_sub = env_kwargs.get("n_substeps", own.n_substeps)
+    default_dt = default.dt
     k = round(dt / default_dt)
     if k < 1 or abs(k * default_dt - dt) > 1e-9 or (k > 1 and n_sub != k):
         raise ValueError(f"dt {dt} with n_substeps {n_sub} is no whole multiple of {default_dt}")

@@ -342,15 +342,18 @@ def exported(algo_name: str, activation: str, algo: Any, ts: Any) -> bytes:
     )
 
 
-def evaluate_policy(policy: bytes, config: dict[str, Any], seed: int, episodes: int) -> Any:
+def evaluate_policy(
+    policy: bytes, config: dict[str, Any], seed: int, episodes: int, env_id: str | None = None
+) -> Any:
     """Deterministic returns of ``policy`` (policy.npz bytes) on the periodic evaluation's
-    episodes (:func:`wedge_env.training.train.evaluation_returns`)."""
+    episodes (:func:`wedge_env.training.train.evaluation_returns`), on ``env_id`` (default:
+    the run's own id)."""
     from wedge_env.agents.jax_policy import policy_from_npz
     from wedge_env.agents.run import RunPolicy
     from wedge_env.training.train import evaluation_returns
 
     model, stats = policy_from_npz(policy, Path("policy.npz"))
-    return evaluation_returns(RunPolicy(model, stats, config), seed, episodes)
+    return evaluation_returns(RunPolicy(model, stats, config), seed, episodes, env_id)
 
 
 def save_policy(
@@ -447,8 +450,7 @@ def after_chunk(
     if not args.eval_episodes:
         return True
     with clock.timing("eval"):
-        on = config if args.eval_env_id is None else {**config, "env_id": args.eval_env_id}
-        returns = evaluate_policy(p.policy, on, args.seed, args.eval_episodes)
+        returns = evaluate_policy(p.policy, config, args.seed, args.eval_episodes, args.eval_env_id)
     h = p.history
     h["timesteps"].append(p.steps)
     h["results"].append(returns)

@@ -81,6 +81,10 @@ def test_interval_of_counts_the_run_ids_own_default_dt(monkeypatch):
     run = SimpleNamespace(env_id="WedgeTurnCoarse-v2", env_kwargs={"slope_deg": 8.0})
     policy, kwargs = DecisionInterval.for_default_task(run, "WedgeTurn-v2")
     assert policy.k == 2 and kwargs == {"slope_deg": 8.0}
+    # An id not registered here: its dt and n_substeps given, or a ValueError naming it.
+    assert interval_of("WedgeTurn-v2", {"dt": 0.04, "n_substeps": 2}, "Elsewhere-v0") == (2, {})
+    with pytest.raises(ValueError, match="Elsewhere-v0"):
+        interval_of("WedgeTurn-v2", {}, "Elsewhere-v0")
 
 
 def test_decision_interval_on_the_native_env_matches_the_scalar_env_acting_every_k_steps():

@@ -323,9 +323,9 @@ def test_the_evaluation_runs_on_eval_env_id(
     seen = []
     real = jax_train.evaluate_policy
 
-    def recorded(policy, config, *a):
-        seen.append(dict(config))
-        return real(policy, config, *a)
+    def recorded(policy, config, seed, episodes, env_id=None):
+        seen.append((config["env_id"], env_id, config["env_kwargs"]))
+        return real(policy, config, seed, episodes, env_id)
 
     monkeypatch.setattr(jax_train, "evaluate_policy", recorded)
     args = jax_train.JaxTrainArgs(
@@ -336,8 +336,9 @@ def test_the_evaluation_runs_on_eval_env_id(
     assert jax_train.main(args) == 0
     # the distribution's entry decides every 0.04 s: its env kwargs, then --env-kwargs
     entry = read_hyperparams(HYPERPARAMS_DIR / "rejax_ppo.yml", "WedgeTurnRandomized-v2")
-    assert [(c["env_id"], c["env_kwargs"]) for c in seen] == [
-        ("WedgeTurn-v2", {**entry["env_kwargs"], "max_episode_steps": 50})
+    # the run's own id (its defaults) and the id it is evaluated on
+    assert seen == [
+        ("WedgeTurnRandomized-v2", "WedgeTurn-v2", {**entry["env_kwargs"], "max_episode_steps": 50})
     ]
     config = yaml.safe_load((tmp_path / "run" / "config.yaml").read_text())
     assert (config["env_id"], config["eval_env_id"]) == ("WedgeTurnRandomized-v2", "WedgeTurn-v2")
