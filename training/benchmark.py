@@ -478,6 +478,8 @@ REJAX_BEAT = {"ppo": ["--chunks", "48", "--eval-episodes", "10"],
 #: distribution did not).
 REJAX_DIST = ["--env-id", "WedgeTurnRandomized-v2", "--eval-env-id", ENV_ID, "--chunks", "96",
               "--eval-episodes", "10"]  # fmt: skip
+#: The level each timed rejax run stops at (the levels above it are not timed).
+REJAX_STOPS = {"ppo": "fitted", "sac": "textbook", "ppo_dist": "textbook"}
 
 
 def bench_rejax(args: Args, size: Sizes) -> dict[str, Any]:
@@ -489,8 +491,7 @@ def bench_rejax(args: Args, size: Sizes) -> dict[str, Any]:
     targets = textbook_targets()
     out: dict[str, Any] = {"targets": targets, "ppo": [], "sac": []}
     short = ["--chunks", "2", "--eval-episodes", "2"]
-    stop = {"ppo": ["--stop-at", str(targets["fitted"])],
-            "sac": ["--stop-at", str(targets["textbook"])]}  # fmt: skip
+    stop = {name: ["--stop-at", str(targets[level])] for name, level in REJAX_STOPS.items()}
     beat = {"ppo": args.beat_seeds > 0 and not args.quick, "sac": args.beat_sac}
     with tempfile.TemporaryDirectory() as tmp:
         for algo in ("ppo", "sac"):
@@ -502,7 +503,7 @@ def bench_rejax(args: Args, size: Sizes) -> dict[str, Any]:
                 jax_run(algo, seed, extra, Path(tmp)) | {"timed": beat[algo]} for seed in seeds
             ]
         if beat["ppo"]:
-            extra = [*REJAX_DIST, "--stop-at", str(targets["textbook"])]
+            extra = [*REJAX_DIST, *stop["ppo_dist"]]
             out["ppo_dist"] = [
                 jax_run("ppo", seed, extra, Path(tmp), f"ppo_dist_s{seed}") | {"timed": True}
                 for seed in range(args.beat_seeds)
@@ -569,15 +570,26 @@ def bench_sb3_beat(seeds: int, targets: dict[str, float]) -> dict[str, Any]:
     return out
 
 
+#: What the time-to-beat tables' steps count.
+DECISIONS = (
+    "*steps*: the run's decisions; an entry with dt = k × the registered task's dt "
+    "(`env_kwargs`) decides once per k of its steps, and it is evaluated on the registered "
+    "task acting every k steps."
+)
+
 #: The textbooks' levels, lowest first.
 LEVELS = ("textbook", "fitted")
 
 
-def sb3_timed(route: str, level: str) -> bool:
-    """Whether a route's runs are timed to ``level``: they run on past the levels below the
-    one they stop at (``SB3_ROUTES``), not past it."""
-    stop = SB3_ROUTES[route][1]
+def timed_to(stop: str, level: str) -> bool:
+    """Whether runs that stop at the level ``stop`` are timed to ``level``: they run on past
+    the levels below it, not past it."""
     return level == stop or LEVELS.index(level) < LEVELS.index(stop)
+
+
+def sb3_timed(route: str, level: str) -> bool:
+    """Whether a route's runs are timed to ``level`` (their stop: ``SB3_ROUTES``)."""
+    return timed_to(SB3_ROUTES[route][1], level)
 
 
 def sb3_beat_markdown(sb: dict[str, Any]) -> str:
@@ -621,7 +633,7 @@ def sb3_beat_markdown(sb: dict[str, Any]) -> str:
         "or its 1M steps; *on WedgeTurnRandomized-v2*: trained on the task distribution, "
         f"evaluated at the paper task (`--eval-env-id {ENV_ID}`), ended at the paper "
         "textbook (–: not timed). The median counts a seed that never beats a level as "
-        "infinite (no median: half the seeds or more never did).\n\n"
+        f"infinite (no median: half the seeds or more never did). {DECISIONS}\n\n"
         + table(head, rows)
         + "\n"
         + "".join(f"- {m}\n" for m in medians)
@@ -787,7 +799,9 @@ def jax_markdown(res: dict[str, Any]) -> list[str]:
 def beat_markdown(rj: dict[str, Any]) -> str:
     t = rj["targets"]
 
-    def cell(b: dict[str, Any] | None, key: str) -> Any:
+    def cell(name: str, b: dict[str, Any] | None, level: str, key: str) -> Any:
+        if not timed_to(REJAX_STOPS[name], level):
+            return "–"
         return "never" if b is None else fmt(round(b[key], 1))
 
     head = ["run", "compile [s]", "compile CPU [s]"] + [
@@ -797,7 +811,7 @@ def beat_markdown(rj: dict[str, Any]) -> str:
               "ppo_dist": "rejax PPO on WedgeTurnRandomized-v2"}  # fmt: skip
     rows = [
         [f"{label} seed {i}", fmt(round(r["compile_s"], 1)), fmt(round(r["compile_cpu_s"], 1))]
-        + [cell(r["beat"][n], k) for n in t for k in ("steps", "train_s", "train_cpu_s")]
+        + [cell(name, r["beat"][n], n, k) for n in t for k in ("steps", "train_s", "train_cpu_s")]
         for name, label in labels.items()
         for i, r in enumerate(rj.get(name, []))
         if r["timed"]
@@ -810,10 +824,11 @@ def beat_markdown(rj: dict[str, Any]) -> str:
         "`training.jax_train`) whose mean return exceeds the textbook's mean return on the "
         "comparison's seeds 1000..1019 (recomputed here). *train s*: seconds of the training "
         "chunks up to it (wall; compile and evaluations excluded), *train CPU s* the process's "
-        "CPU seconds of the same (all threads); the compile is on its own. PPO runs end at "
-        "the fitted textbook or its total steps. *on WedgeTurnRandomized-v2*: PPO's entry "
-        f"for the task distribution, evaluated at the paper task ({ENV_ID}, `--eval-env-id`) "
-        "every 250k decisions and ended at the paper textbook.\n\n" + table(head, rows)
+        "CPU seconds of the same (all threads); the compile is on its own. A PPO run ends at "
+        "the fitted textbook, a SAC run at the paper textbook, or either at its total steps "
+        "(–: a level past its end, not timed). *on WedgeTurnRandomized-v2*: PPO's entry for "
+        f"the task distribution, evaluated at the paper task ({ENV_ID}, `--eval-env-id`) "
+        f"every 250k decisions and ended at the paper textbook. {DECISIONS}\n\n" + table(head, rows)
     )
 
 

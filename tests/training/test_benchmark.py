@@ -84,9 +84,14 @@ def test_time_to_beat_is_the_first_evaluation_above_the_level() -> None:
         f"| rejax PPO on {benchmark.ENV_ID} seed 0 | 12 | 11 | 200 | 2 | 3 | 300 | 3 | 4.5 |"
         in text
     )
-    dist = {**run, "beat": {"textbook": run["beat"]["textbook"], "fitted": None}}
-    text = benchmark.beat_markdown({"targets": targets, "ppo": [], "sac": [], "ppo_dist": [dist]})
-    assert "| rejax PPO on WedgeTurnRandomized-v2 seed 0 | 12 | 11 | 200 | 2 | 3 | never |" in text
+    # a run timed to the fitted textbook that never beat it; runs that stop at the paper
+    # textbook (SAC, the distribution route) are not timed past it
+    short_of = {**run, "beat": {"textbook": run["beat"]["textbook"], "fitted": None}}
+    text = benchmark.beat_markdown({"targets": targets, "ppo": [short_of], "sac": [short_of],
+                                    "ppo_dist": [short_of]})  # fmt: skip
+    assert f"| rejax PPO on {benchmark.ENV_ID} seed 0 | 12 | 11 | 200 | 2 | 3 | never |" in text
+    assert f"| rejax SAC on {benchmark.ENV_ID} seed 0 | 12 | 11 | 200 | 2 | 3 | – | – | – |" in text
+    assert "| rejax PPO on WedgeTurnRandomized-v2 seed 0 | 12 | 11 | 200 | 2 | 3 | – |" in text
     short = {**run, "timed": False}
     assert "Not timed" in benchmark.beat_markdown({"targets": targets, "ppo": [short], "sac": []})
 
