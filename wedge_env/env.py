@@ -24,6 +24,7 @@ from wedge_env.task import (
     info,
     make_task_params,
     numeric_array,
+    obs_mode,
     obs_names,
     observation_bounds,
     observe,
@@ -149,6 +150,11 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     their ranges: a network needs no running normalisation (VecNormalize), whose
     statistics of entries held constant in training blow up any other task.  v0/v1
     observe the physical values; the bounds below are physical (v2's Box: ÷ scale).
+    ``range_obs=True`` (v2) observes (value − centre) / spread instead, fixed numbers from
+    known ranges (:data:`~wedge_env.task.RANGE_OBS`: the task distribution's ranges of α,
+    V* and L* map onto [−1, 1], β's range is ±β_m, the held controls' their action
+    ranges), which spreads the task entries over the distribution; physical values come
+    back to within float32 rounding.
 
     | Num | Observation       | Min       | Max      | Unit  | v2 scale |
     |-----|-------------------|-----------|----------|-------|----------|
@@ -175,6 +181,27 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     of real turns); w is ``corridor_half_width``; in paper mode
     γ_max = γ_w, Ψ_max = Ψ_m.
     Values beyond the bounds (at termination, or a turn advance over 100 m) are clipped.
+
+    ``range_obs=True``: entry = (value − centre) / spread.
+
+    | Num | Centre | Spread | Unit | From |
+    |-----|--------|--------|------|------|
+    | 0 | 3 | 0.5 | m/s | V* range of the distribution |
+    | 1 | 0 | 0.5 | m/s | half the V* range |
+    | 2 | 0 | 0.6428 | – | ±sin β_m (paper: β_m = 40°) |
+    | 3 | 0.883 | 0.117 | – | [cos β_m, 1] |
+    | 4 | 0 | 0.9308 | rad/s | 2β_m V*/L* at the centres: a turn's mean rate |
+    | 5 | 0 | 1.202 | m | L* tan β_m / π: a sine path's amplitude |
+    | 6 | 0 | 1 | – | ±1 |
+    | 7 | 0.6981 | 0.1745 | rad | β_m ± 10° (the distribution holds β_m) |
+    | 8 | 0.1396 | 0.03491 | rad | slope range of the distribution |
+    | 9 | 4.5 | 0.5 | m | L* range of the distribution |
+    | 10 | 2.25 | 2.25 | m | [0, L*] at the centre |
+    | 11 | 0.5 | 0.5 | – | [0, 1] |
+    | 12 | -0.2618 | 0.2618 | rad | [−γ_max, 0] at the default γ_max |
+    | 13 | 0.2618 | 0.2618 | rad | [0, γ_max] at the default γ_max |
+    | 14 | 0.3927 | 0.3927 | rad | [0, Ψ_max] at the default Ψ_max |
+    | 15 | 0.3927 | 0.3927 | rad | [0, Ψ_max] at the default Ψ_max |
 
     ## Rewards
 
@@ -253,6 +280,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
     | target_turn_length | 4.5 | L*, x-advance per turn (paper: ≈ 4.5 m), (1 m, 30 m] |
     | initial_beta_deg | None | β0, (-90°, 90°); None: uniform in ±0.9999 β* |
     | feasible_tasks | False | only feasible tasks (α, V*, L*; wedge_env.region), False or True |
+    | range_obs | False | v2: observe (value − centre)/spread by known ranges, False or True |
     | dt | 0.02 | control interval, [0.001 s, 0.1 s] |
     | n_substeps | 1 | RK4 sub-steps per control interval, [1, 100], an integer |
     | corridor_half_width | 6.0 | w, \\|y\\| beyond it ends the episode, (0 m, 1000 m] |
@@ -337,6 +365,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
         self.obs_names = obs_names(self.params)
         self.action_space = spaces.Box(-1.0, 1.0, (k,), np.float32)
         low, high = observation_bounds(self.params)
+        self._obs_mode = obs_mode(self.params)
         self._obs_low, self._obs_high = low, high
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self._state: TaskState | None = None
@@ -463,7 +492,7 @@ class WedgeTurnEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _observe(self) -> np.ndarray:
         assert self._state is not None
-        return observe(self._state, self._obs_low, self._obs_high, self.params.version)
+        return observe(self._state, self._obs_low, self._obs_high, self._obs_mode)
 
     def _validated_action(self, action: Any) -> list[float]:
         k = self.params.action_dim

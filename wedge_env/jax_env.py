@@ -40,6 +40,7 @@ from wedge_env.task import (
     TERMINATION_REASONS,
     TaskState,
     make_task_params,
+    obs_mode,
     observation_bounds,
     observe,
     reset_state,
@@ -121,6 +122,7 @@ class WedgeTurnJax(environment.Environment):
         self.task_params = make_task_params(**kwargs)
         self.dtype = jnp.dtype(dtype)
         self._obs_low, self._obs_high = observation_bounds(self.task_params)
+        self._obs_mode = obs_mode(self.task_params)
 
     @property
     def default_params(self) -> EnvParams:
@@ -230,7 +232,7 @@ class WedgeTurnJax(environment.Environment):
         return state.time >= params.max_steps_in_episode
 
     def _observe(self, task: TaskState) -> jax.Array:
-        return observe(task, self._obs_low, self._obs_high, self.task_params.version)
+        return observe(task, self._obs_low, self._obs_high, self._obs_mode)
 
     def _cast(self, task: TaskState) -> TaskState:
         """Every leaf in :attr:`dtype`: ``lax.select`` in the autoreset needs the reset and the

@@ -38,6 +38,7 @@ from wedge_env.task import (
     info,
     make_task_params,
     numeric_array,
+    obs_mode,
     observation_bounds,
     observe,
     parse_reset_options,
@@ -403,6 +404,7 @@ class WedgeTurnVectorEnv(VectorEnv):
         self.single_action_space = spaces.Box(-1.0, 1.0, (self.params.action_dim,), np.float32)
         self.action_space = batch_space(self.single_action_space, n)
         low, high = observation_bounds(self.params)
+        self._obs_mode = obs_mode(self.params)
         self._obs_low, self._obs_high = low, high
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, n)
@@ -787,7 +789,7 @@ class WedgeTurnVectorEnv(VectorEnv):
     def _observe(self) -> np.ndarray:
         assert self._state is not None
         return observe(
-            self._state, self._obs_low, self._obs_high, self.params.version, self._beta_trig()
+            self._state, self._obs_low, self._obs_high, self._obs_mode, self._beta_trig()
         )
 
     def _validated_actions(self, actions: Any, pending: np.ndarray | None) -> np.ndarray:

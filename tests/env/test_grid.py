@@ -91,11 +91,12 @@ def test_episodes_draw_slope_speed_and_size_inside_the_ranges_and_the_band():
     assert info["target_speed"] == 3.0 and info["target_turn_length"] == 4.5
 
 
-def test_the_distribution_passes_both_checkers_with_zero_warnings():
+@pytest.mark.parametrize("extra", [{}, {"range_obs": True}], ids=["scaled", "range_obs"])
+def test_the_distribution_passes_both_checkers_with_zero_warnings(extra):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(_make().unwrapped, skip_render_check=True)
-        sb3_check_env(_make().unwrapped)
+        check_env(_make(**extra).unwrapped, skip_render_check=True)
+        sb3_check_env(_make(**extra).unwrapped)
     assert [str(w.message) for w in caught] == []
 
 

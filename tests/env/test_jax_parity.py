@@ -21,6 +21,7 @@ jnp = jax.numpy
 from wedge_env.agents import TextbookPolicy  # noqa: E402
 from wedge_env.task import (  # noqa: E402
     make_task_params,
+    obs_mode,
     observation_bounds,
     observe,
     reset_state,
@@ -55,7 +56,7 @@ def _errors(jax_tree, np_tree) -> float:
 def _jax_functions(params, low, high):
     def step(state, action):
         out = task_step(state, action, params)
-        obs = observe(out.state, low, high, params.version)
+        obs = observe(out.state, low, high, obs_mode(params))
         return out.state, out.reward, out.reason, out.turn_done, obs
 
     def merge(fresh, state, reset):
@@ -64,19 +65,20 @@ def _jax_functions(params, low, high):
     return jax.jit(step), jax.jit(merge)
 
 
-def _drive(version: str, n: int, steps: int, time_limit: int, dtype, resync: bool):
+def _drive(version: str, n: int, steps: int, time_limit: int, dtype, resync: bool, **extra):
     """Run NumPy and JAX side by side; returns (worst state/reward error, worst obs error,
     counts).  Envs [0, n/2) act at random, [n/2, n) with the textbook policy.
     ``resync`` restarts JAX from the NumPy state (cast to ``dtype``) at every step."""
-    params = make_task_params(task_version=version, **RANGES)
+    params = make_task_params(task_version=version, **RANGES, **extra)
     low, high = observation_bounds(params)
+    mode = obs_mode(params)
     step, merge = _jax_functions(params, low, high)
     rng, act_rng = np.random.default_rng(5), np.random.default_rng(6)
     policy = TextbookPolicy(params, beta_m_deg=None)
     cast = lambda s: tree_map(lambda x: jnp.asarray(x, dtype), s)  # noqa: E731
     state = reset_state(params, None, rng, n)
     jstate = cast(state)
-    obs = observe(state, low, high, version)
+    obs = observe(state, low, high, mode)
     age = np.zeros(n, dtype=np.int64)
     worst, worst_obs = 0.0, 0.0
     counts = {"turns": 0, "terminations": 0, "truncations": 0, "mismatched": 0}
@@ -94,7 +96,7 @@ def _drive(version: str, n: int, steps: int, time_limit: int, dtype, resync: boo
         counts["mismatched"] += int(np.sum(~same))
         if same.all():
             worst = max(worst, _errors((jnew, jreward), (out.state, out.reward)))
-            obs_now = observe(out.state, low, high, version)
+            obs_now = observe(out.state, low, high, mode)
             worst_obs = max(worst_obs, _errors(jobs, obs_now))
         counts["turns"] += int(np.sum(out.turn_done))
         age += 1
@@ -108,7 +110,7 @@ def _drive(version: str, n: int, steps: int, time_limit: int, dtype, resync: boo
             state = tree_map(lambda f, s, r=reset: np.where(r, f, s), fresh, state)
             jstate = merge(cast(fresh), jstate, jnp.asarray(reset))
             age[reset] = 0
-        obs = observe(state, low, high, version)
+        obs = observe(state, low, high, mode)
     return worst, worst_obs, counts
 
 
@@ -127,6 +129,16 @@ def test_float64_matches_numpy(version: str, n: int, steps: int, time_limit: int
     assert counts["truncations"] > 0
     assert worst <= F64_TOL
     # float32 observations of float64 values that agree to 1e-12: at most one rounding apart
+    assert worst_obs <= 1.2e-7
+
+
+def test_float64_matches_numpy_with_range_obs() -> None:
+    """The range_obs map (an affine one, with centres) traced by JAX: within one float32
+    rounding of NumPy's observation (in the mapped unit, where a value is of order one)."""
+    with jax.enable_x64(True):
+        worst, worst_obs, counts = _drive("v2", 16, 400, 200, jnp.float64, False, range_obs=True)
+    assert counts["mismatched"] == 0 and counts["turns"] > 16
+    assert worst <= F64_TOL
     assert worst_obs <= 1.2e-7
 
 

@@ -26,6 +26,7 @@ from wedge_env.task import (
     obs_names,
     observation_bounds,
     observation_table,
+    range_obs_table,
 )
 
 WEDGE_ENV = Path(wedge_env.__file__).parent
@@ -39,8 +40,12 @@ def _docstring_rows() -> list[tuple[str, ...]]:
 
 
 def test_the_docstring_observation_table_is_the_observation_table() -> None:
-    assert _docstring_rows() == observation_table("v2")
-    assert [r[:5] for r in _docstring_rows()] == observation_table("v1")
+    # the section holds the observation table, then the range_obs table
+    rows = _docstring_rows()
+    n = len(OBSERVATION)
+    assert rows[:n] == observation_table("v2")
+    assert rows[n:] == range_obs_table()
+    assert [r[:5] for r in rows[:n]] == observation_table("v1")
     assert len(observation_table("v0")) == len(obs_names(TaskParams(version="v0")))
 
 

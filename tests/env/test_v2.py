@@ -16,6 +16,7 @@ from wedge_env.agents import FittedTextbookPolicy, StraightWedgePolicy, Textbook
 from wedge_env.agents.scripted import EXPLOITS, NeutralPolicy, RandomPolicy, exploit
 from wedge_env.physics import FloatMath, SkiControls, force_coefficients, ski_terms
 from wedge_env.task import (
+    RANGE_OBS,
     Physical,
     balance,
     breaks_leg_geometry,
@@ -23,6 +24,7 @@ from wedge_env.task import (
     hold_controls,
     leg_geometry,
     make_task_params,
+    obs_entry,
     observation_bounds,
     observe,
     physical_obs,
@@ -210,6 +212,59 @@ def test_the_v2_observation_is_scaled_exactly():
         TextbookPolicy(p2).predict(scaled)[0].tolist()
         == TextbookPolicy(p1).predict(physical)[0].tolist()
     )
+
+
+def test_range_obs_maps_the_distributions_ranges_onto_minus_one_to_one():
+    """range_obs: the task entries at the ends and the centre of the distribution's ranges
+    (wedge_env.grid.RANGES) are observed as −1, 1 and 0; β* (held at β_m) as 0."""
+    env = gym.make(wedge_env.DISTRIBUTION_ID, range_obs=True)
+    index = {name: i for i, name in enumerate(RANGE_OBS)}
+    for slope, speed, length, expect in [(6.0, 2.5, 4.0, -1.0), (10.0, 3.5, 5.0, 1.0),
+                                          (8.0, 3.0, 4.5, 0.0)]:  # fmt: skip
+        options = {"slope_deg": slope, "target_speed": speed, "target_turn_length": length,
+                   "initial_speed": speed}  # fmt: skip
+        obs, _ = env.reset(seed=0, options=options)
+        for name in ("slope", "target_turn_length", "speed"):
+            assert obs[index[name]] == pytest.approx(expect, abs=1e-6), name
+        assert obs[index["target_amplitude"]] == pytest.approx(0.0, abs=1e-6)
+        assert obs[index["speed_error"]] == pytest.approx(0.0, abs=1e-6)
+        assert env.observation_space.contains(obs)
+    with pytest.raises(ValueError, match="range_obs=True needs a version with a scaled"):
+        gym.make("WedgeTurn-v1", range_obs=True)
+
+
+def test_range_obs_is_v2_seen_through_another_map():
+    """The same actions give the same rewards, ends and infos with and without range_obs;
+    the observations agree in physical units to float32 rounding, their bounds are the
+    mapped physical bounds, and the textbooks (reading physical values) act alike."""
+    plain = gym.make_vec(wedge_env.DISTRIBUTION_ID, num_envs=8)
+    ranged = gym.make_vec(wedge_env.DISTRIBUTION_ID, num_envs=8, range_obs=True)
+    p1, p2 = plain.params, ranged.params
+    spread = np.array([v[1] for v in RANGE_OBS.values()])
+    centre = np.array([v[0] for v in RANGE_OBS.values()])
+    low, high = observation_bounds(p1)
+    phys_low, phys_high = physical_obs(low, p1), physical_obs(high, p1)
+    np.testing.assert_allclose(ranged.single_observation_space.low, (phys_low - centre) / spread,
+                               rtol=1e-6)  # fmt: skip
+    np.testing.assert_allclose(ranged.single_observation_space.high,
+                               (phys_high - centre) / spread, rtol=1e-6)  # fmt: skip
+    o1, _ = plain.reset(seed=4)
+    o2, _ = ranged.reset(seed=4)
+    policy = FittedTextbookPolicy(p1)
+    rng = np.random.default_rng(0)
+    for t in range(400):
+        a1 = policy.predict(o1)[0]
+        np.testing.assert_allclose(FittedTextbookPolicy(p2).predict(o2)[0], a1, atol=1e-4)
+        action = a1 if t % 2 else rng.uniform(-1, 1, a1.shape).astype(np.float32)
+        o1, r1, te1, tr1, i1 = plain.step(action)
+        o2, r2, te2, tr2, i2 = ranged.step(action)
+        assert r1.tolist() == r2.tolist() and te1.tolist() == te2.tolist()
+        assert tr1.tolist() == tr2.tolist() and i1["valid"].tolist() == i2["valid"].tolist()
+        np.testing.assert_allclose(physical_obs(o2, p2), physical_obs(o1, p1), rtol=1e-6,
+                                   atol=1e-6 * spread.max())  # fmt: skip
+        assert np.allclose(obs_entry(o2, "slope", p2), obs_entry(o1, "slope", p1), atol=1e-7)
+    # the task entries spread over [-1, 1], every entry of real skiing of order one
+    assert np.abs(o2[:, [8, 9]]).max() <= 1.0 + 1e-6
 
 
 def test_paper_mode_keeps_to_the_geometry_by_construction():

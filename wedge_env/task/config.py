@@ -226,6 +226,8 @@ class TaskParams:
                                        doc="β0; None: uniform in ±0.9999 β*")
     feasible_tasks: bool = param(False, "feasible_tasks", choices=(False, True),
                                  doc="only feasible tasks (α, V*, L*; wedge_env.region)")
+    range_obs: bool = param(False, "range_obs", choices=(False, True),
+                            doc="v2: observe (value − centre)/spread by known ranges")
     dt: float = param(0.02, "dt", lo=1e-3, hi=0.1, lo_open=False, unit=" s", doc="control interval")
     n_substeps: int = param(1, "n_substeps", lo=1, hi=100, lo_open=False, integer=True,
                             doc="RK4 sub-steps per control interval")
@@ -299,6 +301,11 @@ class TaskParams:
                 value = int(value)
             check_range(name, value, *self.bounds(f.name), **self._range_style(f.name))
         object.__setattr__(self, "rules", VERSIONS[self.version])
+        if self.range_obs and not self.rules.scaled_obs:
+            raise ValueError(
+                f"range_obs=True needs a version with a scaled observation (v2), got "
+                f"task_version={self.version!r}"
+            )
         if not isinstance(self.reward, RewardWeights):
             raise ValueError(f"reward must be RewardWeights, got {type(self.reward).__name__}")
         ceiling, ceiling_name = (

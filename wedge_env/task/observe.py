@@ -14,6 +14,17 @@ error) spread over their ranges, with no running normalisation (VecNormalize) ne
 division by 2^k is exact in floating point, so :func:`physical_obs` (and
 :func:`obs_entry` given the task) recover the physical float32 values bit for bit: a
 policy that reads them behaves on v2 exactly as on a physical observation.
+
+``range_obs=True`` (v2 only) observes instead each entry as (value − centre) / spread, the
+centres and spreads of :data:`RANGE_OBS`, fixed numbers (a model sees the same numbers for
+the same state whatever the env's other arguments).  They come from known ranges, not from
+running statistics: the task entries' from the task distribution's ranges
+(:data:`wedge_env.grid.RANGES`, mapped onto [−1, 1]), β's from the paper's β_m, and the held
+controls' from their action ranges at the default limits.  Power-of-two scales leave a task
+entry a narrow spread over the distribution (slope 6–10° observed as 0.42–0.70), which a
+network trained without VecNormalize learns slowly from (results/generalist/tuning.md).
+The map is affine, so :func:`physical_obs` gives back the physical values to within float32
+rounding (about 1e-7 of the spread), not bit for bit.
 """
 
 from __future__ import annotations
@@ -24,6 +35,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from wedge_env.grid import RANGES
+from wedge_env.params import DEG, PAPER
 from wedge_env.physics import FloatMath, Scalar, array_namespace
 from wedge_env.task.config import VERSIONS, TaskParams
 from wedge_env.task.state import TaskState
@@ -134,25 +147,84 @@ OBS_SCALE = np.array([e.scale for e in OBSERVATION])
 assert all(math.frexp(s)[0] == 0.5 for s in OBS_SCALE), "scales must be powers of two"
 
 
+def _mid_half(low: float, high: float) -> tuple[float, float]:
+    return 0.5 * (low + high), 0.5 * (high - low)
+
+
+_BETA_M = PAPER.beta_m_deg * DEG
+_SPEED = _mid_half(*RANGES["target_speed"])
+_SLOPE = tuple(x * DEG for x in _mid_half(*RANGES["slope_deg"]))
+_LENGTH = _mid_half(*RANGES["target_turn_length"])
+_ATTACK = TaskParams().max_attack  # the default limits (a fixed map, whatever the env's)
+_EDGE = TaskParams().max_edge
+# fmt: off
+#: ``range_obs=True``: entry name -> (centre, spread, where they come from), in the entry's
+#: physical unit; the observation holds (value − centre) / spread.
+RANGE_OBS: dict[str, tuple[float, float, str]] = {
+    "speed": (_SPEED[0], _SPEED[1], "V* range of the distribution"),
+    "speed_error": (0.0, _SPEED[1], "half the V* range"),
+    "sin_beta": (0.0, math.sin(_BETA_M), "±sin β_m (paper: β_m = 40°)"),
+    "cos_beta": (0.5 * (1.0 + math.cos(_BETA_M)), 0.5 * (1.0 - math.cos(_BETA_M)),
+                 "[cos β_m, 1]"),
+    "beta_dot": (0.0, 2.0 * _BETA_M * _SPEED[0] / _LENGTH[0],
+                 "2β_m V*/L* at the centres: a turn's mean rate"),
+    "lateral_position": (0.0, _LENGTH[0] * math.tan(_BETA_M) / math.pi,
+                         "L* tan β_m / π: a sine path's amplitude"),
+    "turn_direction": (0.0, 1.0, "±1"),
+    "target_amplitude": (_BETA_M, 10.0 * DEG, "β_m ± 10° (the distribution holds β_m)"),
+    "slope": (_SLOPE[0], _SLOPE[1], "slope range of the distribution"),
+    "target_turn_length": (_LENGTH[0], _LENGTH[1], "L* range of the distribution"),
+    "turn_advance": (0.5 * _LENGTH[0], 0.5 * _LENGTH[0], "[0, L*] at the centre"),
+    "load_left": (0.5, 0.5, "[0, 1]"),
+    "attack_left": (-0.5 * _ATTACK, 0.5 * _ATTACK, "[−γ_max, 0] at the default γ_max"),
+    "attack_right": (0.5 * _ATTACK, 0.5 * _ATTACK, "[0, γ_max] at the default γ_max"),
+    "edge_left": (0.5 * _EDGE, 0.5 * _EDGE, "[0, Ψ_max] at the default Ψ_max"),
+    "edge_right": (0.5 * _EDGE, 0.5 * _EDGE, "[0, Ψ_max] at the default Ψ_max"),
+}
+# fmt: on
+assert tuple(RANGE_OBS) == OBS_NAMES
+_RANGE_CENTRE = np.array([RANGE_OBS[n][0] for n in OBS_NAMES])
+_RANGE_SPREAD = np.array([RANGE_OBS[n][1] for n in OBS_NAMES])
+
+
+def obs_mode(params: TaskParams) -> str:
+    """The key of a task's observation map: its version, or ``"v2-range"`` (``range_obs``)."""
+    return f"{params.version}-range" if params.range_obs else params.version
+
+
+def _affine(mode: str, size: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """(centre, 1/scale) of the map value -> (value − centre) / scale (None: identity)."""
+    if mode.endswith("-range"):
+        return _RANGE_CENTRE[:size], 1.0 / _RANGE_SPREAD[:size]
+    if VERSIONS[mode].scaled_obs:
+        return np.zeros(size), 1.0 / OBS_SCALE[:size]
+    return None
+
+
 def obs_entry(obs: Any, name: str, params: TaskParams | None = None) -> Any:
     """The entry ``name`` of an observation: a float of one ``(n,)`` observation, or the
     ``(N,)`` column of a batch ``(N, n)``, in its physical unit where ``params`` (the
     task the observation is of) is given (v2 observes it scaled, see :func:`physical_obs`).
     Policies read the observation through this."""
     i = OBS_INDEX[name]
-    if params is not None and params.rules.scaled_obs:
-        obs = np.asarray(obs)
-        return obs[..., i] * obs.dtype.type(OBS_SCALE[i])
-    return obs[..., i]
+    if params is None:
+        return obs[..., i]
+    return physical_obs(np.asarray(obs)[..., i : i + 1], params, first=i)[..., 0]
 
 
-def physical_obs(obs: Any, params: TaskParams) -> Any:
+def physical_obs(obs: Any, params: TaskParams, first: int = 0) -> Any:
     """An observation (or a batch) of the task ``params`` in physical units: v2's entries
-    times their :attr:`ObsEntry.scale` (exact: powers of two), v0/v1's unchanged."""
-    if not params.rules.scaled_obs:
+    times their :attr:`ObsEntry.scale` (exact: powers of two), ``range_obs``'s times their
+    spread plus their centre (to float32 rounding), v0/v1's unchanged.  ``first``: the
+    index of the observation's first entry (for a slice of the entries)."""
+    affine = _AFFINE[obs_mode(params)]
+    if affine is None:
         return obs
     obs = np.asarray(obs)
-    return obs * OBS_SCALE[: obs.shape[-1]].astype(obs.dtype)
+    centre, inv = (a[first : first + obs.shape[-1]] for a in affine)
+    if not centre.any():  # powers of two: exact in the observation's own dtype
+        return obs * (1.0 / inv).astype(obs.dtype)
+    return (obs / inv + centre).astype(obs.dtype)
 
 
 def obs_names(params: TaskParams) -> tuple[str, ...]:
@@ -171,43 +243,64 @@ def observation_table(version: str = "v1") -> list[tuple[str, ...]]:
     ]
 
 
+def range_obs_table() -> list[tuple[str, ...]]:
+    """The rows (index, centre, spread, unit, source) of the env docstring's ``range_obs``
+    table (:data:`RANGE_OBS`, 4 significant digits)."""
+    return [
+        (str(i), f"{c:.4g}", f"{s:.4g}", e.unit, source)
+        for i, (e, (c, s, source)) in enumerate(zip(OBSERVATION, RANGE_OBS.values(), strict=True))
+    ]
+
+
 def observation_bounds(params: TaskParams) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) of the observation, in the order of :func:`obs_names`."""
     entries = OBSERVATION[: params.rules.obs_size]
     low = np.array([e.low(params) for e in entries], dtype=np.float32)
     high = np.array([e.high(params) for e in entries], dtype=np.float32)
-    inv = _INV_SCALE[params.version]
-    if inv is None:
+    affine = _AFFINE[obs_mode(params)]
+    if affine is None:
         return low, high
-    return low * inv.astype(np.float32), high * inv.astype(np.float32)
+    centre, inv = affine
+    # The observation's own formula in float64, then the cast (the same rounding as observe).
+    return (
+        ((low.astype(np.float64) - centre) * inv).astype(np.float32),
+        ((high.astype(np.float64) - centre) * inv).astype(np.float32),
+    )
 
 
-def _values_function(size: int, inv: tuple[float, ...] | None) -> Callable[..., list[Scalar]]:
-    """``f(ph, ep, tr, c, xp)``: the first ``size`` entries' values, each times its 1/scale
-    ``inv`` (v2; powers of two, so exact), the table's expressions compiled into one
-    function (one call per entry would cost as much as the rest of :func:`observe`).  The
-    expressions are this module's own constants."""
+def _values_function(
+    size: int, affine: tuple[np.ndarray, np.ndarray] | None
+) -> Callable[..., list[Scalar]]:
+    """``f(ph, ep, tr, c, xp)``: the first ``size`` entries' values, each mapped to (value −
+    centre) × 1/scale (``affine``; v2's powers of two have no centre, so their values stay
+    exact), the table's expressions compiled into one function (one call per entry would
+    cost as much as the rest of :func:`observe`).  The expressions are this module's own
+    constants."""
     terms = [e.value for e in OBSERVATION[:size]]
-    if inv is not None:
-        terms = [f"({term}) * {scale!r}" for term, scale in zip(terms, inv, strict=True)]
+    if affine is not None:
+        terms = [
+            f"({term}) * {inv!r}" if centre == 0.0 else f"(({term}) - {centre!r}) * {inv!r}"
+            for term, centre, inv in zip(terms, *(a.tolist() for a in affine), strict=True)
+        ]
     return eval(f"lambda ph, ep, tr, c, xp: [{', '.join(terms)}]", {"__builtins__": {}})
 
 
-#: Task version -> 1/scale of its entries (None: observed unscaled).
-_INV_SCALE = {
-    v: 1.0 / OBS_SCALE[: rules.obs_size] if rules.scaled_obs else None
-    for v, rules in VERSIONS.items()
-}
-#: Task version -> the function of its observation's (scaled) values.
+#: Observation map (:func:`obs_mode`) -> its (centre, 1/scale), None: observed unscaled.
+_AFFINE = {v: _affine(v, rules.obs_size) for v, rules in VERSIONS.items()}
+_AFFINE.update(
+    {f"{v}-range": _affine(f"{v}-range", r.obs_size) for v, r in VERSIONS.items() if r.scaled_obs}
+)
+#: Observation map -> the function of its observation's (mapped) values.
 _VALUES = {
-    v: _values_function(rules.obs_size, None if inv is None else tuple(inv.tolist()))
-    for (v, rules), inv in zip(VERSIONS.items(), _INV_SCALE.values(), strict=True)
+    mode: _values_function(VERSIONS[mode.partition("-")[0]].obs_size, affine)
+    for mode, affine in _AFFINE.items()
 }
 
 
-def _values(state: TaskState, xp: Any, version: str) -> list[Scalar]:
-    """The observation entries of ``state`` in table order (floats or (N,) arrays)."""
-    return _VALUES[version](state.phys, state.episode, state.tracker, state.controls, xp)
+def _values(state: TaskState, xp: Any, mode: str) -> list[Scalar]:
+    """The observation entries of ``state`` in table order (floats or (N,) arrays), mapped
+    as the observation map ``mode`` (:func:`obs_mode`) says."""
+    return _VALUES[mode](state.phys, state.episode, state.tracker, state.controls, xp)
 
 
 class _KnownTrig:
@@ -230,16 +323,16 @@ def observe(
     state: TaskState,
     low: np.ndarray,
     high: np.ndarray,
-    version: str,
+    mode: str,
     beta_trig: tuple[Any, Any] | None = None,
 ) -> np.ndarray:
     """Observation (float32, clipped to [low, high]); shape (n,) or (N, n) (under JAX: the
-    batch shape of the state, then n).  ``beta_trig`` optionally passes (sin β, cos β) of
-    the state's β (NumPy arrays)."""
+    batch shape of the state, then n), mapped as ``mode`` (:func:`obs_mode`) says.
+    ``beta_trig`` optionally passes (sin β, cos β) of the state's β (NumPy arrays)."""
     xp = array_namespace(state.phys.v)
-    # The values come scaled (v2): by powers of two, which commute with the float32 cast.
+    # The values come mapped (v2, range_obs) in float64, then cast to float32.
     if xp is not np and xp is not FloatMath:  # JAX: clip in the state's dtype, then cast
-        obs = xp.stack(xp.broadcast_arrays(*_values(state, xp, version)), axis=-1)
+        obs = xp.stack(xp.broadcast_arrays(*_values(state, xp, mode)), axis=-1)
         return xp.minimum(xp.maximum(obs, low), high).astype(xp.float32)
     if xp is np:
         # Component-first (n, N) float32, each row cast from float64 as it is written (v2:
@@ -247,13 +340,13 @@ def observe(
         # stack; clipping in float64 then casting equals casting then clipping (the bounds
         # are float32 values).
         known = xp if beta_trig is None else _KnownTrig(state.phys.beta, *beta_trig)
-        values = _values(state, known, version)
+        values = _values(state, known, mode)
         obs = np.empty((len(values), np.shape(state.phys.v)[0]), dtype=np.float32)
         for i, value in enumerate(values):
             obs[i] = value
         np.maximum(obs, low[:, None], out=obs)
         np.minimum(obs, high[:, None], out=obs)
         return obs.T.copy()
-    obs = np.array(_values(state, xp, version), dtype=np.float32)
+    obs = np.array(_values(state, xp, mode), dtype=np.float32)
     np.maximum(obs, low, out=obs)
     return np.minimum(obs, high, out=obs)
