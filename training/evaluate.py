@@ -466,26 +466,37 @@ def episode_plan(args: Args) -> tuple[list[int], dict[str, np.ndarray] | None]:
 
 #: The normalised score's references: 0 for the straight wedge, 1 for the fitted textbook.
 SCORE_ZERO, SCORE_ONE = "straight", "fitted"
+#: Env kwargs that change only what a policy observes, not the task: the references of the
+#: score ski without them (v2's observation, whose physical values are exact), so that every
+#: row of one task and seed is scored against the same 0 and 1.
+OBSERVATION_KWARGS = ("range_obs",)
+
+
+def reference_kwargs(env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``env_kwargs`` without :data:`OBSERVATION_KWARGS`: the references' env."""
+    return {k: v for k, v in env_kwargs.items() if k not in OBSERVATION_KWARGS}
 
 
 def reference_returns(p: Policy, policies: list[Policy], episodes: dict[str, list[dict]],
                       plan: tuple[list[int], Any]) -> dict[str, np.ndarray]:  # fmt: skip
-    """The straight wedge's and the fitted textbook's returns on ``p``'s env and episodes:
-    the built-in rows' where they ran on the same env, else rolled out now; NaN where a
-    reference cannot act there (the fitted textbook in ``action_mode="paper"``)."""
+    """The straight wedge's and the fitted textbook's returns on ``p``'s env (without its
+    :data:`OBSERVATION_KWARGS`) and episodes: the built-in rows' where they ran on that env,
+    else rolled out now; NaN where a reference cannot act there (the fitted textbook in
+    ``action_mode="paper"``)."""
     out = {}
+    kwargs = reference_kwargs(p.env_kwargs)
     for name in (SCORE_ZERO, SCORE_ONE):
         same = [q for q in policies if q.kind == "builtin" and q.name == name
-                and (q.env_id, q.env_kwargs) == (p.env_id, p.env_kwargs)]  # fmt: skip
+                and (q.env_id, q.env_kwargs) == (p.env_id, kwargs)]  # fmt: skip
         if same:
             eps = episodes[same[0].name]
         else:
-            params = make_env(p.env_id, p.env_kwargs).unwrapped.params
+            params = make_env(p.env_id, kwargs).unwrapped.params
             try:
                 agent = builtin_policy(name, params)
             except ValueError:
                 return {n: np.full(len(plan[0]), math.nan) for n in (SCORE_ZERO, SCORE_ONE)}
-            eps = rollout(agent, p.env_id, p.env_kwargs, *plan)
+            eps = rollout(agent, p.env_id, kwargs, *plan)
         out[name] = np.array([e["return"] for e in eps])
     return out
 
@@ -498,7 +509,7 @@ def add_scores(policies: list[Policy], episodes: dict[str, list[dict]], rows: di
     its seeds, as the return's)."""
     refs: dict[str, dict[str, np.ndarray]] = {}
     for p in policies:
-        key = json.dumps([p.env_id, p.env_kwargs], sort_keys=True, default=str)
+        key = json.dumps([p.env_id, reference_kwargs(p.env_kwargs)], sort_keys=True, default=str)
         if key not in refs:
             refs[key] = reference_returns(p, policies, episodes, plan)
         zero, one = refs[key][SCORE_ZERO], refs[key][SCORE_ONE]

@@ -80,8 +80,9 @@ def draw_value(rng: np.random.Generator, kwarg: str, defaults: dict[str, Any]) -
     """One value of ``kwarg``: mostly inside its range, sometimes at an end, outside it (5 %)
     or infinite where allowed; an episode quantity as a pair 30 % of the time."""
     meta = META[kwarg]
-    if meta["choices"]:
-        return str(rng.choice(meta["choices"]))
+    if meta["choices"]:  # a bool choice stays a bool (its string would always be refused)
+        value = rng.choice(meta["choices"])
+        return bool(value) if isinstance(meta["choices"][0], bool) else str(value)
     lo, hi = _bound(meta["lo"], defaults), _bound(meta["hi"], defaults)
     u = rng.random()
     if meta["allow_inf"] and u < 0.1:

@@ -283,32 +283,40 @@ def middle_speed(slope: float) -> float:
     return speeds[len(speeds) // 2]
 
 
-def control_policies(doc: dict[str, Any]) -> dict[str, list[Any]]:
-    """name -> agents for the controls rollouts: the fitted textbook, and each group (its
-    members) or lone run of the grid comparison, loaded from its folder."""
+def control_policies(doc: dict[str, Any]) -> dict[str, list[tuple[Any, dict[str, Any]]]]:
+    """name -> (agent, env kwargs) of each member for the controls rollouts: the fitted
+    textbook, and each group (its members) or lone run of the grid comparison, loaded from
+    its folder and acting on the registered task as the comparison's runs do (its own env
+    kwargs, ``range_obs`` included; a run trained at a longer dt acting every k steps)."""
     from wedge_env.agents import builtin_policy
-    from wedge_env.agents.run import load_run
+    from wedge_env.agents.run import DecisionInterval, load_run
     from wedge_env.training.evaluate import make_env
 
     params = make_env(grid.DISTRIBUTION_ID, {}).unwrapped.params
-    rows, out = doc["policies"], {"fitted": [builtin_policy("fitted", params)]}
+    rows = doc["policies"]
+    out: dict[str, list[tuple[Any, dict[str, Any]]]] = {
+        "fitted": [(builtin_policy("fitted", params), {})]
+    }
     for name in shown_rows(doc):
         members = rows[name].get("members") or [name]
         if all(rows[m].get("path") for m in members):
-            out[name] = [load_run(rows[m]["path"], which=doc.get("which", "final"))
-                         for m in members]  # fmt: skip
+            runs = [load_run(rows[m]["path"], which=doc.get("which", "final")) for m in members]
+            out[name] = [DecisionInterval.for_default_task(r, grid.DISTRIBUTION_ID) for r in runs]
     return out
 
 
-def control_episodes(agent: Any, seeds: tuple[int, ...]) -> list[dict[str, Any]]:
-    """The agent's episodes on :func:`control_tasks` × ``seeds`` (one batched rollout), each
-    tagged with its task."""
+def control_episodes(
+    member: tuple[Any, dict[str, Any]], seeds: tuple[int, ...]
+) -> list[dict[str, Any]]:
+    """The episodes of ``member`` (an agent and its env kwargs) on :func:`control_tasks` ×
+    ``seeds`` (one batched rollout), each tagged with its task."""
     from wedge_env.training.evaluate import rollout
 
+    agent, kwargs = member
     tasks = control_tasks()
     plan = grid.grid_reset(tasks, seeds)
     labels = [t for t, _ in grid.grid_episodes(tasks, seeds)]
-    episodes = rollout(agent, grid.DISTRIBUTION_ID, {}, *plan)
+    episodes = rollout(agent, grid.DISTRIBUTION_ID, kwargs, *plan)
     return [{**e, "task": task} for task, e in zip(labels, episodes, strict=True)]
 
 

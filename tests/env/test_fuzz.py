@@ -22,9 +22,9 @@ def _quiet():
 
 
 def test_fuzzed_scalar_and_vector_steps_are_bit_identical():
-    figures = fuzz.run(fuzz.Args(steps=8_000, envs=16, rollout=100, seed=3))
+    figures = fuzz.run(fuzz.Args(steps=16_000, envs=16, rollout=100, seed=3))
     assert figures["failures"] == 0, figures["first_failures"]
-    assert figures["scalar_steps"] >= 8_000 and figures["vector_steps"] >= 8_000
+    assert figures["scalar_steps"] >= 16_000 and figures["vector_steps"] >= 16_000
     assert figures["configs_with_fixed_initial_beta"] > 0 and figures["configs_refused"] > 0
     assert figures["terminations"] > 0 and figures["truncations"] > 0
 
@@ -37,6 +37,8 @@ def test_every_kwarg_is_drawn_and_a_fixed_initial_beta_among_them():
         drawn |= set(kwargs) | set(options)
         env_ids.add(env_id)
     assert set(fuzz.KWARGS) - set(fuzz.NOT_DRAWN) <= drawn
+    # a boolean kwarg is drawn as a bool, both ways (its string would always be refused)
+    assert {fuzz.draw_value(rng, "range_obs", {}) for _ in range(20)} == {False, True}
     assert env_ids == set(fuzz.env_ids()) and {"WedgeTurn-v0", "WedgeTurn-v1"} <= env_ids
 
 

@@ -129,3 +129,15 @@ def test_a_bad_policy_is_one_line_with_exit_2(user_module, text, message, tmp_pa
     assert message in res.stderr
     with pytest.raises(UserError, match=message):
         evaluate.score(text, episodes=1, env_kwargs=SHORT, reps=20)
+
+
+def test_a_range_obs_row_is_scored_against_the_built_in_rows_references(monkeypatch):
+    """range_obs changes only what a policy observes: its row's 0 and 1 are the built-in
+    straight and fitted rows' own episodes (v2's exact observation), not a new rollout."""
+    monkeypatch.setattr(evaluate, "rollout", lambda *a, **k: pytest.fail("rolled out"))
+    mine = evaluate.Policy("mine", "custom", None, "WedgeTurn-v2", {"range_obs": True})
+    refs = [evaluate.Policy(n, "builtin", None, "WedgeTurn-v2", {}) for n in ("straight", "fitted")]
+    episodes = {"straight": [{"return": 30.0}], "fitted": [{"return": 110.0}]}
+    out = evaluate.reference_returns(mine, [mine, *refs], episodes, ([0], None))
+    assert out["straight"].tolist() == [30.0] and out["fitted"].tolist() == [110.0]
+    assert evaluate.reference_kwargs({"range_obs": True, "dt": 0.04}) == {"dt": 0.04}

@@ -23,8 +23,10 @@ running statistics: the task entries' from the task distribution's ranges
 controls' from their action ranges at the default limits.  Power-of-two scales leave a task
 entry a narrow spread over the distribution (slope 6–10° observed as 0.42–0.70), which a
 network trained without VecNormalize learns slowly from (results/generalist/tuning.md).
-The map is affine, so :func:`physical_obs` gives back the physical values to within float32
-rounding (about 1e-7 of the spread), not bit for bit.
+The map is affine, so :func:`physical_obs` gives back the physical values to about one
+float32 rounding of the value (measured: up to 1 ulp), not bit for bit; a policy that reads
+them acts almost, not exactly, as on v2 (the fitted textbook's grid returns differ by up to
+0.1).  The score's references therefore ski without it (``training.evaluate``).
 """
 
 from __future__ import annotations
@@ -222,9 +224,9 @@ def physical_obs(obs: Any, params: TaskParams, first: int = 0) -> Any:
         return obs
     obs = np.asarray(obs)
     centre, inv = (a[first : first + obs.shape[-1]] for a in affine)
-    if not centre.any():  # powers of two: exact in the observation's own dtype
-        return obs * (1.0 / inv).astype(obs.dtype)
-    return (obs / inv + centre).astype(obs.dtype)
+    if params.range_obs:  # affine: in float64, then one rounding to the observation's dtype
+        return (obs / inv + centre).astype(obs.dtype)
+    return obs * (1.0 / inv).astype(obs.dtype)  # powers of two: exact in its own dtype
 
 
 def obs_names(params: TaskParams) -> tuple[str, ...]:
