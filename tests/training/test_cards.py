@@ -71,8 +71,9 @@ def test_the_cards_loading_snippets_score_the_cards_first_episode(docs, monkeypa
 
 
 def test_the_generalist_loads_with_plain_ppo_load_and_acts_as_load_run(monkeypatch):
-    """gen_ppo_s0 takes v2's raw observations: SB3's ``PPO.load`` alone, on the card's env,
-    picks the same actions as ``load_run`` (which would apply statistics, were there any)."""
+    """gen_ppo_s0 takes its env's own observations (range_obs, no VecNormalize statistics):
+    SB3's ``PPO.load`` alone, on the run's env, picks the same actions as ``load_run``
+    (which would apply statistics, were there any)."""
     import gymnasium as gym
     import numpy as np
     from stable_baselines3 import PPO
@@ -85,7 +86,8 @@ def test_the_generalist_loads_with_plain_ppo_load_and_acts_as_load_run(monkeypat
     # vecnormalize.npz holds the reward statistics only: observations pass through unchanged
     assert not policy.obs_stats.norm_obs and policy.env_id == "WedgeTurnRandomized-v2"
     bare = PPO.load(run / "model.zip", device="cpu")
-    env = gym.make("WedgeTurnRandomized-v2")
+    assert policy.env_kwargs.get("range_obs") is True
+    env = gym.make("WedgeTurnRandomized-v2", **policy.env_kwargs)
     obs, _ = env.reset(seed=1000)
     for _ in range(200):
         action = policy.predict(obs)[0]

@@ -11,32 +11,34 @@
 # results/tuning/ppo.md), trained for the trial's 1M env steps. How its 5 seeds compare with
 # the textbooks: results/comparison.md. WedgeTurn-v0's values were tuned on v0
 # (results/tuning.md).
-# WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): the best trial of the Optuna
-# study on the distribution (search space training/hyperparams/search/ppo.yml; every trial in
-# results/tuning/distribution/ppo.md): 7 epochs of 16 minibatches, a learning rate of 2e-3
-# decayed linearly to 0, clip 0.2, entropy 0.01, lambda 0.9, [128, 128], without observation
-# normalisation (v2's observation is scaled by known ranges, so a model needs no VecNormalize
-# statistics for it), 3M steps as in the study. The SB3 generalists gen_ppo_s0..s4
-# (results/models/) ran it; the entry before the study (4 epochs, lin_1e-3, 6M steps) is in
-# results/generalist/tuning.md.
+# WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): rejax PPO's values
+# (training/hyperparams/rejax_ppo.yml: 32 envs x 128 steps, 4 epochs of 8 minibatches, lr
+# 1e-3 decayed linearly to 0, clip 0.1, entropy 0.001, lambda 0.95, [64, 64]) deciding every
+# 0.04 s (dt 0.04 with 2 RK4 sub-steps, 750 decisions an episode: the same 30 s) for 12M
+# decisions, on the range_obs observation (wedge_env.task.RANGE_OBS: the task entries spread
+# over [-1, 1] by the distribution's known ranges). No VecNormalize observation statistics,
+# so a plain PPO.load works. Why, against the Optuna study's entry on the power-of-two
+# observation (3M steps, 0.761-0.916): results/generalist/tuning.md. The SB3 generalists
+# gen_ppo_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
-  n_timesteps: !!float 3e6
+  n_timesteps: !!float 12e6
   policy: MlpPolicy
   n_envs: 32
   n_steps: 128
-  n_epochs: 7
+  n_epochs: 4
   gamma: 0.98
-  gae_lambda: 0.9
-  learning_rate: lin_2e-3
-  clip_range: 0.2
-  ent_coef: 0.01
+  gae_lambda: 0.95
+  learning_rate: lin_1e-3
+  clip_range: 0.1
+  ent_coef: 0.001
   vf_coef: 0.5
   max_grad_norm: 0.5
   normalize: {norm_obs: false, norm_reward: true}
   policy_kwargs:
-    log_std_init: -1.0673784542873874
-    net_arch: [128, 128]
-  batch_size: 256
+    log_std_init: -1.07
+    net_arch: [64, 64]
+  batch_size: 512
+  env_kwargs: {dt: 0.04, n_substeps: 2, max_episode_steps: 750, range_obs: true}
 
 # WedgeTurn-v2 (the default id): tuned for wall time (issue 18). Trial 24 of the Optuna study
 # wall_distribution (python -m wedge_env.training.tune --env-id WedgeTurnRandomized-v2

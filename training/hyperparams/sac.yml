@@ -16,7 +16,8 @@
 # WedgeTurn-v0: untuned starting values.
 # WedgeTurn-v2 (the default id): v1's values, not tuned on v2 yet.
 # WedgeTurnRandomized-v2 (the task distribution): WedgeTurn-v2's values, untuned, for 600k
-# steps and without observation normalisation (v2's observation is scaled by known ranges).
+# decisions of 0.08 s, on the range_obs observation (wedge_env.task.RANGE_OBS: the task
+# entries spread over [-1, 1] by the distribution's known ranges) without VecNormalize.
 WedgeTurnRandomized-v2:
   n_timesteps: !!float 6e5
   policy: MlpPolicy
@@ -33,7 +34,7 @@ WedgeTurnRandomized-v2:
   normalize: {norm_obs: false, norm_reward: false}
   policy_kwargs:
     net_arch: [128, 128]
-  env_kwargs: {dt: 0.08, n_substeps: 4, max_episode_steps: 375}
+  env_kwargs: {dt: 0.08, n_substeps: 4, max_episode_steps: 375, range_obs: true}
 
 WedgeTurn-v2:
   n_timesteps: !!float 1.5e5

@@ -1,48 +1,58 @@
 algo: ppo
 env_id: WedgeTurnRandomized-v2
-env_kwargs: {}
+env_kwargs:
+  dt: 0.04
+  n_substeps: 2
+  max_episode_steps: 750
+  range_obs: true
 eval_env_id: WedgeTurnRandomized-v2
+stop_at: null
 seed: 0
 n_envs: 32
 vec: native
-n_timesteps: 3000000
+n_timesteps: 12000000
 normalize:
   norm_obs: false
   norm_reward: true
   gamma: 0.98
 hyperparams_file: wedge_env/training/hyperparams/ppo.yml
 hyperparams:
-  n_timesteps: 3000000
+  n_timesteps: 12000000
   policy: MlpPolicy
   n_envs: 32
   n_steps: 128
-  n_epochs: 7
+  n_epochs: 4
   gamma: 0.98
-  gae_lambda: 0.9
-  learning_rate: lin_2e-3
-  clip_range: 0.2
-  ent_coef: 0.01
+  gae_lambda: 0.95
+  learning_rate: lin_1e-3
+  clip_range: 0.1
+  ent_coef: 0.001
   vf_coef: 0.5
   max_grad_norm: 0.5
   normalize:
     norm_obs: false
     norm_reward: true
   policy_kwargs:
-    log_std_init: -1.0673784542873874
+    log_std_init: -1.07
     net_arch:
-    - 128
-    - 128
-  batch_size: 256
+    - 64
+    - 64
+  batch_size: 512
+  env_kwargs:
+    dt: 0.04
+    n_substeps: 2
+    max_episode_steps: 750
+    range_obs: true
 resumed_from: null
 wedge_env_version: 0.7.0
-git_commit: 2b9ba930a2ab7fbd2470f95d45650f95e87c04f7
+git_commit: 56d35a3afc25cadeed79942112ca5e869d9cc2c1
 versions:
   python: 3.11.7
   gymnasium: 1.4.0
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
-created: 2026-12-24T05:27:13+0000
+created: 2026-12-24T23:37:06+0000
 result:
-  num_timesteps: 3002368
+  num_timesteps: 12001280
   stopped_by: null
-  wall_time_s: 220.99
+  wall_time_s: 917.5

@@ -4,6 +4,9 @@ env_kwargs:
   dt: 0.08
   n_substeps: 4
   max_episode_steps: 375
+  range_obs: true
+eval_env_id: WedgeTurnRandomized-v2
+stop_at: null
 seed: 4
 n_envs: 8
 vec: native
@@ -37,16 +40,17 @@ hyperparams:
     dt: 0.08
     n_substeps: 4
     max_episode_steps: 375
+    range_obs: true
 resumed_from: null
 wedge_env_version: 0.7.0
-git_commit: 6c81b78e3ec73f47995cb079b2e10f11b476a35d
+git_commit: 56d35a3afc25cadeed79942112ca5e869d9cc2c1
 versions:
   python: 3.11.7
   gymnasium: 1.4.0
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
-created: 2026-12-24T02:39:14+0000
+created: 2026-12-25T00:43:20+0000
 result:
   num_timesteps: 600000
   stopped_by: null
-  wall_time_s: 568.89
+  wall_time_s: 936.5
