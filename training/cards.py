@@ -153,7 +153,6 @@ while not done:
 def how_to_load(folder: Path, config: dict[str, Any]) -> str:
     """The card's last section: load_run, then SB3 alone."""
     algo, kwargs = ALGOS.get(config["algo"], config["algo"]), config.get("env_kwargs") or {}
-    env_kwargs = "".join(f", {k}={v!r}" for k, v in kwargs.items())
     norm = (config.get("normalize") or {}).get("norm_obs")
     stats = 'venv = stats_from_npz((run / "vecnormalize.npz").read_bytes(), venv, run)\n'
     stats, raw = (stats, "venv.get_original_reward()") if norm else ("", "reward")
@@ -176,7 +175,7 @@ import wedge_env  # registers the ids
 from wedge_env.agents.run import stats_from_npz
 
 run = Path("{folder.as_posix()}")
-{vec_line(config["env_id"], env_kwargs)}
+{vec_line(config["env_id"], kwargs)}
 {stats}model = {algo}.load(run / "model.zip", env=venv, device="cpu")
 venv.seed(1000)
 obs, episode_return, done = venv.reset(), 0.0, False
@@ -187,11 +186,19 @@ while not done:
 """
 
 
-def vec_line(env_id: str, env_kwargs: str) -> str:
-    """The snippet's DummyVecEnv line, wrapped as ruff format wraps it past 100 characters."""
-    make = f'gym.make("{env_id}"{env_kwargs})'
+def vec_line(env_id: str, kwargs: dict[str, Any]) -> str:
+    """The snippet's DummyVecEnv line, wrapped as ruff format wraps it past 100 characters
+    (the list, then the lambda's call, then its arguments one per line)."""
+    args = [f'"{env_id}"', *(f"{k}={v!r}" for k, v in kwargs.items())]
+    make = f"gym.make({', '.join(args)})"
     line = f"venv = DummyVecEnv([lambda: {make}])"
-    return line if len(line) <= 100 else f"venv = DummyVecEnv(\n    [lambda: {make}]\n)"
+    if len(line) <= 100:
+        return line
+    if len(f"    [lambda: {make}]") <= 100:
+        return f"venv = DummyVecEnv(\n    [lambda: {make}]\n)"
+    joined = " " * 12 + ", ".join(args)
+    inner = joined if len(joined) <= 100 else "\n".join(" " * 12 + a + "," for a in args)
+    return f"venv = DummyVecEnv(\n    [\n        lambda: gym.make(\n{inner}\n        )\n    ]\n)"
 
 
 def decided(row: dict[str, Any]) -> str:

@@ -104,3 +104,20 @@ def test_the_generalist_loads_with_plain_ppo_load_and_acts_as_load_run(monkeypat
         exec(compile(code, "card", "exec"), scope)
         returns.append(scope["episode_return"])
     assert returns[0] == pytest.approx(returns[1], abs=2e-3)
+
+
+def test_the_dummyvecenv_line_wraps_as_ruff_format_does():
+    """One line, the list on its own line, or the call's arguments on their own line: each
+    within 100 characters (the cards' snippets are checked by ruff format in CI)."""
+    assert (
+        cards.vec_line("WedgeTurn-v2", {})
+        == 'venv = DummyVecEnv([lambda: gym.make("WedgeTurn-v2")])'
+    )
+    long = {"dt": 0.04, "n_substeps": 2, "max_episode_steps": 750, "range_obs": True}
+    text = cards.vec_line("WedgeTurnRandomized-v2", long)
+    assert text.splitlines()[2:4] == [
+        "        lambda: gym.make(",
+        " " * 12 + '"WedgeTurnRandomized-v2", '
+        "dt=0.04, n_substeps=2, max_episode_steps=750, range_obs=True",
+    ]
+    assert all(len(line) <= 100 for line in text.splitlines())
