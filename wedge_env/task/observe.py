@@ -203,6 +203,11 @@ def _affine(mode: str, size: int) -> tuple[np.ndarray, np.ndarray] | None:
     return None
 
 
+#: Observation map (:func:`obs_mode`) -> its task version: each version's own, and
+#: ``range_obs``'s for the versions with a scaled observation.
+_MODES = {v: v for v in VERSIONS} | {f"{v}-range": v for v, r in VERSIONS.items() if r.scaled_obs}
+
+
 def obs_entry(obs: Any, name: str, params: TaskParams | None = None) -> Any:
     """The entry ``name`` of an observation: a float of one ``(n,)`` observation, or the
     ``(N,)`` column of a batch ``(N, n)``, in its physical unit where ``params`` (the
@@ -287,15 +292,11 @@ def _values_function(
     return eval(f"lambda ph, ep, tr, c, xp: [{', '.join(terms)}]", {"__builtins__": {}})
 
 
-#: Observation map (:func:`obs_mode`) -> its (centre, 1/scale), None: observed unscaled.
-_AFFINE = {v: _affine(v, rules.obs_size) for v, rules in VERSIONS.items()}
-_AFFINE.update(
-    {f"{v}-range": _affine(f"{v}-range", r.obs_size) for v, r in VERSIONS.items() if r.scaled_obs}
-)
+#: Observation map -> its (centre, 1/scale), None: observed unscaled.
+_AFFINE = {mode: _affine(mode, VERSIONS[v].obs_size) for mode, v in _MODES.items()}
 #: Observation map -> the function of its observation's (mapped) values.
 _VALUES = {
-    mode: _values_function(VERSIONS[mode.partition("-")[0]].obs_size, affine)
-    for mode, affine in _AFFINE.items()
+    mode: _values_function(VERSIONS[v].obs_size, _AFFINE[mode]) for mode, v in _MODES.items()
 }
 
 
