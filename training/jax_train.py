@@ -85,8 +85,16 @@ JSON = Annotated[
 #: starts the policy near the zero action) set them in the initial train state.
 #: ``learning_rate_schedule: linear`` decays the learning rate linearly from ``learning_rate``
 #: to 0 over the run's updates (rejax takes a float; optax takes the schedule in its place).
+#: ``finetune``: a second stage (PPO only) that goes on from the first one's networks and
+#: observation and reward statistics with the entry's keys it sets (env_kwargs merged over the
+#: first stage's, --env-kwargs over both): :func:`finetune_setup`.
 RUN_KEYS = ("total_timesteps", "env_kwargs", "log_std_init", "action_mean_scale",
-            "learning_rate_schedule")  # fmt: skip
+            "learning_rate_schedule", "finetune")  # fmt: skip
+#: Keys a ``finetune`` stage may not set: the initial actor's (the stage starts from a trained
+#: one), the observation normalisation (its statistics are carried over, and the exported
+#: policy carries them), the network, and ``finetune`` itself.
+FINETUNE_FIXED = ("log_std_init", "action_mean_scale", "normalize_observations",
+                  "agent_kwargs", "finetune")  # fmt: skip
 SCHEDULES = ("constant", "linear")
 #: The activation rejax uses when ``agent_kwargs`` names none.
 DEFAULT_ACTIVATION = {"ppo": "swish", "sac": "relu"}
@@ -139,10 +147,15 @@ class Setup:
     rejax_config: dict[str, Any]  # the entry without them: rejax's create() arguments
     activation: str
     config: dict[str, Any] = dataclasses.field(default_factory=dict)
+    finetune: Setup | None = None  # the entry's second stage, if it has one
 
     @property
     def total(self) -> int:
         return int(self.hp["total_timesteps"])
+
+    @property
+    def stages(self) -> list[Setup]:
+        return [self] if self.finetune is None else [self, self.finetune]
 
 
 def check_args(args: JaxTrainArgs) -> Setup:
@@ -180,7 +193,8 @@ def check_args(args: JaxTrainArgs) -> Setup:
         **read_hyperparams(path, args.env_id),
         **env_kwargs_arg(args.hyperparams, "--hyperparams", "rejax config keys"),
     }
-    env_kwargs = {**(hp.get("env_kwargs") or {}), **env_kwargs_arg(args.env_kwargs)}
+    cli_env_kwargs = env_kwargs_arg(args.env_kwargs)
+    env_kwargs = {**(hp.get("env_kwargs") or {}), **cli_env_kwargs}
     total = int(args.total_timesteps or hp.get("total_timesteps") or 0)
     if total < 1:
         raise UserError(f"{path} [{args.env_id}]: no total_timesteps; pass --total-timesteps")
@@ -189,15 +203,57 @@ def check_args(args: JaxTrainArgs) -> Setup:
     if not isinstance(agent_kwargs, dict):
         raise UserError(f"{path} [{args.env_id}]: agent_kwargs must be a mapping")
     activation = agent_kwargs.get("activation", DEFAULT_ACTIVATION[args.algo])
-    if hp.get("learning_rate_schedule", "constant") not in SCHEDULES:
-        raise UserError(f"{path} [{args.env_id}]: learning_rate_schedule must be one of "
-                        f"{', '.join(SCHEDULES)}")  # fmt: skip
     from wedge_env.agents.jax_policy import ACTIVATIONS
 
     if activation not in ACTIVATIONS:
         raise UserError(f"agent_kwargs.activation must be one of {', '.join(ACTIVATIONS)}")
+    check_schedule(path, args.env_id, hp)
+    file_env_kwargs = hp.get("env_kwargs") or {}
     hp.update(total_timesteps=total, env_kwargs=env_kwargs)
-    return Setup(path, env_kwargs, hp, rejax_config, activation)
+    setup = Setup(path, env_kwargs, hp, rejax_config, activation)
+    if hp.get("finetune") is not None:
+        setup.finetune = finetune_setup(args, setup, file_env_kwargs, cli_env_kwargs)
+    return setup
+
+
+def check_schedule(path: Path, env_id: str, hp: dict[str, Any]) -> None:
+    if hp.get("learning_rate_schedule", "constant") not in SCHEDULES:
+        raise UserError(f"{path} [{env_id}]: learning_rate_schedule must be one of "
+                        f"{', '.join(SCHEDULES)}")  # fmt: skip
+
+
+def finetune_setup(
+    args: JaxTrainArgs,
+    first: Setup,
+    file_env_kwargs: dict[str, Any],
+    cli_env_kwargs: dict[str, Any],
+) -> Setup:
+    """The entry's ``finetune`` stage: the first stage's entry with the keys it sets, its
+    ``env_kwargs`` merged over the entry's and --env-kwargs over both.  PPO only: its train
+    state is networks and running statistics that carry over to a new env (SAC's replay
+    buffer holds the first env's transitions)."""
+    where = f"{first.path} [{args.env_id}] finetune"
+    spec = first.hp["finetune"]
+    if not isinstance(spec, dict):
+        raise UserError(f"{where}: must be a mapping of entry keys")
+    if args.algo != "ppo":
+        raise UserError(f"{where}: rejax PPO only (a SAC replay buffer holds the first env's "
+                        "transitions)")  # fmt: skip
+    fixed = sorted(set(spec) & set(FINETUNE_FIXED))
+    if fixed:
+        raise UserError(f"{where}: {', '.join(fixed)} cannot change in a second stage")
+    total = spec.get("total_timesteps")
+    if type(total) is not int or total < 1:
+        raise UserError(f"{where}: needs total_timesteps, an int >= 1")
+    if not isinstance(spec.get("env_kwargs") or {}, dict):
+        raise UserError(f"{where}: env_kwargs must be a mapping")
+    env_kwargs = {**file_env_kwargs, **(spec.get("env_kwargs") or {}), **cli_env_kwargs}
+    initial = ("log_std_init", "action_mean_scale", "finetune")  # the first stage's own
+    inherited = {k: v for k, v in first.hp.items() if k not in initial}
+    hp = {**inherited, **spec, "env_kwargs": env_kwargs}
+    check_schedule(first.path, args.env_id, hp)
+    rejax_config = {k: v for k, v in hp.items() if k not in RUN_KEYS}
+    return Setup(first.path, env_kwargs, hp, rejax_config, first.activation)
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any]) -> tuple[Any, Any]:
@@ -220,8 +276,11 @@ def no_evaluation(algo: Any, ts: Any, rng: Any) -> tuple[()]:
     return ()
 
 
-def make_algo(args: JaxTrainArgs, setup: Setup, env: Any, params: Any) -> tuple[Any, int]:
-    """rejax's algorithm for one chunk (its total_timesteps), and the steps of a chunk."""
+def make_algo(
+    args: JaxTrainArgs, setup: Setup, env: Any, params: Any, chunks: int | None = None
+) -> tuple[Any, int]:
+    """rejax's algorithm for one chunk (its total_timesteps), and the steps of a chunk: the
+    stage's total in ``chunks`` (default --chunks) parts."""
     import rejax
 
     cls = {"ppo": rejax.PPO, "sac": rejax.SAC}[args.algo]
@@ -230,7 +289,8 @@ def make_algo(args: JaxTrainArgs, setup: Setup, env: Any, params: Any) -> tuple[
         cfg["agent_kwargs"]["hidden_layer_sizes"] = tuple(cfg["agent_kwargs"]["hidden_layer_sizes"])
     n_envs = int(cfg.get("num_envs", 64 if args.algo == "ppo" else 1))
     per_iteration = n_envs * int(cfg.get("num_steps", 64)) if args.algo == "ppo" else n_envs
-    chunk = per_iteration * max(1, math.ceil(setup.total / args.chunks / per_iteration))
+    parts = chunks or args.chunks
+    chunk = per_iteration * max(1, math.ceil(setup.total / parts / per_iteration))
     if setup.hp.get("learning_rate_schedule", "constant") == "linear":
         import optax
 
@@ -306,22 +366,50 @@ def compile_training(
     (the init state's own compile and run are a small part)."""
     import jax
 
-    def train(ts: Any) -> Any:
-        return algo.train(train_state=ts)[0]
-
     with clock.timing("compile"):
         ts = initial_actor(jax.jit(algo.init_state)(jax.random.PRNGKey(seed)), hp)
         if hasattr(ts, "rew_rms_state"):  # rejax starts its mean and var as Python ints
             ts = ts.replace(rew_rms_state=jax.tree.map(lambda x: x.astype("float32"),
                                                        ts.rew_rms_state))  # fmt: skip
+        return compile_chunk(algo, ts)
+
+
+def compile_chunk(algo: Any, ts: Any) -> tuple[Any, Callable[[Any], Any]]:
+    """(``ts``, cast where the chunk's output type differs, and the compiled chunk)."""
+    import jax
+
+    def train(ts: Any) -> Any:
+        return algo.train(train_state=ts)[0]
+
+    traced = jax.jit(train, donate_argnums=0).trace(ts)
+    # A chunk's output is its next input: where a type still differs, cast and trace again.
+    if any(jax.tree.leaves(jax.tree.map(lambda x, s: x.dtype != s.dtype, ts, traced.out_info))):
+        ts = jax.tree.map(lambda x, s: x.astype(s.dtype), ts, traced.out_info)
         traced = jax.jit(train, donate_argnums=0).trace(ts)
-        # A chunk's output is its next input: where a type still differs, cast and trace again.
-        if any(jax.tree.leaves(jax.tree.map(lambda x, s: x.dtype != s.dtype, ts, traced.out_info))):
-            ts = jax.tree.map(lambda x, s: x.astype(s.dtype), ts, traced.out_info)
-            traced = jax.jit(train, donate_argnums=0).trace(ts)
-        compiled = traced.lower().compile()
-        ts = jax.block_until_ready(ts)
-    return ts, compiled
+    compiled = traced.lower().compile()
+    return jax.block_until_ready(ts), compiled
+
+
+#: The train state's entries a ``finetune`` stage carries over besides the networks' weights.
+CARRIED = ("obs_rms_state", "rew_rms_state", "global_step")
+
+
+def carried_over(algo: Any, ts: Any) -> Any:
+    """A new train state of ``algo`` (the second stage) with ``ts``'s actor and critic
+    weights, its observation and reward statistics and its step count: its envs are reset
+    and its optimiser starts again (Adam's moments at 0, its schedule at its first update);
+    ``ts``'s PRNG key is split for the reset and the stage."""
+    import jax
+
+    key, init = jax.random.split(ts.rng)
+    new = jax.jit(algo.init_state)(init)
+    kept = {name: getattr(ts, name) for name in CARRIED if hasattr(new, name)}
+    return new.replace(
+        actor_ts=new.actor_ts.replace(params=ts.actor_ts.params),
+        critic_ts=new.critic_ts.replace(params=ts.critic_ts.params),
+        rng=key,
+        **kept,
+    )
 
 
 def exported(algo_name: str, activation: str, algo: Any, ts: Any) -> bytes:
@@ -397,7 +485,7 @@ def run_config(args: JaxTrainArgs, setup: Setup) -> dict[str, Any]:
         "env_kwargs": setup.env_kwargs,
         "eval_env_id": args.eval_env_id or args.env_id,
         "seed": args.seed,
-        "n_timesteps": setup.total,
+        "n_timesteps": sum(stage.total for stage in setup.stages),
         "n_envs": int(hp.get("num_envs", 64 if args.algo == "ppo" else 1)),
         "normalize": bool(hp.get("normalize_observations", False)),
         "device": args.device,
@@ -410,6 +498,15 @@ def run_config(args: JaxTrainArgs, setup: Setup) -> dict[str, Any]:
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
     return json.loads(json.dumps(config))
+
+
+def stage_config(config: dict[str, Any], stage: Setup, index: int) -> dict[str, Any]:
+    """The run's config.yaml for a policy of stage ``index`` (0: the first): its env
+    kwargs and envs, which ``load_run`` and the evaluation ski it with."""
+    if index == 0:
+        return config
+    n_envs = int(stage.hp.get("num_envs", config["n_envs"]))
+    return {**config, "env_kwargs": stage.env_kwargs, "n_envs": n_envs, "stage": "finetune"}
 
 
 def make_run_folder(args: JaxTrainArgs) -> Path:
@@ -427,6 +524,7 @@ class Progress:
     """The loop's state: the train state, the last policy, the evaluation history."""
 
     ts: Any
+    config: dict[str, Any] = dataclasses.field(default_factory=dict)  # the policy's stage's
     policy: bytes = b""
     steps: int = 0
     best: float = -math.inf
@@ -443,7 +541,7 @@ def after_chunk(
 
     p.policy = exported(args.algo, setup.activation, algo, p.ts)
     p.steps = int(jax.device_get(p.ts.global_step))
-    config = setup.config
+    config = p.config
     if args.checkpoint_every and n % args.checkpoint_every == 0:
         target = run / "checkpoints" / str(p.steps)
         write_staged(target, lambda folder: save_policy(folder, config, p.policy))
@@ -467,7 +565,7 @@ def after_chunk(
 
 def train_loop(
     args: JaxTrainArgs,
-    algo: Any,
+    algos: Sequence[tuple[Any, int]],
     run: Path,
     setup: Setup,
     stop: Any,
@@ -476,23 +574,33 @@ def train_loop(
     after: Any = None,
 ) -> None:
     """Compile, then the chunks until done, a signal, or --stop-at (``p`` holds the state
-    however it ends)."""
+    however it ends); then the same for a ``finetune`` stage (``algos``: each stage's
+    algorithm and chunks), compiled when it starts.  Chunks are numbered across stages."""
     import jax
 
-    p.ts, step = compile_training(algo, args.seed, clock, setup.hp)
+    p.ts, step = compile_training(algos[0][0], args.seed, clock, setup.hp)
     print(f"compiled in {clock.compile_s:.1f} s", flush=True)
-    p.policy = exported(args.algo, setup.activation, algo, p.ts)
+    p.config = setup.config
+    p.policy = exported(args.algo, setup.activation, algos[0][0], p.ts)
     stop.training = True
-    for n in range(1, args.chunks + 1):
-        if stop.signum:
-            break
-        with clock.timing("train"):
-            p.ts = jax.block_until_ready(step(p.ts))
-        going = after_chunk(args, algo, run, setup, p, clock, n)
-        if after is not None:
-            after(n, p)
-        if not going:
-            break
+    n = 0
+    for index, ((algo, chunks), stage) in enumerate(zip(algos, setup.stages, strict=True)):
+        if index:
+            with clock.timing("compile"):
+                p.ts, step = compile_chunk(algo, carried_over(algo, p.ts))
+            p.config = stage_config(setup.config, stage, index)
+            print(f"finetune stage compiled; {clock.compile_s:.1f} s of compiles", flush=True)
+        for _ in range(chunks):
+            if stop.signum:
+                return
+            with clock.timing("train"):
+                p.ts = jax.block_until_ready(step(p.ts))
+            n += 1
+            going = after_chunk(args, algo, run, setup, p, clock, n)
+            if after is not None:
+                after(n, p)
+            if not going:
+                return
 
 
 def main(args: JaxTrainArgs, after: Any = None) -> int:
@@ -503,10 +611,16 @@ def main(args: JaxTrainArgs, after: Any = None) -> int:
     setup = check_args(args)  # first: without the [jax] extra, one line names it
     import jax
 
-    env, params = make_env(args.env_id, setup.env_kwargs)
     device = device_of(args.device)
-    with jax.default_device(device):
-        algo, _ = make_algo(args, setup, env, params)
+    algos = []
+    for stage in setup.stages:  # every stage's env and algorithm checked before training
+        env, params = make_env(args.env_id, stage.env_kwargs)
+        chunks = args.chunks if not algos else math.ceil(stage.total * args.chunks / setup.total)
+        with jax.default_device(device):
+            algos.append((make_algo(args, stage, env, params, chunks)[0], chunks))
+    shapes = [a.env.observation_space(a.env_params).shape for a, _ in algos]
+    if len(set(shapes)) > 1:
+        raise UserError(f"finetune: its env observes {shapes[1]}, the first stage's {shapes[0]}")
     run = make_run_folder(args)
     print(f"run folder: {run}", flush=True)
     from wedge_env.training.callbacks import StopOnSignal
@@ -516,7 +630,7 @@ def main(args: JaxTrainArgs, after: Any = None) -> int:
     stop, clock, progress, error = StopOnSignal(), Clock(), Progress(None), None
     with stop.installed(), jax.default_device(device):
         try:
-            train_loop(args, algo, run, setup, stop, clock, progress, after)
+            train_loop(args, algos, run, setup, stop, clock, progress, after)
         except Exception as exc:  # saved, then re-raised (Interrupted: before training)
             error = exc
         finish(run, setup, progress, clock, stop, error)
@@ -534,12 +648,12 @@ def finish(
     result |= {k: round(v, 3) for k, v in dataclasses.asdict(clock).items()}
     if p.history["timesteps"]:
         result["last_eval_return"] = round(float(np.mean(p.history["results"][-1])), 3)
-    setup.config["result"] = result
+    config = {**(p.config or setup.config), "result": result}  # the final policy's stage
     if p.policy:
-        save_policy(run, setup.config, p.policy, extra=("evaluations.npz",))
+        save_policy(run, config, p.policy, extra=("evaluations.npz",))
         print(f"saved {run / 'policy.npz'} after {p.steps} steps", flush=True)
     else:  # stopped before the first policy: the reason, no policy to load
-        write_text(run / "config.yaml", yaml.safe_dump(setup.config, sort_keys=False))
+        write_text(run / "config.yaml", yaml.safe_dump(config, sort_keys=False))
         write_text(run / "FAILED", f"{stopped}\n")
 
 

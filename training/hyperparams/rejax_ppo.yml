@@ -36,6 +36,19 @@ WedgeTurnRandomized-v2:
   action_mean_scale: 0.01
   agent_kwargs: {activation: tanh, hidden_layer_sizes: [64, 64]}
   env_kwargs: {dt: 0.04, n_substeps: 2, max_episode_steps: 750}
+  # Then 12M steps deciding every 0.02 s, on the registered task's dt, from the first stage's
+  # networks and statistics (jax_train's finetune stage): the same 2-s horizon (gamma 0.99,
+  # GAE over 256 steps with lambda 0.975), learning rate 3e-4 decayed linearly to 0. A trial
+  # on seed 0 (results/generalist/tuning.md): 0.984 on the grid after the first stage, 1.02
+  # after this one, every cell at 0.916 or more.
+  finetune:
+    total_timesteps: 12000000
+    num_steps: 256
+    gamma: 0.99
+    gae_lambda: 0.975
+    reward_normalization_discount: 0.99
+    learning_rate: 0.0003
+    env_kwargs: {dt: 0.02, n_substeps: 1, max_episode_steps: 1500}
 
 # WedgeTurn-v2 (the default id): the distribution's entry, the same values deciding every
 # 0.04 s for 24M decisions (copied: the YAML reader refuses aliases). Two one-seed trials here
