@@ -12,10 +12,22 @@ keyed by env id (``training/hyperparams/rejax_{algo}.yml``): rejax's own config 
 ``agent_kwargs``, SAC ``hidden_layer_sizes`` at the top), plus ``total_timesteps`` and
 ``env_kwargs``; ``--hyperparams`` is a JSON object over the file's entry.
 
+An entry may end with a ``finetune`` mapping (PPO only): a second stage that goes on from
+the first one's actor and critic weights and observation and reward statistics, with a new
+optimiser and new envs, its own ``total_timesteps`` and the entry's other keys it sets
+(``env_kwargs`` merged over the first stage's; --env-kwargs over both; not the network, the
+observation normalisation or the initial actor).  ``WedgeTurnRandomized-v2``'s entry decides
+every 0.04 s for 24M decisions, then every 0.02 s, the registered task's step, for 12M.
+``--hyperparams '{"finetune": null}'`` runs the first stage alone.  Each policy's config.yaml
+names the env of its stage (checkpoints and best/ of the first stage act every 2 steps on the
+default task, those of the second every step).
+
 Training runs as ``--chunks`` calls of rejax's jitted ``train``, each continuing the last
 one's train state.  It is compiled once, ahead of time, and its compile time is measured on
-its own.  After each chunk the policy is exported (:mod:`wedge_env.agents.jax_policy`: NumPy
-weights with rejax's observation statistics inside) and evaluated deterministically on
+its own (a finetune stage: chunks of about the same size, compiled when the stage starts and
+counted in the compile time).  After each chunk the policy is exported
+(:mod:`wedge_env.agents.jax_policy`: NumPy weights with rejax's observation statistics
+inside) and evaluated deterministically on
 ``--eval-episodes`` episodes of the native vector env, side by side (episode i reset with
 seed + 500000 + i, as ``training.train`` does; a run with a longer control interval acts on
 the default task every k steps).  rejax's own in-training evaluation is switched off.

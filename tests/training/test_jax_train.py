@@ -331,7 +331,8 @@ def test_the_evaluation_runs_on_eval_env_id(
     args = jax_train.JaxTrainArgs(
         env_id="WedgeTurnRandomized-v2", eval_env_id="WedgeTurn-v2", total_timesteps=256,
         chunks=1, eval_episodes=2, checkpoint_every=0, out=tmp_path, name="run",
-        hyperparams=json.dumps(TINY), env_kwargs=json.dumps({"max_episode_steps": 50}),
+        hyperparams=json.dumps({**TINY, "finetune": None}),  # the entry's, switched off
+        env_kwargs=json.dumps({"max_episode_steps": 50}),
     )  # fmt: skip
     assert jax_train.main(args) == 0
     # the distribution's entry decides every 0.04 s: its env kwargs, then --env-kwargs
@@ -342,3 +343,113 @@ def test_the_evaluation_runs_on_eval_env_id(
     ]
     config = yaml.safe_load((tmp_path / "run" / "config.yaml").read_text())
     assert (config["env_id"], config["eval_env_id"]) == ("WedgeTurnRandomized-v2", "WedgeTurn-v2")
+
+
+#: A finetune stage of one chunk on the default dt, after TINY's two on the distribution's.
+FINETUNE = {"total_timesteps": 256, "num_steps": 16, "gamma": 0.99,
+            "env_kwargs": {"dt": 0.02, "n_substeps": 1, "max_episode_steps": 40}}  # fmt: skip
+
+
+@needs_jax
+def test_a_finetune_stage_goes_on_from_the_first(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``finetune``: after the first stage's chunks, chunks of the second stage's env and
+    keys, numbered and counted on; each policy's config.yaml (checkpoints, best/, the final)
+    names the env its stage ran on, and the evaluation skis each with it."""
+    from wedge_env.training import jax_train
+
+    seen = []
+    real = jax_train.evaluate_policy
+
+    def recorded(policy, config, seed, episodes, env_id=None):
+        seen.append(config["env_kwargs"])
+        return real(policy, config, seed, episodes, env_id)
+
+    monkeypatch.setattr(jax_train, "evaluate_policy", recorded)
+    args = jax_train.JaxTrainArgs(
+        env_id="WedgeTurnRandomized-v2", total_timesteps=512, chunks=2, eval_episodes=1,
+        checkpoint_every=1, out=tmp_path, name="run",
+        hyperparams=json.dumps({**TINY, "finetune": FINETUNE}),
+    )  # fmt: skip
+    assert jax_train.main(args) == 0
+    first = read_hyperparams(HYPERPARAMS_DIR / "rejax_ppo.yml", "WedgeTurnRandomized-v2")
+    second = {**first["env_kwargs"], **FINETUNE["env_kwargs"]}
+    assert seen == [first["env_kwargs"]] * 2 + [second]
+    folder = tmp_path / "run"
+    with np.load(folder / "evaluations.npz", allow_pickle=False) as ev:
+        assert ev["timesteps"].tolist() == [256, 512, 768]
+    config = yaml.safe_load((folder / CONFIG).read_text())
+    assert config["env_kwargs"] == second and config["stage"] == "finetune"
+    assert config["n_timesteps"] == 768 == config["result"]["num_timesteps"]
+    assert config["hyperparams"]["finetune"] == FINETUNE
+    for steps, kwargs in ((256, first["env_kwargs"]), (512, first["env_kwargs"]), (768, second)):
+        sub = yaml.safe_load((folder / "checkpoints" / str(steps) / CONFIG).read_text())
+        assert sub["env_kwargs"] == kwargs and ("stage" in sub) == (steps == 768)
+    last_first = (folder / "checkpoints" / "512" / POLICY).read_bytes()
+    assert (folder / POLICY).read_bytes() != last_first  # the second stage trained
+    run = load_run(folder)
+    assert run.env_kwargs == second and len(run.predict(run.make_env().reset(seed=0)[0])[0]) == 5
+
+
+@needs_jax
+def test_the_finetune_stage_carries_the_networks_and_statistics_over() -> None:
+    """The second stage's train state: the first's actor and critic weights, observation and
+    reward statistics and step count; its own envs (the second stage's time limit) and a
+    new optimiser state."""
+    import jax
+
+    from wedge_env.training import jax_train as jt
+
+    args = jt.JaxTrainArgs(env_id="WedgeTurnRandomized-v2", total_timesteps=256,
+                        hyperparams=json.dumps({**TINY, "finetune": FINETUNE}))  # fmt: skip
+    setup = jt.check_args(args)
+    algos = [
+        jt.make_algo(args, s, *jt.make_env(args.env_id, s.env_kwargs))[0] for s in setup.stages
+    ]
+    assert (
+        algos[1].env_params.max_steps_in_episode == 40 != algos[0].env_params.max_steps_in_episode
+    )
+    first = algos[0].init_state(jax.random.PRNGKey(3))
+    stats, moved = first.obs_rms_state, jax.tree.map(lambda x: x + 1, first.actor_ts.opt_state)
+    first = first.replace(global_step=first.global_step + 512,
+                          obs_rms_state=stats.replace(count=stats.count + 7),
+                          actor_ts=first.actor_ts.replace(opt_state=moved))  # fmt: skip
+    second = jt.carried_over(algos[1], first)
+
+    def same(a: object, b: object) -> bool:
+        return all(jax.tree.leaves(jax.tree.map(lambda x, y: np.array_equal(x, y), a, b)))
+
+    assert same(second.actor_ts.params, first.actor_ts.params)
+    assert same(second.critic_ts.params, first.critic_ts.params)
+    assert same(second.obs_rms_state, first.obs_rms_state) and int(second.global_step) == 512
+    assert same(second.rew_rms_state, first.rew_rms_state)
+    fresh = algos[1].init_state(jax.random.PRNGKey(5))
+    assert same(second.actor_ts.opt_state, fresh.actor_ts.opt_state)  # Adam's moments at 0
+
+
+@needs_jax
+@pytest.mark.parametrize(
+    ("algo", "finetune", "message"),
+    [
+        ("sac", FINETUNE, "rejax PPO only"),
+        ("ppo", [1], "must be a mapping of entry keys"),
+        ("ppo", {"env_kwargs": {"dt": 0.02}}, "needs total_timesteps, an int >= 1"),
+        ("ppo", {**FINETUNE, "log_std_init": -1.0}, "log_std_init cannot change"),
+        ("ppo", {**FINETUNE, "normalize_observations": False}, "normalize_observations cannot"),
+        ("ppo", {**FINETUNE, "learning_rate_schedule": "cosine"}, "learning_rate_schedule must"),
+        ("ppo", {**FINETUNE, "num_minibatches": 7}, "refused it"),
+        ("ppo", {**FINETUNE, "env_kwargs": {"dt": -1.0}}, "refused them"),
+    ],
+)
+def test_a_bad_finetune_stage_is_refused_before_training(
+    tmp_path: Path, algo: str, finetune: object, message: str
+) -> None:
+    from wedge_env.training.cli import UserError
+    from wedge_env.training.jax_train import JaxTrainArgs, main
+
+    args = JaxTrainArgs(algo=algo, env_id="WedgeTurnRandomized-v2", out=tmp_path,
+                        hyperparams=json.dumps({"finetune": finetune}))  # fmt: skip
+    with pytest.raises(UserError, match=message):
+        main(args)
+    assert not any(tmp_path.iterdir())
