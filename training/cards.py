@@ -74,11 +74,19 @@ HEADER = ("policy", "return (mean ± std)", "IQM [95 % CI]", "P(> textbook)", "t
 
 
 def trained(config: dict[str, Any]) -> str:
-    """The steps trained: the planned ones, or those done where a signal stopped the run."""
+    """The steps trained: the planned ones, or those done where a signal stopped the run; a
+    run of two stages (jax_train's finetune) gives each stage's steps and env kwargs."""
     result, planned = config.get("result") or {}, config["n_timesteps"]
+    hp = config.get("hyperparams") or {}
+    if config.get("stage") == "finetune":
+        second = hp["finetune"]["total_timesteps"]
+        plan = (f"{planned - second:,} steps with kwargs `{json.dumps(hp.get('env_kwargs') or {})}`"
+                f", then {second:,} steps of its finetune stage (the env above)")  # fmt: skip
+    else:
+        plan = f"{planned:,} steps"
     if not result.get("stopped_by"):
-        return f"{planned:,} steps"
-    return f"{result['num_timesteps']:,} steps (of {planned:,}; stopped by {result['stopped_by']})"
+        return plan
+    return f"{result['num_timesteps']:,} steps (of {plan}; stopped by {result['stopped_by']})"
 
 
 def kept(folder: Path, config: dict[str, Any]) -> str:
@@ -88,6 +96,11 @@ def kept(folder: Path, config: dict[str, Any]) -> str:
         return f"the final model, at step {steps:,} (no periodic evaluation)"
     evaluations = np.load(folder / "evaluations.npz", allow_pickle=False)
     means = evaluations["results"].mean(axis=1)
+    if config.get("library") == "rejax":  # a rejax run folder's policy.npz: its final policy
+        return (f"the final policy, at step {int(evaluations['timesteps'][-1]):,}: its last of "
+                f"{len(means)} periodic evaluations, mean return {fmt(float(means[-1]))} on "
+                f"{evaluations['results'].shape[1]} episodes (the best: "
+                f"{fmt(float(means.max()))})")  # fmt: skip
     best = int(np.argmax(means))
     return (f"the best of its {len(means)} periodic evaluations: at step "
             f"{int(evaluations['timesteps'][best]):,} (of its own env), mean return "

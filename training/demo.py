@@ -13,7 +13,7 @@ the committed multi-seed comparison in results/ stays as it is).
    generalist, trained on ``WedgeTurnRandomized-v2``, on the fixed evaluation grid beside the
    fitted textbook and the straight wedge, on the registered task (``--default-task``;
    OUT/generalist/, its summary printed).  It trains
-   no generalist: it evaluates a committed one (NumPy only, about 20 s).
+   no generalist: it evaluates a committed one (NumPy only, about a minute).
 """
 
 from __future__ import annotations

@@ -13,8 +13,9 @@
 # 0.04 s (dt 0.04 with 2 RK4 sub-steps, 750 decisions an episode: the same 30 s) for 24M
 # decisions. Deciding every 0.02 s for 24M decisions, the five seeds scored 0.92-0.98 over
 # the grid; every 0.04 s for 12M decisions 0.94-1.01; for 24M, seed 3 (the weakest at 12M)
-# 1.03 (each on its own dt-0.04 env). The generalists gen_jppo_s0..s4 (results/models/) ran
-# it: 0.98-1.02 on the registered task (results/generalist/report.md).
+# 1.03 (each on its own dt-0.04 env); on the registered task the five scored 0.98-1.02. With
+# the finetune stage below, the generalists gen_jppo_s0..s4 (results/models/) score 1.02-1.04
+# there (results/generalist/report.md).
 WedgeTurnRandomized-v2:
   total_timesteps: 24000000
   num_envs: 32
@@ -38,9 +39,9 @@ WedgeTurnRandomized-v2:
   env_kwargs: {dt: 0.04, n_substeps: 2, max_episode_steps: 750}
   # Then 12M steps deciding every 0.02 s, on the registered task's dt, from the first stage's
   # networks and statistics (jax_train's finetune stage): the same 2-s horizon (gamma 0.99,
-  # GAE over 256 steps with lambda 0.975), learning rate 3e-4 decayed linearly to 0. A trial
-  # on seed 0 (results/generalist/tuning.md): 0.984 on the grid after the first stage, 1.02
-  # after this one, every cell at 0.916 or more.
+  # GAE over 256 steps with lambda 0.975), learning rate 3e-4 decayed linearly to 0. Seeds
+  # 0-4 (results/generalist/tuning.md): 0.98-1.02 on the grid after the first stage, 1.02-1.04
+  # after this one, 99.5-99.8 % valid.
   finetune:
     total_timesteps: 12000000
     num_steps: 256

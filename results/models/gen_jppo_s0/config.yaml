@@ -2,12 +2,12 @@ library: rejax
 algo: ppo
 env_id: WedgeTurnRandomized-v2
 env_kwargs:
-  dt: 0.04
-  n_substeps: 2
-  max_episode_steps: 750
+  dt: 0.02
+  n_substeps: 1
+  max_episode_steps: 1500
 eval_env_id: WedgeTurnRandomized-v2
 seed: 0
-n_timesteps: 24000000
+n_timesteps: 36000000
 n_envs: 32
 normalize: true
 device: cpu
@@ -41,20 +41,32 @@ hyperparams:
     dt: 0.04
     n_substeps: 2
     max_episode_steps: 750
+  finetune:
+    total_timesteps: 12000000
+    num_steps: 256
+    gamma: 0.99
+    gae_lambda: 0.975
+    reward_normalization_discount: 0.99
+    learning_rate: 0.0003
+    env_kwargs:
+      dt: 0.02
+      n_substeps: 1
+      max_episode_steps: 1500
 wedge_env_version: 0.7.0
-git_commit: b57abbe065194f76ea72348004db20306fad8c9d
+git_commit: 375979b97826f2273843148080cbfb24b45add43
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T18:53:09+0000
+created: 2026-12-25T02:52:53+0000
+stage: finetune
 result:
-  num_timesteps: 24084480
+  num_timesteps: 36175872
   stopped_by: null
-  compile_s: 18.595
-  compile_cpu_s: 18.254
-  train_s: 240.503
-  train_cpu_s: 218.184
-  eval_s: 26.753
-  last_eval_return: 113.596
+  compile_s: 35.697
+  compile_cpu_s: 33.929
+  train_s: 346.802
+  train_cpu_s: 321.978
+  eval_s: 39.551
+  last_eval_return: 117.132

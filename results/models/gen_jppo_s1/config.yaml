@@ -2,12 +2,12 @@ library: rejax
 algo: ppo
 env_id: WedgeTurnRandomized-v2
 env_kwargs:
-  dt: 0.04
-  n_substeps: 2
-  max_episode_steps: 750
+  dt: 0.02
+  n_substeps: 1
+  max_episode_steps: 1500
 eval_env_id: WedgeTurnRandomized-v2
 seed: 1
-n_timesteps: 24000000
+n_timesteps: 36000000
 n_envs: 32
 normalize: true
 device: cpu
@@ -41,20 +41,32 @@ hyperparams:
     dt: 0.04
     n_substeps: 2
     max_episode_steps: 750
+  finetune:
+    total_timesteps: 12000000
+    num_steps: 256
+    gamma: 0.99
+    gae_lambda: 0.975
+    reward_normalization_discount: 0.99
+    learning_rate: 0.0003
+    env_kwargs:
+      dt: 0.02
+      n_substeps: 1
+      max_episode_steps: 1500
 wedge_env_version: 0.7.0
-git_commit: 6c1787b196400993fe41cdd98febad0c2bf610f2
+git_commit: 375979b97826f2273843148080cbfb24b45add43
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T18:58:02+0000
+created: 2026-12-25T03:00:03+0000
+stage: finetune
 result:
-  num_timesteps: 24084480
+  num_timesteps: 36175872
   stopped_by: null
-  compile_s: 15.741
-  compile_cpu_s: 15.721
-  train_s: 190.061
-  train_cpu_s: 189.243
-  eval_s: 18.831
-  last_eval_return: 115.783
+  compile_s: 38.389
+  compile_cpu_s: 35.847
+  train_s: 354.501
+  train_cpu_s: 326.619
+  eval_s: 41.576
+  last_eval_return: 117.657

@@ -7,14 +7,14 @@ env_kwargs:
   max_episode_steps: 375
 eval_env_id: WedgeTurnRandomized-v2
 seed: 0
-n_timesteps: 600000
+n_timesteps: 1200000
 n_envs: 16
 normalize: true
 device: cpu
-chunks: 15
+chunks: 30
 hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
-  total_timesteps: 600000
+  total_timesteps: 1200000
   num_envs: 16
   num_epochs: 2
   buffer_size: 300000
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: f06d6f874ecdc02def784d3407d1993da6c5c11c
+git_commit: df2ee74df0d8de54b8574154555197fb1c5c04a4
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T06:12:01+0000
+created: 2026-12-25T02:47:24+0000
 result:
-  num_timesteps: 600000
+  num_timesteps: 1200000
   stopped_by: null
-  compile_s: 10.893
-  compile_cpu_s: 10.891
-  train_s: 192.444
-  train_cpu_s: 192.219
-  eval_s: 7.773
-  last_eval_return: 99.703
+  compile_s: 20.015
+  compile_cpu_s: 19.933
+  train_s: 758.282
+  train_cpu_s: 706.593
+  eval_s: 33.011
+  last_eval_return: 109.515

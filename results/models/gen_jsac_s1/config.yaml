@@ -7,14 +7,14 @@ env_kwargs:
   max_episode_steps: 375
 eval_env_id: WedgeTurnRandomized-v2
 seed: 1
-n_timesteps: 600000
+n_timesteps: 1200000
 n_envs: 16
 normalize: true
 device: cpu
-chunks: 15
+chunks: 30
 hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
-  total_timesteps: 600000
+  total_timesteps: 1200000
   num_envs: 16
   num_epochs: 2
   buffer_size: 300000
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: f06d6f874ecdc02def784d3407d1993da6c5c11c
+git_commit: 375979b97826f2273843148080cbfb24b45add43
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T06:13:02+0000
+created: 2026-12-25T03:01:03+0000
 result:
-  num_timesteps: 600000
+  num_timesteps: 1200000
   stopped_by: null
-  compile_s: 11.068
-  compile_cpu_s: 10.932
-  train_s: 195.556
-  train_cpu_s: 194.602
-  eval_s: 7.924
-  last_eval_return: 105.947
+  compile_s: 25.566
+  compile_cpu_s: 23.511
+  train_s: 796.364
+  train_cpu_s: 730.495
+  eval_s: 33.78
+  last_eval_return: 103.824

@@ -7,14 +7,14 @@ env_kwargs:
   max_episode_steps: 375
 eval_env_id: WedgeTurnRandomized-v2
 seed: 3
-n_timesteps: 600000
+n_timesteps: 1200000
 n_envs: 16
 normalize: true
 device: cpu
-chunks: 15
+chunks: 30
 hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
-  total_timesteps: 600000
+  total_timesteps: 1200000
   num_envs: 16
   num_epochs: 2
   buffer_size: 300000
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: f06d6f874ecdc02def784d3407d1993da6c5c11c
+git_commit: b8511a290b5929772b389f339f10eddee8ea137b
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T06:16:40+0000
+created: 2026-12-25T03:29:43+0000
 result:
-  num_timesteps: 600000
+  num_timesteps: 1200000
   stopped_by: null
-  compile_s: 11.413
-  compile_cpu_s: 11.412
-  train_s: 187.161
-  train_cpu_s: 186.739
-  eval_s: 7.62
-  last_eval_return: 101.237
+  compile_s: 25.602
+  compile_cpu_s: 25.32
+  train_s: 657.157
+  train_cpu_s: 652.713
+  eval_s: 25.401
+  last_eval_return: 102.365

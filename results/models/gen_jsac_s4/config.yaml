@@ -7,14 +7,14 @@ env_kwargs:
   max_episode_steps: 375
 eval_env_id: WedgeTurnRandomized-v2
 seed: 4
-n_timesteps: 600000
+n_timesteps: 1200000
 n_envs: 16
 normalize: true
 device: cpu
-chunks: 15
+chunks: 30
 hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
-  total_timesteps: 600000
+  total_timesteps: 1200000
   num_envs: 16
   num_epochs: 2
   buffer_size: 300000
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: f06d6f874ecdc02def784d3407d1993da6c5c11c
+git_commit: b8511a290b5929772b389f339f10eddee8ea137b
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-24T06:17:46+0000
+created: 2026-12-25T03:27:51+0000
 result:
-  num_timesteps: 600000
+  num_timesteps: 1200000
   stopped_by: null
-  compile_s: 10.859
-  compile_cpu_s: 10.715
-  train_s: 192.674
-  train_cpu_s: 192.083
-  eval_s: 7.806
-  last_eval_return: 91.58
+  compile_s: 22.937
+  compile_cpu_s: 22.747
+  train_s: 696.211
+  train_cpu_s: 691.698
+  eval_s: 26.145
+  last_eval_return: 105.309
