@@ -475,9 +475,9 @@ REJAX_BEAT = {"ppo": ["--chunks", "48", "--eval-episodes", "10"],
 #: The same PPO seeds trained on the task distribution (its entry), evaluated at the paper
 #: task every 250k decisions until they beat the paper textbook (deciding every 0.02 s, the
 #: fixed task held PPO at a plateau of short turns, about 49, for millions of steps, and the
-#: distribution did not).
+#: distribution did not).  Its first stage only: the entry's finetune stage is switched off.
 REJAX_DIST = ["--env-id", "WedgeTurnRandomized-v2", "--eval-env-id", ENV_ID, "--chunks", "96",
-              "--eval-episodes", "10"]  # fmt: skip
+              "--eval-episodes", "10", "--hyperparams", '{"finetune": null}']  # fmt: skip
 #: The level each timed rejax run stops at (the levels above it are not timed).
 REJAX_STOPS = {"ppo": "fitted", "sac": "textbook", "ppo_dist": "textbook"}
 

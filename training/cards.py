@@ -78,10 +78,14 @@ def trained(config: dict[str, Any]) -> str:
     run of two stages (jax_train's finetune) gives each stage's steps and env kwargs."""
     result, planned = config.get("result") or {}, config["n_timesteps"]
     hp = config.get("hyperparams") or {}
+    finetune = hp.get("finetune") or {}
     if config.get("stage") == "finetune":
-        second = hp["finetune"]["total_timesteps"]
+        second = finetune["total_timesteps"]
         plan = (f"{planned - second:,} steps with kwargs `{json.dumps(hp.get('env_kwargs') or {})}`"
                 f", then {second:,} steps of its finetune stage (the env above)")  # fmt: skip
+    elif finetune:  # a policy of the first stage of a two-stage run
+        plan = (f"{planned - finetune['total_timesteps']:,} steps of its first stage (a finetune "
+                f"stage of {finetune['total_timesteps']:,} followed)")  # fmt: skip
     else:
         plan = f"{planned:,} steps"
     if not result.get("stopped_by"):

@@ -586,8 +586,9 @@ def learning_curve(path: str) -> dict[str, np.ndarray] | None:
         with np.load(npz, allow_pickle=False) as data:
             steps, results = data["timesteps"], data["results"]
             curve = {"steps": steps, "returns": results.reshape(len(steps), -1).mean(axis=1)}
-            if "wall_s" in data:
-                curve["wall_s"] = data["wall_s"]
+            for key in ("wall_s", "env_steps"):  # env_steps: jax_train's, in task steps
+                if key in data:
+                    curve[key] = data[key]
             return curve
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
         print(f"{npz}: no learning curve ({' '.join(str(exc).split())})")
@@ -602,9 +603,12 @@ def time_to_beat(doc: dict[str, Any], targets: Sequence[str] = ("textbook", "fit
     lines = {t: rows[t]["return_mean"] for t in targets if t in rows}
     for row in rows.values():
         if row["kind"] == "run" and (curve := learning_curve(row["path"])) is not None:
+            per = {"steps": row.get("decision_interval", 1), "wall_s": 1}  # steps of the task
+            env_steps = curve.pop("env_steps", None)  # jax_train's: counted per stage
+            if env_steps is not None and np.isfinite(env_steps).all():
+                curve["steps"], per["steps"] = env_steps, 1
             row["curve"] = {k: v.tolist() for k, v in curve.items()}
             beat = {}
-            per = {"steps": row.get("decision_interval", 1), "wall_s": 1}  # steps of the task
             for target, level in lines.items():
                 above = np.flatnonzero(curve["returns"] > level)
                 first = int(above[0]) if above.size else None

@@ -23,11 +23,11 @@ names the env of its stage (checkpoints and best/ of the first stage act every 2
 default task, those of the second every step).
 
 Training runs as ``--chunks`` calls of rejax's jitted ``train``, each continuing the last
-one's train state.  It is compiled once, ahead of time, and its compile time is measured on
-its own (a finetune stage: chunks of about the same size, compiled when the stage starts and
-counted in the compile time).  After each chunk the policy is exported
-(:mod:`wedge_env.agents.jax_policy`: NumPy weights with rejax's observation statistics
-inside) and evaluated deterministically on
+one's train state.  Each stage is compiled once, ahead of time, and its compile time is
+measured on its own (a finetune stage: chunks of about the same size, compiled when the stage
+starts, after a signal check, and counted in the compile time).  After each chunk the policy
+is exported (:mod:`wedge_env.agents.jax_policy`: NumPy weights with rejax's observation
+statistics inside) and evaluated deterministically on
 ``--eval-episodes`` episodes of the native vector env, side by side (episode i reset with
 seed + 500000 + i, as ``training.train`` does; a run with a longer control interval acts on
 the default task every k steps).  rejax's own in-training evaluation is switched off.
@@ -42,7 +42,9 @@ The run folder OUT/NAME/ (every file written atomically; folders staged, then re
     config.yaml       library: rejax, algo, env, seed, hyper-parameters, versions, and the
                       result: steps, stop reason, compile_s, train_s, train_cpu_s, eval_s
     policy.npz        the final policy (plain arrays; no pickle)
-    evaluations.npz   timesteps, results (EvalCallback's format: one row per evaluation, a
+    evaluations.npz   timesteps (rejax's step count: decisions), env_steps (the same in
+                      steps of the default task: decisions × the stage's interval),
+                      results (EvalCallback's format: one row per evaluation, a
                       return per episode) and wall_s:
                       training seconds at each evaluation (compile and evaluations excluded),
                       cpu_s (the same in process CPU seconds) and compile_s
@@ -104,9 +106,12 @@ RUN_KEYS = ("total_timesteps", "env_kwargs", "log_std_init", "action_mean_scale"
             "learning_rate_schedule", "finetune")  # fmt: skip
 #: Keys a ``finetune`` stage may not set: the initial actor's (the stage starts from a trained
 #: one), the observation normalisation (its statistics are carried over, and the exported
-#: policy carries them), the network, and ``finetune`` itself.
+#: policy carries them), the network, and ``finetune`` itself.  ``--hyperparams`` replaces a
+#: ``finetune`` mapping as a whole, and its other keys reach the second stage only where the
+#: mapping does not set them.
+#: ``num_envs`` too: rejax's reward statistics keep one running return per env.
 FINETUNE_FIXED = ("log_std_init", "action_mean_scale", "normalize_observations",
-                  "agent_kwargs", "finetune")  # fmt: skip
+                  "agent_kwargs", "num_envs", "finetune")  # fmt: skip
 SCHEDULES = ("constant", "linear")
 #: The activation rejax uses when ``agent_kwargs`` names none.
 DEFAULT_ACTIVATION = {"ppo": "swish", "sac": "relu"}
@@ -122,7 +127,8 @@ class JaxTrainArgs:
     seed: int = 0
     """Seed of rejax's PRNG key (init, env draws, sampling); evaluation env i: seed + 500000 + i."""
     total_timesteps: int | None = None
-    """Env steps to train, all envs together; None: the file's."""
+    """Env steps to train, all envs together; None: the file's.  With a ``finetune`` stage:
+    the first stage's (the second keeps its own)."""
     hyperparams: JSON = "{}"
     """JSON object of rejax config keys over the file's entry."""
     hyperparams_file: Path | None = None
@@ -130,7 +136,8 @@ class JaxTrainArgs:
     env_kwargs: JSON = "{}"
     """JSON object of env arguments over the file's env_kwargs; [low, high]: drawn per episode."""
     chunks: int = 25
-    """Training runs as this many jitted calls; after each: evaluation, checkpoint, signals."""
+    """Training runs as this many jitted calls (a ``finetune`` stage: more, of about the same
+    size); after each: evaluation, checkpoint, signals."""
     eval_episodes: int = 10
     """Deterministic episodes per evaluation (0: none)."""
     checkpoint_every: int = 5
@@ -517,8 +524,7 @@ def stage_config(config: dict[str, Any], stage: Setup, index: int) -> dict[str, 
     kwargs and envs, which ``load_run`` and the evaluation ski it with."""
     if index == 0:
         return config
-    n_envs = int(stage.hp.get("num_envs", config["n_envs"]))
-    return {**config, "env_kwargs": stage.env_kwargs, "n_envs": n_envs, "stage": "finetune"}
+    return {**config, "env_kwargs": stage.env_kwargs, "stage": "finetune"}
 
 
 def make_run_folder(args: JaxTrainArgs) -> Path:
@@ -541,19 +547,49 @@ class Progress:
     steps: int = 0
     best: float = -math.inf
     history: dict[str, list[Any]] = dataclasses.field(
-        default_factory=lambda: {k: [] for k in ("timesteps", "results", "wall_s", "cpu_s")}
+        default_factory=lambda: {
+            k: [] for k in ("timesteps", "env_steps", "results", "wall_s", "cpu_s")
+        }
     )
+    # The stage's decision interval on the default task (None: not a whole number of its
+    # steps), its step count at its start and the default task's steps before it.
+    interval: int | None = 1
+    start: int = 0
+    base: float = 0.0
+
+    def env_steps(self) -> float:
+        """The default task's steps so far (NaN where a stage's interval is unknown)."""
+        k = math.nan if self.interval is None else self.interval
+        return self.base + (self.steps - self.start) * k
+
+
+def task_interval(env_id: str, env_kwargs: dict[str, Any]) -> int | None:
+    """The stage's decision interval in steps of the default task, or None."""
+    from wedge_env.agents.run import interval_of
+
+    try:
+        return interval_of(env_id, env_kwargs)[0]
+    except ValueError:
+        return None
 
 
 def after_chunk(
-    args: JaxTrainArgs, algo: Any, run: Path, setup: Setup, p: Progress, clock: Clock, n: int
+    args: JaxTrainArgs,
+    algo: Any,
+    run: Path,
+    setup: Setup,
+    p: Progress,
+    clock: Clock,
+    n: int,
+    config: dict[str, Any],
 ) -> bool:
-    """Export, evaluate, keep the best, checkpoint; False when --stop-at is reached."""
+    """Export, evaluate, keep the best, checkpoint; False when --stop-at is reached.
+    ``config``: the config.yaml of the stage's policies."""
     import jax
 
+    p.config = config  # before the export: the saved policy is always this stage's
     p.policy = exported(args.algo, setup.activation, algo, p.ts)
     p.steps = int(jax.device_get(p.ts.global_step))
-    config = p.config
     if args.checkpoint_every and n % args.checkpoint_every == 0:
         target = run / "checkpoints" / str(p.steps)
         write_staged(target, lambda folder: save_policy(folder, config, p.policy))
@@ -563,6 +599,7 @@ def after_chunk(
         returns = evaluate_policy(p.policy, config, args.seed, args.eval_episodes, args.eval_env_id)
     h = p.history
     h["timesteps"].append(p.steps)
+    h["env_steps"].append(p.env_steps())
     h["results"].append(returns)
     h["wall_s"].append(clock.train_s)
     h["cpu_s"].append(clock.train_cpu_s)
@@ -593,14 +630,19 @@ def train_loop(
     p.ts, step = compile_training(algos[0][0], args.seed, clock, setup.hp)
     print(f"compiled in {clock.compile_s:.1f} s", flush=True)
     p.config = setup.config
+    p.interval = task_interval(args.env_id, setup.env_kwargs)
     p.policy = exported(args.algo, setup.activation, algos[0][0], p.ts)
     stop.training = True
     n = 0
     for index, ((algo, chunks), stage) in enumerate(zip(algos, setup.stages, strict=True)):
+        config = stage_config(setup.config, stage, index)
         if index:
+            if stop.signum:  # a signal in the last chunk of the first stage: no second one
+                return
             with clock.timing("compile"):
                 p.ts, step = compile_chunk(algo, carried_over(algo, p.ts))
-            p.config = stage_config(setup.config, stage, index)
+            p.base, p.start = p.env_steps(), p.steps
+            p.interval = task_interval(args.env_id, stage.env_kwargs)
             print(f"finetune stage compiled; {clock.compile_s:.1f} s of compiles", flush=True)
         for _ in range(chunks):
             if stop.signum:
@@ -608,7 +650,7 @@ def train_loop(
             with clock.timing("train"):
                 p.ts = jax.block_until_ready(step(p.ts))
             n += 1
-            going = after_chunk(args, algo, run, setup, p, clock, n)
+            going = after_chunk(args, algo, run, setup, p, clock, n, config)
             if after is not None:
                 after(n, p)
             if not going:

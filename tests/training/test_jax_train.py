@@ -379,6 +379,8 @@ def test_a_finetune_stage_goes_on_from_the_first(
     folder = tmp_path / "run"
     with np.load(folder / "evaluations.npz", allow_pickle=False) as ev:
         assert ev["timesteps"].tolist() == [256, 512, 768]
+        # the default task's steps: 2 a decision in the first stage (dt 0.04), 1 in the second
+        assert ev["env_steps"].tolist() == [512, 1024, 1280]
     config = yaml.safe_load((folder / CONFIG).read_text())
     assert config["env_kwargs"] == second and config["stage"] == "finetune"
     assert config["n_timesteps"] == 768 == config["result"]["num_timesteps"]
@@ -390,6 +392,32 @@ def test_a_finetune_stage_goes_on_from_the_first(
     assert (folder / POLICY).read_bytes() != last_first  # the second stage trained
     run = load_run(folder)
     assert run.env_kwargs == second and len(run.predict(run.make_env().reset(seed=0)[0])[0]) == 5
+
+
+@needs_jax
+def test_a_signal_in_the_first_stages_last_chunk_ends_the_run_before_the_finetune(
+    tmp_path: Path,
+) -> None:
+    """SIGTERM during the first stage's last chunk: no second stage is compiled or run, and
+    the saved policy's config.yaml is the first stage's (its env, no ``stage``)."""
+    from wedge_env.training import jax_train
+
+    args = jax_train.JaxTrainArgs(
+        env_id="WedgeTurnRandomized-v2", total_timesteps=512, chunks=2, eval_episodes=1,
+        checkpoint_every=0, out=tmp_path, name="run",
+        hyperparams=json.dumps({**TINY, "finetune": FINETUNE}),
+    )  # fmt: skip
+
+    def after(n: int, progress: object) -> None:
+        if n == 2:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    assert jax_train.main(args, after=after) == 128 + signal.SIGTERM
+    config = yaml.safe_load((tmp_path / "run" / CONFIG).read_text())
+    first = read_hyperparams(HYPERPARAMS_DIR / "rejax_ppo.yml", "WedgeTurnRandomized-v2")
+    assert config["env_kwargs"] == first["env_kwargs"] and "stage" not in config
+    assert config["result"]["num_timesteps"] == 512
+    assert load_run(tmp_path / "run").env_kwargs == first["env_kwargs"]
 
 
 @needs_jax
@@ -437,6 +465,7 @@ def test_the_finetune_stage_carries_the_networks_and_statistics_over() -> None:
         ("ppo", {"env_kwargs": {"dt": 0.02}}, "needs total_timesteps, an int >= 1"),
         ("ppo", {**FINETUNE, "log_std_init": -1.0}, "log_std_init cannot change"),
         ("ppo", {**FINETUNE, "normalize_observations": False}, "normalize_observations cannot"),
+        ("ppo", {**FINETUNE, "num_envs": 16}, "num_envs cannot change"),
         ("ppo", {**FINETUNE, "learning_rate_schedule": "cosine"}, "learning_rate_schedule must"),
         ("ppo", {**FINETUNE, "num_minibatches": 7}, "refused it"),
         ("ppo", {**FINETUNE, "env_kwargs": {"dt": -1.0}}, "refused them"),

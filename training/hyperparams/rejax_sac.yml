@@ -12,10 +12,10 @@
 # 73-78 s of training for the two seeds timed on a quiet machine; v1's values needed
 # 200k-440k decisions but 93-214 s (results/benchmarks.md, --beat-sac).
 # WedgeTurnRandomized-v2 (the task distribution): WedgeTurn-v2's entry with 2 gradient steps per
-# 16 decisions (SB3 SAC's update-to-data ratio, hyperparams/sac.yml): with 1, five seeds scored
-# 0.686 on the evaluation grid (0.54-0.80); with 2, the weakest of them 0.882 (seed 2;
-# results/generalist/tuning.md), for 1.2M decisions: at 600k the five scored 0.72-0.86 on the
-# registered task's grid, at 1.2M 0.88-0.94. The JAX SAC generalists gen_jsac_s0..s4
+# 16 decisions (SB3 SAC's update-to-data ratio, hyperparams/sac.yml): over 600k decisions,
+# with 1 five seeds scored 0.686 on the evaluation grid (0.54-0.80), with 2 the weakest of them
+# 0.882 (seed 2; results/generalist/tuning.md). It now runs 1.2M decisions: at 600k the five
+# scored 0.72-0.86 on the registered task's grid, at 1.2M 0.88-0.94. The JAX SAC generalists gen_jsac_s0..s4
 # (results/models/) ran it.
 WedgeTurnRandomized-v2:
   total_timesteps: 1200000
