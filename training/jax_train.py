@@ -110,8 +110,9 @@ RUN_KEYS = ("total_timesteps", "env_kwargs", "log_std_init", "action_mean_scale"
 #: ``finetune`` mapping as a whole, and its other keys reach the second stage only where the
 #: mapping does not set them.
 #: ``num_envs`` too: rejax's reward statistics keep one running return per env.
-FINETUNE_FIXED = ("log_std_init", "action_mean_scale", "normalize_observations",
-                  "agent_kwargs", "num_envs", "finetune")  # fmt: skip
+INITIAL_ACTOR_KEYS = ("log_std_init", "action_mean_scale")
+FINETUNE_FIXED = (*INITIAL_ACTOR_KEYS, "normalize_observations", "agent_kwargs", "num_envs",
+                  "finetune")  # fmt: skip
 SCHEDULES = ("constant", "linear")
 #: The activation rejax uses when ``agent_kwargs`` names none.
 DEFAULT_ACTIVATION = {"ppo": "swish", "sac": "relu"}
@@ -267,8 +268,8 @@ def finetune_setup(
     if not isinstance(spec.get("env_kwargs") or {}, dict):
         raise UserError(f"{where}: env_kwargs must be a mapping")
     env_kwargs = {**file_env_kwargs, **(spec.get("env_kwargs") or {}), **cli_env_kwargs}
-    initial = ("log_std_init", "action_mean_scale", "finetune")  # the first stage's own
-    inherited = {k: v for k, v in first.hp.items() if k not in initial}
+    own = (*INITIAL_ACTOR_KEYS, "finetune")  # the first stage's own
+    inherited = {k: v for k, v in first.hp.items() if k not in own}
     hp = {**inherited, **spec, "env_kwargs": env_kwargs}
     check_schedule(first.path, args.env_id, hp)
     rejax_config = {k: v for k, v in hp.items() if k not in RUN_KEYS}
@@ -552,15 +553,9 @@ class Progress:
         }
     )
     # The stage's decision interval on the default task (None: not a whole number of its
-    # steps), its step count at its start and the default task's steps before it.
+    # steps), and the default task's steps so far (NaN once a stage's interval is unknown).
     interval: int | None = 1
-    start: int = 0
-    base: float = 0.0
-
-    def env_steps(self) -> float:
-        """The default task's steps so far (NaN where a stage's interval is unknown)."""
-        k = math.nan if self.interval is None else self.interval
-        return self.base + (self.steps - self.start) * k
+    task_steps: float = 0.0
 
 
 def task_interval(env_id: str, env_kwargs: dict[str, Any]) -> int | None:
@@ -589,7 +584,8 @@ def after_chunk(
 
     p.config = config  # before the export: the saved policy is always this stage's
     p.policy = exported(args.algo, setup.activation, algo, p.ts)
-    p.steps = int(jax.device_get(p.ts.global_step))
+    steps, p.steps = p.steps, int(jax.device_get(p.ts.global_step))
+    p.task_steps += (p.steps - steps) * (math.nan if p.interval is None else p.interval)
     if args.checkpoint_every and n % args.checkpoint_every == 0:
         target = run / "checkpoints" / str(p.steps)
         write_staged(target, lambda folder: save_policy(folder, config, p.policy))
@@ -599,7 +595,7 @@ def after_chunk(
         returns = evaluate_policy(p.policy, config, args.seed, args.eval_episodes, args.eval_env_id)
     h = p.history
     h["timesteps"].append(p.steps)
-    h["env_steps"].append(p.env_steps())
+    h["env_steps"].append(p.task_steps)
     h["results"].append(returns)
     h["wall_s"].append(clock.train_s)
     h["cpu_s"].append(clock.train_cpu_s)
@@ -641,7 +637,6 @@ def train_loop(
                 return
             with clock.timing("compile"):
                 p.ts, step = compile_chunk(algo, carried_over(algo, p.ts))
-            p.base, p.start = p.env_steps(), p.steps
             p.interval = task_interval(args.env_id, stage.env_kwargs)
             print(f"finetune stage compiled; {clock.compile_s:.1f} s of compiles", flush=True)
         for _ in range(chunks):
@@ -672,9 +667,10 @@ def main(args: JaxTrainArgs, after: Any = None) -> int:
         chunks = args.chunks if not algos else math.ceil(stage.total * args.chunks / setup.total)
         with jax.default_device(device):
             algos.append((make_algo(args, stage, env, params, chunks)[0], chunks))
-    shapes = [a.env.observation_space(a.env_params).shape for a, _ in algos]
-    if len(set(shapes)) > 1:
-        raise UserError(f"finetune: its env observes {shapes[1]}, the first stage's {shapes[0]}")
+    for space in ("observation_space", "action_space"):  # the networks' input and output
+        shapes = [getattr(a.env, space)(a.env_params).shape for a, _ in algos]
+        if len(set(shapes)) > 1:
+            raise UserError(f"finetune: its env's {space} is {shapes[1]}, the first's {shapes[0]}")
     run = make_run_folder(args)
     print(f"run folder: {run}", flush=True)
     from wedge_env.training.callbacks import StopOnSignal

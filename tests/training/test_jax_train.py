@@ -482,3 +482,18 @@ def test_a_bad_finetune_stage_is_refused_before_training(
     with pytest.raises(UserError, match=message):
         main(args)
     assert not any(tmp_path.iterdir())
+
+
+@needs_jax
+def test_a_finetune_stage_whose_env_acts_otherwise_is_refused(tmp_path: Path) -> None:
+    """The networks carry over, so the second stage's env must observe and act alike: paper
+    mode's 3 actions after physical mode's 5 are refused before any compile."""
+    from wedge_env.training.cli import UserError
+    from wedge_env.training.jax_train import JaxTrainArgs, main
+
+    finetune = {**FINETUNE, "env_kwargs": {"action_mode": "paper"}}
+    args = JaxTrainArgs(env_id="WedgeTurn-v2", out=tmp_path,
+                        hyperparams=json.dumps({"finetune": finetune}))  # fmt: skip
+    with pytest.raises(UserError, match=r"action_space is \(3,\), the first's \(5,\)"):
+        main(args)
+    assert not any(tmp_path.iterdir())
