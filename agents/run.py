@@ -462,6 +462,9 @@ class RunPolicy:
 
 #: The env arguments that set a run's control interval (dropped on the default task).
 INTERVAL_KWARGS = ("dt", "n_substeps", "max_episode_steps")
+#: The env arguments that only shape a run's training reward (dropped on the default task,
+#: whose registered reward is the one every comparison scores).
+SHAPING_KWARGS = ("reward_weights",)
 
 
 class DecisionInterval:
@@ -482,7 +485,8 @@ class DecisionInterval:
         cls, run: RunPolicy, env_id: str | None = None
     ) -> tuple[Any, dict[str, Any]]:
         """The run as a policy for the default control rate of its env id (or ``env_id``),
-        and its env arguments without the interval ones (:func:`interval_of`)."""
+        and its env arguments without the interval and reward-shaping ones
+        (:func:`interval_of`)."""
         k, kwargs = interval_of(env_id or run.env_id, run.env_kwargs, run.env_id)
         return (run if k == 1 else cls(run, k)), kwargs
 
@@ -512,8 +516,10 @@ class DecisionInterval:
 def interval_of(
     env_id: str, env_kwargs: dict[str, Any], run_env_id: str | None = None
 ) -> tuple[int, dict[str, Any]]:
-    """(k, the env arguments without the interval ones) for a run made with ``dt = k × the
-    default dt`` of ``env_id`` and ``n_substeps = k``; ValueError for any other dt.  The run
+    """(k, the env arguments for the default task) for a run made with ``dt = k × the
+    default dt`` of ``env_id`` and ``n_substeps = k``; ValueError for any other dt.  The
+    default task's arguments leave out the interval ones (where k > 1) and the reward-shaping
+    ones (:data:`SHAPING_KWARGS`: the default task scores the registered reward).  The run
     was made on ``run_env_id`` (default ``env_id``) with ``env_kwargs``: where these leave
     ``dt`` or ``n_substeps`` out, that id's defaults are the run's (ValueError where it is not
     registered).  The defaults are read from the registered envs' arguments, without building
@@ -535,7 +541,8 @@ def interval_of(
     k = round(dt / default_dt)
     if k < 1 or abs(k * default_dt - dt) > 1e-9 or (k > 1 and n_sub != k):
         raise ValueError(f"dt {dt} with n_substeps {n_sub} is no whole multiple of {default_dt}")
-    return k, {key: v for key, v in env_kwargs.items() if k == 1 or key not in INTERVAL_KWARGS}
+    dropped = SHAPING_KWARGS if k == 1 else SHAPING_KWARGS + INTERVAL_KWARGS
+    return k, {key: v for key, v in env_kwargs.items() if key not in dropped}
 
 
 def best_folder(run: str | Path) -> Path:

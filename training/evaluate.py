@@ -119,7 +119,8 @@ class Args:
     figures: bool = True
     default_task: bool = False
     """runs trained with a longer control interval (dt = k × the default, n_substeps = k) act
-    every k steps of the default task, instead of running on their own env"""
+    every k steps of the default task, instead of running on their own env; a run's reward
+    weights (training shaping) are dropped, so every policy scores the registered reward"""
     sweep_slopes: tuple[float, ...] = ()
     """slopes [°] at which every policy also runs --sweep-episodes episodes (generalisation)"""
     sweep_episodes: int = 5

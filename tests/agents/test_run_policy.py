@@ -69,6 +69,21 @@ def test_interval_of_reads_the_default_dt_without_building_an_env(monkeypatch):
     assert interval_of("WedgeTurn-v0", {"slope_deg": 8.0}) == (1, {"slope_deg": 8.0})
 
 
+def test_the_default_task_scores_the_registered_reward():
+    """A run trained on shaped reward weights is scored on the registered reward: the
+    periodic evaluations and ``evaluate --default-task`` drop ``reward_weights``, at every
+    interval; other task arguments stay."""
+    shaped = {"reward_weights": {"validity": 10.0}, "slope_deg": 8.0}
+    assert interval_of("WedgeTurn-v2", shaped) == (1, {"slope_deg": 8.0})
+    coarse = {**shaped, "dt": 0.08, "n_substeps": 4, "max_episode_steps": 375}
+    run = SimpleNamespace(env_id="WedgeTurnRandomized-v2", env_kwargs=coarse)
+    policy, kwargs = DecisionInterval.for_default_task(run)
+    assert policy.k == 4 and kwargs == {"slope_deg": 8.0}
+    env = gym.make("WedgeTurnRandomized-v2", **kwargs)
+    assert env.unwrapped.params.reward.validity == 2.0
+    env.close()
+
+
 def test_interval_of_counts_the_run_ids_own_default_dt(monkeypatch):
     """A run made on an id whose default dt is 0.04 s, without a dt of its own, decides every
     2 steps of another id's 0.02 s: the run's defaults come from its own id, not the eval id."""
