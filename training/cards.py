@@ -94,12 +94,25 @@ def trained(config: dict[str, Any]) -> str:
 
 
 def kept(folder: Path, config: dict[str, Any]) -> str:
-    """Which model the folder holds: its best periodic evaluation's, or its final one."""
-    if not (folder / "evaluations.npz").is_file():
+    """Which model the folder holds: its best periodic evaluation's, or its final one.  A
+    rejax run's ``best/`` folder (``training.jax_train``: the policy of the evaluation whose
+    mean first beat every earlier one) reads its run's evaluations."""
+    run_best = (
+        config.get("library") == "rejax"
+        and folder.name == "best"
+        and (folder.parent / "evaluations.npz").is_file()
+    )
+    source = folder.parent if run_best else folder
+    if not (source / "evaluations.npz").is_file():
         steps = (config.get("result") or {}).get("num_timesteps", config["n_timesteps"])
         return f"the final model, at step {steps:,} (no periodic evaluation)"
-    evaluations = np.load(folder / "evaluations.npz", allow_pickle=False)
+    evaluations = np.load(source / "evaluations.npz", allow_pickle=False)
     means = evaluations["results"].mean(axis=1)
+    if run_best:
+        best, episodes = int(np.argmax(means)), evaluations["results"].shape[1]
+        return (f"the best of its run's {len(means)} periodic evaluations (`best/`): the "
+                f"policy at step {int(evaluations['timesteps'][best]):,}, mean return "
+                f"{fmt(float(means[best]))} on {episodes} episodes")  # fmt: skip
     if config.get("library") == "rejax":  # a rejax run folder's policy.npz: its final policy
         return (f"the final policy, at step {int(evaluations['timesteps'][-1]):,}: its last of "
                 f"{len(means)} periodic evaluations, mean return {fmt(float(means[-1]))} on "
