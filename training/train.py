@@ -452,8 +452,10 @@ def make_eval_env(args: TrainArgs, exp: Experiment) -> tuple[Any, int]:
     reset with seed + 500000 + i).  A WedgeTurn run with a longer control interval (dt = k ×
     the default, n_substeps = k) is evaluated on the default task acting every k steps
     (:class:`wedge_env.agents.run.DecisionInterval`), so that its returns compare with the
-    textbook at the env's own rate; otherwise on the training env.  ``--eval-env-id`` puts
-    that id in place of the training's, with the same env kwargs."""
+    textbook at the env's own rate; otherwise on the training env.  Either way without the
+    run's ``reward_weights`` (training shaping, :func:`~wedge_env.agents.run.interval_of`;
+    kept only for a dt that is no multiple): the evaluation scores the registered reward.
+    ``--eval-env-id`` puts that id in place of the training's, with the same env kwargs."""
     from wedge_env.agents.run import interval_of
     from wedge_env.agents.sb3 import make_monitored_vec_env
 
@@ -472,8 +474,9 @@ def evaluation_returns(
 ) -> np.ndarray:
     """Deterministic returns of a loaded run (``RunPolicy``) on ``episodes`` episodes of the
     evaluation seeds (seed + 500000 + i), side by side, on the default task acting every k
-    steps where the run decides every k (else on its own env): the periodic evaluation's
-    episodes, for a policy outside ``learn`` (``training.tune``'s budget objective,
+    steps where the run decides every k, with the registered reward (a run's
+    ``reward_weights`` dropped; a dt that is no multiple: on the run's own env): the periodic
+    evaluation's episodes, for a policy outside ``learn`` (``training.tune``'s budget objective,
     ``training.jax_train``).  ``env_id`` (train's ``--eval-env-id``) puts that id in place of
     the run's, with the same env kwargs."""
     from wedge_env.agents.run import DecisionInterval
