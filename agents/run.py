@@ -541,8 +541,14 @@ def interval_of(
     k = round(dt / default_dt)
     if k < 1 or abs(k * default_dt - dt) > 1e-9 or (k > 1 and n_sub != k):
         raise ValueError(f"dt {dt} with n_substeps {n_sub} is no whole multiple of {default_dt}")
-    dropped = SHAPING_KWARGS if k == 1 else SHAPING_KWARGS + INTERVAL_KWARGS
-    return k, {key: v for key, v in env_kwargs.items() if key not in dropped}
+    kwargs = unshaped(env_kwargs)
+    return k, {key: v for key, v in kwargs.items() if k == 1 or key not in INTERVAL_KWARGS}
+
+
+def unshaped(env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """``env_kwargs`` without the reward-shaping ones (:data:`SHAPING_KWARGS`): a WedgeTurn
+    run's env with the registered reward."""
+    return {key: v for key, v in env_kwargs.items() if key not in SHAPING_KWARGS}
 
 
 def best_folder(run: str | Path) -> Path:
@@ -651,5 +657,6 @@ __all__ = [
     "load_run",
     "read_config",
     "read_yaml",
+    "unshaped",
     "verify_files",
 ]

@@ -93,35 +93,43 @@ def trained(config: dict[str, Any]) -> str:
     return f"{result['num_timesteps']:,} steps (of {plan}; stopped by {result['stopped_by']})"
 
 
+def best_evaluation(means: Any) -> int | None:
+    """The evaluation a run's ``best/`` holds: the first of the highest means, as SB3's
+    EvalCallback and jax_train keep it (a mean strictly above every earlier one, from −inf:
+    a NaN mean never); None where no mean is above −inf."""
+    best, top = None, -math.inf
+    for i, mean in enumerate(means):
+        if mean > top:
+            best, top = i, mean
+    return best
+
+
 def kept(folder: Path, config: dict[str, Any]) -> str:
     """Which model the folder holds: its best periodic evaluation's, or its final one.  A
-    rejax run's ``best/`` folder (``training.jax_train``: the policy of the evaluation whose
-    mean first beat every earlier one) reads its run's evaluations."""
-    run_best = (
-        config.get("library") == "rejax"
-        and folder.name == "best"
-        and (folder.parent / "evaluations.npz").is_file()
-    )
+    run's own ``best/`` folder (SB3's or jax_train's: the evaluation with the highest mean,
+    the first of equal maxima) reads its run's evaluations beside it."""
+    run_best = folder.name == "best" and (folder.parent / "evaluations.npz").is_file()
     source = folder.parent if run_best else folder
     if not (source / "evaluations.npz").is_file():
         steps = (config.get("result") or {}).get("num_timesteps", config["n_timesteps"])
         return f"the final model, at step {steps:,} (no periodic evaluation)"
     evaluations = np.load(source / "evaluations.npz", allow_pickle=False)
     means = evaluations["results"].mean(axis=1)
-    if run_best:
-        best, episodes = int(np.argmax(means)), evaluations["results"].shape[1]
+    best, episodes = best_evaluation(means), evaluations["results"].shape[1]
+    if run_best and best is not None:
         return (f"the best of its run's {len(means)} periodic evaluations (`best/`): the "
                 f"policy at step {int(evaluations['timesteps'][best]):,}, mean return "
                 f"{fmt(float(means[best]))} on {episodes} episodes")  # fmt: skip
     if config.get("library") == "rejax":  # a rejax run folder's policy.npz: its final policy
         return (f"the final policy, at step {int(evaluations['timesteps'][-1]):,}: its last of "
                 f"{len(means)} periodic evaluations, mean return {fmt(float(means[-1]))} on "
-                f"{evaluations['results'].shape[1]} episodes (the best: "
-                f"{fmt(float(means.max()))})")  # fmt: skip
-    best = int(np.argmax(means))
+                f"{episodes} episodes (the best: "
+                f"{fmt(math.nan if best is None else float(means[best]))})")  # fmt: skip
+    if best is None:
+        return f"the final model (none of its {len(means)} periodic evaluations has a finite mean)"
     return (f"the best of its {len(means)} periodic evaluations: at step "
             f"{int(evaluations['timesteps'][best]):,} (of its own env), mean return "
-            f"{fmt(float(means[best]))} on {evaluations['results'].shape[1]} episodes")  # fmt: skip
+            f"{fmt(float(means[best]))} on {episodes} episodes")  # fmt: skip
 
 
 def learner_rows(config: dict[str, Any]) -> tuple[str, str, str]:

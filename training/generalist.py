@@ -287,7 +287,8 @@ def control_policies(doc: dict[str, Any]) -> dict[str, list[tuple[Any, dict[str,
     """name -> (agent, env kwargs) of each member for the controls rollouts: the fitted
     textbook, and each group (its members) or lone run of the grid comparison, loaded from
     its folder and acting on the registered task as the comparison's runs do (its own env
-    kwargs, ``range_obs`` included; a run trained at a longer dt acting every k steps)."""
+    kwargs, ``range_obs`` included, but its reward weights; a run trained at a longer dt
+    acting every k steps)."""
     from wedge_env.agents import builtin_policy
     from wedge_env.agents.run import DecisionInterval, load_run
     from wedge_env.training.evaluate import make_env

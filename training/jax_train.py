@@ -30,9 +30,10 @@ is exported (:mod:`wedge_env.agents.jax_policy`: NumPy weights with rejax's obse
 statistics inside) and evaluated deterministically on
 ``--eval-episodes`` episodes of the native vector env, side by side (episode i reset with
 seed + 500000 + i, as ``training.train`` does; a run with a longer control interval acts on
-the default task every k steps).  rejax's own in-training evaluation is switched off.
-``--eval-env-id`` evaluates on another id of the same version (the same spaces) with the
-run's env kwargs: train on the task distribution and measure at the paper task,
+the default task every k steps; on the registered reward, a run's ``reward_weights``
+dropped).  rejax's own in-training evaluation is switched off.  ``--eval-env-id`` evaluates
+on another id of the same version (the same spaces) with the run's other env kwargs: train
+on the task distribution and measure at the paper task,
 
     python -m wedge_env.training.jax_train --env-id WedgeTurnRandomized-v2 \
         --eval-env-id WedgeTurn-v2

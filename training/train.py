@@ -128,9 +128,10 @@ class TrainArgs:
     eval_episodes: int = 5
     """Episodes per evaluation."""
     eval_env_id: str | None = None
-    """The env id the periodic evaluation runs on, with the run's env kwargs (its spaces must
-    be --env-id's), e.g. --env-id WedgeTurnRandomized-v2 --eval-env-id WedgeTurn-v2: train on
-    the task distribution, keep the model best at the paper task; None: --env-id."""
+    """The env id the periodic evaluation runs on, with the run's env kwargs but its reward
+    weights (the evaluation scores the registered reward; its spaces must be --env-id's),
+    e.g. --env-id WedgeTurnRandomized-v2 --eval-env-id WedgeTurn-v2: train on the task
+    distribution, keep the model best at the paper task; None: --env-id."""
     stop_at: float | None = None
     """End training at the first periodic evaluation whose mean return exceeds this (as
     jax_train's --stop-at; config.yaml's result then says stopped_by: stop_at); None: run
@@ -452,14 +453,16 @@ def make_eval_env(args: TrainArgs, exp: Experiment) -> tuple[Any, int]:
     reset with seed + 500000 + i).  A WedgeTurn run with a longer control interval (dt = k ×
     the default, n_substeps = k) is evaluated on the default task acting every k steps
     (:class:`wedge_env.agents.run.DecisionInterval`), so that its returns compare with the
-    textbook at the env's own rate; otherwise on the training env.  Either way without the
-    run's ``reward_weights`` (training shaping, :func:`~wedge_env.agents.run.interval_of`;
-    kept only for a dt that is no multiple): the evaluation scores the registered reward.
+    textbook at the env's own rate; otherwise on the training env.  Either way without a
+    WedgeTurn run's ``reward_weights`` (training shaping,
+    :func:`~wedge_env.agents.run.unshaped`): the evaluation, and with it ``best/`` and
+    ``--stop-at``, scores the registered reward.
     ``--eval-env-id`` puts that id in place of the training's, with the same env kwargs."""
-    from wedge_env.agents.run import interval_of
+    from wedge_env.agents.run import interval_of, unshaped
     from wedge_env.agents.sb3 import make_monitored_vec_env
 
-    k, kwargs, env_id = 1, exp.env_kwargs, args.eval_env_id or args.env_id
+    k, env_id = 1, args.eval_env_id or args.env_id
+    kwargs = unshaped(exp.env_kwargs) if exp.wedge else exp.env_kwargs
     with contextlib.suppress(ValueError):  # a dt that is no multiple: the training env
         k, kwargs = interval_of(env_id, exp.env_kwargs, args.env_id) if exp.wedge else (1, kwargs)
     seed, vec = args.seed + EVAL_SEED_OFFSET, "dummy" if exp.vec == "subproc" else exp.vec
@@ -474,16 +477,16 @@ def evaluation_returns(
 ) -> np.ndarray:
     """Deterministic returns of a loaded run (``RunPolicy``) on ``episodes`` episodes of the
     evaluation seeds (seed + 500000 + i), side by side, on the default task acting every k
-    steps where the run decides every k, with the registered reward (a run's
-    ``reward_weights`` dropped; a dt that is no multiple: on the run's own env): the periodic
+    steps where the run decides every k (a dt that is no multiple: on the run's own env),
+    with the registered reward (a run's ``reward_weights`` dropped): the periodic
     evaluation's episodes, for a policy outside ``learn`` (``training.tune``'s budget objective,
     ``training.jax_train``).  ``env_id`` (train's ``--eval-env-id``) puts that id in place of
     the run's, with the same env kwargs."""
-    from wedge_env.agents.run import DecisionInterval
+    from wedge_env.agents.run import DecisionInterval, unshaped
     from wedge_env.training.evaluate import rollout
 
     env_id = env_id or policy.env_id
-    agent, kwargs = policy, policy.env_kwargs
+    agent, kwargs = policy, unshaped(policy.env_kwargs)
     with contextlib.suppress(ValueError):  # a dt that is no multiple: the run's own env
         agent, kwargs = DecisionInterval.for_default_task(policy, env_id)
     seeds = [seed + EVAL_SEED_OFFSET + i for i in range(episodes)]

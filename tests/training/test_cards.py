@@ -123,20 +123,27 @@ def test_the_dummyvecenv_line_wraps_as_ruff_format_does():
     assert all(len(line) <= 100 for line in text.splitlines())
 
 
-def test_a_rejax_runs_best_folder_is_described_as_its_best_evaluation(tmp_path):
-    """jax_train writes best/ (config.yaml, policy.npz) beside the run's evaluations.npz: its
-    card names the best evaluation's step and mean (the first of equal maxima, as jax_train's
-    strict ``>`` keeps), the run folder's own card its final policy."""
+def test_a_runs_best_folder_is_described_as_its_best_evaluation(tmp_path):
+    """SB3 and jax_train write best/ beside the run's evaluations.npz, keeping a mean strictly
+    above every earlier one (from -inf): the card names that evaluation's step and mean (the
+    first of equal maxima; a NaN mean never), the rejax run folder's own card its final
+    policy."""
     import numpy as np
 
     run = tmp_path / "run"
     (run / "best").mkdir(parents=True)
-    results = np.array([[1.0, 3.0], [5.0, 7.0], [6.0, 6.0], [2.0, 2.0]])
+    results = np.array([[np.nan, 1.0], [5.0, 7.0], [6.0, 6.0], [2.0, 2.0]])
     np.savez(run / "evaluations.npz", timesteps=np.array([10, 20, 30, 40]), results=results)
-    config = {"library": "rejax", "n_timesteps": 40}
-    best = cards.kept(run / "best", config)
-    assert best.startswith("the best of its run's 4 periodic evaluations (`best/`)")
-    assert "at step 20, mean return 6 on 2 episodes" in best
-    assert cards.kept(run, config).startswith("the final policy, at step 40: its last of 4")
-    # Not a rejax run, or no evaluations beside it: as before.
-    assert "no periodic evaluation" in cards.kept(run / "best", {**config, "library": "sb3"})
+    for library in ("rejax", "sb3"):
+        config = {"library": library, "n_timesteps": 40}
+        best = cards.kept(run / "best", config)
+        assert best.startswith("the best of its run's 4 periodic evaluations (`best/`)")
+        assert "at step 20, mean return 6 on 2 episodes" in best
+    rejax = {"library": "rejax", "n_timesteps": 40}
+    assert cards.kept(run, rejax).startswith("the final policy, at step 40: its last of 4")
+    assert cards.best_evaluation([np.nan, np.nan]) is None
+    assert cards.best_evaluation([np.nan, 3.0, 3.0, np.nan]) == 1
+    # No evaluations beside it: as before.
+    other = tmp_path / "other" / "best"
+    other.mkdir(parents=True)
+    assert "no periodic evaluation" in cards.kept(other, rejax)

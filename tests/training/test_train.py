@@ -693,6 +693,33 @@ def test_rl_zoo3_trains_from_the_packaged_file(tmp_path: Path, algo: str, overri
 
 
 @pytest.mark.parametrize(
+    ("interval", "k"),
+    [({}, 1), ({"dt": 0.08, "n_substeps": 4}, 4), ({"dt": 0.03, "n_substeps": 1}, 1)],
+)
+def test_periodic_evaluation_scores_the_registered_reward(tmp_path, interval, k) -> None:
+    """A run trained on shaped reward weights is evaluated (and so kept as best/ and
+    stopped) on the registered reward: at the default interval, acting every k steps, and
+    on its own env where its dt is no multiple of the default."""
+    import dataclasses
+
+    from wedge_env.agents.run import load_run
+    from wedge_env.training import train
+
+    shaped = {"reward_weights": {"validity": 10.0}, "max_episode_steps": 10, **interval}
+    args = tiny_args(tmp_path, eval_episodes=2)
+    exp = train.hyperparameters(args, shaped)
+    venv, got = train.make_eval_env(args, exp)
+    assert got == k
+    assert venv.get_attr("params")[0].reward.validity == 2.0
+    venv.close()
+    assert exp.env_kwargs["reward_weights"] == {"validity": 10.0}  # training keeps them
+    args = dataclasses.replace(args, eval_freq=64, n_timesteps=64)
+    assert train.main(args) == 0
+    returns = train.evaluation_returns(load_run(tmp_path / "runs" / "run"), 0, 1)
+    assert np.isfinite(returns).all()
+
+
+@pytest.mark.parametrize(
     ("env_kwargs", "k"),
     [({"max_episode_steps": 40}, 1), ({"dt": 0.08, "n_substeps": 4, "max_episode_steps": 10}, 4)],
 )
