@@ -14,14 +14,15 @@
 # WedgeTurnRandomized-v2 (the task distribution, wedge_env.grid): rejax PPO's values
 # (training/hyperparams/rejax_ppo.yml: 32 envs x 128 steps, 4 epochs of 8 minibatches, lr
 # 1e-3 decayed linearly to 0, clip 0.1, entropy 0.001, lambda 0.95, [64, 64]) deciding every
-# 0.04 s (dt 0.04 with 2 RK4 sub-steps, 750 decisions an episode: the same 30 s) for 12M
-# decisions, on the range_obs observation (wedge_env.task.RANGE_OBS: the task entries spread
+# 0.04 s (dt 0.04 with 2 RK4 sub-steps, 750 decisions an episode: the same 30 s) for 24M
+# decisions (rejax PPO's first stage; 12M left 4 of 5 seeds with a grid cell below 0.9:
+# tuning.md), on the range_obs observation (wedge_env.task.RANGE_OBS: the task entries spread
 # over [-1, 1] by the distribution's known ranges). No VecNormalize observation statistics,
 # so a plain PPO.load works. Why, against the Optuna study's entry on the power-of-two
 # observation (3M steps, 0.761-0.916): results/generalist/tuning.md. The SB3 generalists
 # gen_ppo_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
-  n_timesteps: !!float 12e6
+  n_timesteps: !!float 24e6
   policy: MlpPolicy
   n_envs: 32
   n_steps: 128

@@ -10,14 +10,14 @@ stop_at: null
 seed: 0
 n_envs: 32
 vec: native
-n_timesteps: 12000000
+n_timesteps: 24000000
 normalize:
   norm_obs: false
   norm_reward: true
   gamma: 0.98
 hyperparams_file: wedge_env/training/hyperparams/ppo.yml
 hyperparams:
-  n_timesteps: 12000000
+  n_timesteps: 24000000
   policy: MlpPolicy
   n_envs: 32
   n_steps: 128
@@ -45,14 +45,14 @@ hyperparams:
     range_obs: true
 resumed_from: null
 wedge_env_version: 0.7.0
-git_commit: 56d35a3afc25cadeed79942112ca5e869d9cc2c1
+git_commit: 8cb87d43d98df4958ab320c94b80a83bd761370c
 versions:
   python: 3.11.7
   gymnasium: 1.4.0
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
-created: 2026-12-24T23:37:06+0000
+created: 2026-12-25T06:09:27+0000
 result:
-  num_timesteps: 12001280
+  num_timesteps: 24002560
   stopped_by: null
-  wall_time_s: 917.5
+  wall_time_s: 1472.77
