@@ -15,11 +15,13 @@
 # native batched env; rl-zoo3 uses a DummyVecEnv.
 # WedgeTurn-v0: untuned starting values.
 # WedgeTurn-v2 (the default id): v1's values, not tuned on v2 yet.
-# WedgeTurnRandomized-v2 (the task distribution): WedgeTurn-v2's values, untuned, for 600k
-# decisions of 0.08 s, on the range_obs observation (wedge_env.task.RANGE_OBS: the task
-# entries spread over [-1, 1] by the distribution's known ranges) without VecNormalize.
+# WedgeTurnRandomized-v2 (the task distribution): WedgeTurn-v2's values, untuned, for 1.2M
+# decisions of 0.08 s (at 600k one seed of five scored below 0.9 on the grid, at 1.2M none:
+# results/generalist/tuning.md; the buffer keeps the last 600k), on the range_obs observation
+# (wedge_env.task.RANGE_OBS: the task entries spread over [-1, 1] by the distribution's known
+# ranges) without VecNormalize. The SB3 SAC generalists gen_sac_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
-  n_timesteps: !!float 6e5
+  n_timesteps: !!float 1.2e6
   policy: MlpPolicy
   n_envs: 8
   learning_rate: 0.0010615360772719654

@@ -10,14 +10,14 @@ stop_at: null
 seed: 1
 n_envs: 8
 vec: native
-n_timesteps: 600000
+n_timesteps: 1200000
 normalize:
   norm_obs: false
   norm_reward: false
   gamma: 0.95
 hyperparams_file: wedge_env/training/hyperparams/sac.yml
 hyperparams:
-  n_timesteps: 600000
+  n_timesteps: 1200000
   policy: MlpPolicy
   n_envs: 8
   learning_rate: 0.0010615360772719654
@@ -43,14 +43,14 @@ hyperparams:
     range_obs: true
 resumed_from: null
 wedge_env_version: 0.7.0
-git_commit: 56d35a3afc25cadeed79942112ca5e869d9cc2c1
+git_commit: 504c9b97ccea3b979b688ec2c95b56de60ed9308
 versions:
   python: 3.11.7
   gymnasium: 1.4.0
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
-created: 2026-12-25T00:30:42+0000
+created: 2026-12-25T08:56:47+0000
 result:
-  num_timesteps: 600000
+  num_timesteps: 1200000
   stopped_by: null
-  wall_time_s: 974.96
+  wall_time_s: 2085.8
