@@ -10,7 +10,9 @@ The env is :class:`wedge_env.jax_env.WedgeTurnJax` with the run's env id and env
 keyed by env id (``training/hyperparams/rejax_{algo}.yml``): rejax's own config keys
 (``PPO.create``/``SAC.create``; PPO takes ``hidden_layer_sizes`` and ``activation`` inside
 ``agent_kwargs``, SAC ``hidden_layer_sizes`` at the top), plus ``total_timesteps`` and
-``env_kwargs``; ``--hyperparams`` is a JSON object over the file's entry.
+``env_kwargs``; ``--hyperparams`` is a JSON object over the file's entry.  SAC is rejax's
+with one change, its replay buffer's sampler (:func:`sac_class`: uniform with replacement,
+O(batch) per minibatch, where rejax's is O(buffer)).
 
 An entry may end with a ``finetune`` mapping (PPO only): a second stage that goes on from
 the first one's actor and critic weights and observation and reward statistics, with a new
@@ -69,6 +71,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import io
 import json
 import math
@@ -297,6 +300,37 @@ def no_evaluation(algo: Any, ts: Any, rng: Any) -> tuple[()]:
     return ()
 
 
+@functools.cache
+def sac_class() -> type:
+    """rejax's SAC with a replay buffer that samples its minibatches uniformly with
+    replacement, as SB3's ``ReplayBuffer.sample`` does (``randint`` over the stored entries).
+
+    rejax 0.1.3's ``ReplayBuffer.sample`` draws without replacement through
+    ``jax.random.choice(..., replace=False, p=...)`` over the whole buffer: every minibatch
+    then costs O(buffer_size), not O(batch_size).  With the distribution entry's 300k
+    transitions and 2 minibatches per 16 decisions that was about half of its training time
+    (``results/generalist/tuning.md``).  Drawn with replacement, a minibatch of 256 holds
+    256·255/2/N repeated pairs on average among N stored transitions: 3.3 at the entry's
+    ``fill_buffer`` of 10k (about 1 % of the batch), 0.11 once it holds 300k."""
+    import jax
+    import rejax
+    from rejax.algos.algorithm import register_init
+    from rejax.buffers import ReplayBuffer
+
+    class UniformReplayBuffer(ReplayBuffer):
+        def sample(self, num: int, rng: Any) -> Any:
+            index = jax.random.randint(rng, (num,), 0, self.num_entries)
+            return jax.tree.map(lambda arr: arr[index], self.data)
+
+    class SAC(rejax.SAC):
+        @register_init
+        def initialize_replay_buffer(self, rng: Any) -> dict[str, Any]:
+            buffer = UniformReplayBuffer.empty(self.buffer_size, self.obs_space, self.action_space)
+            return {"replay_buffer": buffer}
+
+    return SAC
+
+
 def make_algo(
     args: JaxTrainArgs, setup: Setup, env: Any, params: Any, chunks: int | None = None
 ) -> tuple[Any, int]:
@@ -304,7 +338,7 @@ def make_algo(
     stage's total in ``chunks`` (default --chunks) parts."""
     import rejax
 
-    cls = {"ppo": rejax.PPO, "sac": rejax.SAC}[args.algo]
+    cls = {"ppo": rejax.PPO, "sac": sac_class()}[args.algo]
     cfg = json.loads(json.dumps(setup.rejax_config))  # a copy; lists stay lists
     if "agent_kwargs" in cfg and "hidden_layer_sizes" in cfg["agent_kwargs"]:
         cfg["agent_kwargs"]["hidden_layer_sizes"] = tuple(cfg["agent_kwargs"]["hidden_layer_sizes"])

@@ -13,6 +13,7 @@ import importlib.util
 import itertools
 import json
 import os
+import re
 import signal
 from pathlib import Path
 
@@ -233,6 +234,40 @@ def test_loaded_policy_is_rejax_mean_action(trained: dict) -> None:
     np.testing.assert_allclose(run.predict(obs)[0], expected, rtol=1e-4, atol=1e-5)
     episodes = rollout(run, run.env_id, run.env_kwargs, [1000, 1001])  # evaluate's rollout
     assert [len(e["valid"]) for e in episodes] == [50, 50]
+
+
+@needs_jax
+def test_sac_replay_buffer_samples_the_stored_entries_uniformly() -> None:
+    """jax_train's SAC keeps rejax's buffer but draws each minibatch with ``randint`` over the
+    stored entries (with replacement, as SB3's buffer does): no slot past the stored ones,
+    every stored one drawn about equally often, and a cost that does not grow with the
+    buffer (rejax's own ``sample`` is a weighted choice over every slot)."""
+    import jax
+    import jax.numpy as jnp
+
+    from wedge_env.jax_env import WedgeTurnJax
+    from wedge_env.training.jax_train import sac_class
+
+    env = WedgeTurnJax()
+    algo = sac_class().create(env=env, env_params=env.default_params, buffer_size=1000)
+    buffer = algo.init_state(jax.random.PRNGKey(0)).replay_buffer
+    stored = 40
+    batch = jax.tree.map(lambda a: jnp.zeros((stored, *a.shape[1:]), a.dtype), buffer.data)
+    batch = batch._replace(reward=jnp.arange(stored, dtype=buffer.data.reward.dtype))
+    buffer = buffer.extend(batch)
+    assert int(buffer.num_entries) == stored
+    drawn = np.concatenate(
+        [
+            np.asarray(buffer.sample(256, k).reward)
+            for k in jax.random.split(jax.random.PRNGKey(1), 40)
+        ]
+    )
+    counts = np.bincount(drawn.astype(int), minlength=stored)
+    assert len(counts) == stored  # only the stored slots (their rewards are 0..39)
+    expected = drawn.size / stored  # 256: a binomial count's std is about 16
+    assert counts.min() > expected - 80 and counts.max() < expected + 80
+    jaxpr = str(jax.make_jaxpr(lambda b, k: b.sample(256, k))(buffer, jax.random.PRNGKey(2)))
+    assert not {"sort", "top_k", "cumsum"} & set(re.findall(r"[a-z_]+", jaxpr))
 
 
 @needs_jax
