@@ -10,15 +10,17 @@
 # 7.8k env-steps/s against 2.9k here (40k-step runs, one core). Trials on the paper task
 # (seeds 0-4, one core each, 2026-12-24): the paper textbook beaten after 340k-540k decisions,
 # 73-78 s of training for the two seeds timed on a quiet machine; v1's values needed
-# 200k-440k decisions but 93-214 s (results/benchmarks.md, --beat-sac).
+# 200k-440k decisions but 93-214 s (results/benchmarks.md, --beat-sac; these seconds are
+# from before jax_train's replay sampler, which trains about twice as fast).
 # WedgeTurnRandomized-v2 (the task distribution): WedgeTurn-v2's entry with 2 gradient steps per
 # 16 decisions (SB3 SAC's update-to-data ratio, hyperparams/sac.yml): over 600k decisions,
 # with 1 five seeds scored 0.686 on the evaluation grid (0.54-0.80), with 2 the weakest of them
-# 0.882 (seed 2; results/generalist/tuning.md). It now runs 1.2M decisions: at 600k the five
-# scored 0.72-0.86 on the registered task's grid, at 1.2M 0.88-0.94. The JAX SAC generalists gen_jsac_s0..s4
-# (results/models/) ran it.
+# 0.882 (seed 2; results/generalist/tuning.md). It now runs 1.8M decisions: with rejax's
+# replay sampler, at 600k the five scored 0.72-0.86 on the registered task's grid, at 1.2M
+# 0.88-0.94; with jax_train's (sac_class: twice as fast), 0.82-0.93 at 1.2M and 0.87-0.93 at
+# 1.8M, in 508-565 s of wall a seed (one core, the other busy). The JAX SAC generalists gen_jsac_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
-  total_timesteps: 1200000
+  total_timesteps: 1800000
   num_envs: 16
   num_epochs: 2
   buffer_size: 300000

@@ -7,14 +7,14 @@ env_kwargs:
   max_episode_steps: 375
 eval_env_id: WedgeTurnRandomized-v2
 seed: 1
-n_timesteps: 1200000
+n_timesteps: 1800000
 n_envs: 16
 normalize: true
 device: cpu
 chunks: 30
 hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
-  total_timesteps: 1200000
+  total_timesteps: 1800000
   num_envs: 16
   num_epochs: 2
   buffer_size: 300000
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: 375979b97826f2273843148080cbfb24b45add43
+git_commit: 71750ff733284880caac69bdb2b35648071ee74e
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-25T03:01:03+0000
+created: 2026-12-25T12:50:45+0000
 result:
-  num_timesteps: 1200000
+  num_timesteps: 1800000
   stopped_by: null
-  compile_s: 25.566
-  compile_cpu_s: 23.511
-  train_s: 796.364
-  train_cpu_s: 730.495
-  eval_s: 33.78
-  last_eval_return: 103.824
+  compile_s: 22.86
+  compile_cpu_s: 22.72
+  train_s: 492.874
+  train_cpu_s: 489.546
+  eval_s: 28.5
+  last_eval_return: 109.805

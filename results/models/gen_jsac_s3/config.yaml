@@ -7,14 +7,14 @@ env_kwargs:
   max_episode_steps: 375
 eval_env_id: WedgeTurnRandomized-v2
 seed: 3
-n_timesteps: 1200000
+n_timesteps: 1800000
 n_envs: 16
 normalize: true
 device: cpu
 chunks: 30
 hyperparams_file: wedge_env/training/hyperparams/rejax_sac.yml
 hyperparams:
-  total_timesteps: 1200000
+  total_timesteps: 1800000
   num_envs: 16
   num_epochs: 2
   buffer_size: 300000
@@ -34,19 +34,19 @@ hyperparams:
     n_substeps: 4
     max_episode_steps: 375
 wedge_env_version: 0.7.0
-git_commit: b8511a290b5929772b389f339f10eddee8ea137b
+git_commit: 71750ff733284880caac69bdb2b35648071ee74e
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-25T03:29:43+0000
+created: 2026-12-25T12:41:37+0000
 result:
-  num_timesteps: 1200000
+  num_timesteps: 1800000
   stopped_by: null
-  compile_s: 25.602
-  compile_cpu_s: 25.32
-  train_s: 657.157
-  train_cpu_s: 652.713
-  eval_s: 25.401
-  last_eval_return: 102.365
+  compile_s: 18.971
+  compile_cpu_s: 18.696
+  train_s: 455.028
+  train_cpu_s: 452.016
+  eval_s: 26.853
+  last_eval_return: 108.542
