@@ -18,7 +18,8 @@
 # 0.882 (seed 2; results/generalist/tuning.md). It now runs 1.8M decisions: with rejax's
 # replay sampler, at 600k the five scored 0.72-0.86 on the registered task's grid, at 1.2M
 # 0.88-0.94; with jax_train's (sac_class: twice as fast), 0.82-0.93 at 1.2M and 0.87-0.93 at
-# 1.8M, in 508-565 s of wall a seed (one core, the other busy). The JAX SAC generalists gen_jsac_s0..s4 (results/models/) ran it.
+# 1.8M, in 508-565 s of wall a seed (one core, the other busy). The JAX SAC generalists
+# gen_jsac_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
   total_timesteps: 1800000
   num_envs: 16
