@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -321,20 +322,56 @@ def control_episodes(
     return [{**e, "task": task} for task, e in zip(labels, episodes, strict=True)]
 
 
+def right_cut_share(load_left: Any, psi_left: Any, psi_right: Any) -> Any:
+    """The right ski's share of the cut, (1 − A_N^(l)) tanΨ^(r) / Σ A_N tanΨ (Eq. 8; the
+    outside ski in a left turn); nan where neither ski cuts."""
+    load_left = np.asarray(load_left)
+    cut_l, cut_r = load_left * np.tan(psi_left), (1 - load_left) * np.tan(psi_right)
+    total = cut_l + cut_r
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(total > 0, cut_r / total, np.nan)
+
+
 def control_summary(episodes: list[dict[str, Any]]) -> dict[str, float]:
     """Mean wedge γ^(r) − γ^(l) and edge sum Ψ^(l) + Ψ^(r) [°], their ratio (the effective
-    κ of Eq. 29), and the outside ski's load share at the fall line (|β| < 5°; A0 of Eqs.
-    33–34: the right ski in a left turn), pooled over ``episodes``."""
+    κ of Eq. 29), and at the fall line (|β| < 5°) the outside ski's load share (A0 of Eqs.
+    33–34: the right ski in a left turn; pooled, and in left and right turns apart) and its
+    share of the cut Σ A_N tanΨ, pooled over ``episodes``.
+
+    A ski's load and edge act on the skier only through its cut A_N tanΨ (Eqs. 3, 10, 12, 37
+    and the balance), so a load on a flat ski (Ψ ≈ 0) does nothing in the model: the cut share
+    is the part of the load split that the physics sees.
+    """
     pool = {k: np.concatenate([e[k] for e in episodes])
             for k in ("gamma_left", "gamma_right", "psi_left", "psi_right", "load_left",
                       "beta_seen", "direction_seen")}  # fmt: skip
     wedge = (pool["gamma_right"] - pool["gamma_left"]) * DEG
     edges = (pool["psi_left"] + pool["psi_right"]) * DEG
-    outside = np.where(pool["direction_seen"] > 0, 1 - pool["load_left"], pool["load_left"])
+    left_turn = pool["direction_seen"] > 0
+    load_l = pool["load_left"]
+    outside = np.where(left_turn, 1 - load_l, load_l)
+    right_share = right_cut_share(load_l, pool["psi_left"], pool["psi_right"])
+    cut_share = np.where(left_turn, right_share, 1 - right_share)
     near = np.abs(pool["beta_seen"] * DEG) < FALL_LINE_DEG
-    return {"wedge_deg": float(np.nanmean(wedge)), "edge_sum_deg": float(np.nanmean(edges)),
-            "kappa": float(np.nanmean(edges) / np.nanmean(wedge)),
-            "outside_load": float(np.nanmean(outside[near]))}  # fmt: skip
+    with warnings.catch_warnings():  # a policy without a fall-line step: nan, not a warning
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return {"wedge_deg": float(np.nanmean(wedge)), "edge_sum_deg": float(np.nanmean(edges)),
+                "kappa": float(np.nanmean(edges) / np.nanmean(wedge)),
+                "outside_load": float(np.nanmean(outside[near])),
+                "outside_load_left_turns": float(np.nanmean(outside[near & left_turn])),
+                "outside_load_right_turns": float(np.nanmean(outside[near & ~left_turn])),
+                "outside_cut_share": float(np.nanmean(cut_share[near]))}  # fmt: skip
+
+
+#: What the control table's load columns mean (the report prints it above the table).
+CONTROL_NOTE = (
+    "Means over the episodes' steps (a group: its seeds pooled); at the fall line: |β| < "
+    f"{FALL_LINE_DEG:g}°, both turn directions pooled, then left and right turns apart. A ski's "
+    "load and edge act on the skier only through its cut A_N tanΨ (Eqs. 3, 10, 12, 37 and the "
+    "balance), so load on a flat inside ski does nothing in the model: the outside share of "
+    "the cut is the part of the load split that the physics sees, and the load share can "
+    "differ between the two turn directions of one policy where the cut share does not.\n"
+)
 
 
 #: Per policy name: one list of episodes per agent (a group's members, or the one policy).
@@ -349,12 +386,14 @@ def control_table(by_policy: ByPolicy) -> tuple[dict[str, Any], str]:
         for task in control_tasks():
             s = control_summary([e for eps in per_agent for e in eps if e["task"] == task])
             data.setdefault(name, {})[task.name] = s
+            loads = f"{s['outside_load_left_turns']:.2f} / {s['outside_load_right_turns']:.2f}"
             body.append([name, f"{task.slope_deg:g}", f"{task.target_speed:g}", s["wedge_deg"],
-                         s["edge_sum_deg"], s["kappa"], s["outside_load"]])  # fmt: skip
+                         s["edge_sum_deg"], s["kappa"], s["outside_load"], loads,
+                         s["outside_cut_share"]])  # fmt: skip
     header = ["policy", "slope [°]", "V* [m/s]", "wedge γ^(r) − γ^(l) [°]",
-              "edge sum Ψ^(l) + Ψ^(r) [°]", "edge sum / wedge",
-              "outside load at fall line"]  # fmt: skip
-    return data, markdown_table(header, body, "lrrrrrr")
+              "edge sum Ψ^(l) + Ψ^(r) [°]", "edge sum / wedge", "outside load at fall line",
+              "the same, left / right turns", "outside share of the cut A_N tanΨ"]  # fmt: skip
+    return data, markdown_table(header, body, "lrrrrrrrr")
 
 
 def figure_controls(by_policy: ByPolicy, path: Path) -> Path:
@@ -364,10 +403,13 @@ def figure_controls(by_policy: ByPolicy, path: Path) -> Path:
     from wedge_env.params import ControlParams
     from wedge_env.training.figures import BETA_BIN_DEG, CONTROLS, FAINT, colors
 
+    rows = (*CONTROLS, CUT_ROW)
     title = ("Controls applied in left turns (β increasing) against the β acted on, means over "
              f"{BETA_BIN_DEG:g}° bins, at L* 4.5 m; dashed grey: Eqs. 22–34 with the "
-             "paper's constants; a group: all its seeds, each seed faint")  # fmt: skip
-    fig, axes = new_figure(len(CONTROLS), len(CONTROL_SLOPES), width=12.0, row_height=2.0,
+             "paper's constants; a group: all its seeds, each seed faint; bottom row: the "
+             "right (outside) ski's share of the cut, which the physics sees of the load "
+             "split")  # fmt: skip
+    fig, axes = new_figure(len(rows), len(CONTROL_SLOPES), width=12.0, row_height=2.0,
                            sharex=True, title=title)  # fmt: skip
     palette = colors([n if n != "fitted" else "textbook" for n in by_policy])
     palette["fitted"] = palette.pop("textbook", "k")
@@ -376,9 +418,9 @@ def figure_controls(by_policy: ByPolicy, path: Path) -> Path:
     for col, slope in enumerate(CONTROL_SLOPES):
         paper = control_functions(np.radians(beta), 1, ControlParams.from_deg(amp),
                                   math.radians(slope))  # fmt: skip
-        for row, (key, label, scale) in enumerate(CONTROLS):
+        for row, (key, label, scale) in enumerate(rows):
             ax = axes[row, col]
-            ax.plot(beta, np.asarray(getattr(paper, key)) * scale, "--", color="0.5", lw=2.0,
+            ax.plot(beta, np.asarray(_control_value(paper, key)) * scale, "--", color="0.5", lw=2.0,
                     label="Eqs. 22–34" if row == col == 0 else None)  # fmt: skip
             for name, per_agent in by_policy.items():
                 here = [[e for e in eps if (e["task"].slope_deg, e["task"].target_speed)
@@ -397,13 +439,27 @@ def figure_controls(by_policy: ByPolicy, path: Path) -> Path:
     return save_figure(fig, path)
 
 
+#: The controls figure's last row: what the physics sees of the load split (control_summary).
+CUT_ROW = ("right_cut_share", "right ski's share\nof the cut $A_N \\tan\\Psi$", 1.0)
+
+
+def _control_value(source: Any, key: str) -> Any:
+    """``key`` of an episode dict or of :class:`~wedge_env.physics.SkiControls`, the derived
+    :data:`CUT_ROW` included."""
+    get = source.get if isinstance(source, dict) else lambda k: getattr(source, k)
+    if key == CUT_ROW[0]:
+        return right_cut_share(get("load_left"), get("psi_left"), get("psi_right"))
+    return get(key)
+
+
 def _left_curve(episodes: list[dict[str, Any]], key: str, scale: float,
                 edges: np.ndarray) -> tuple[np.ndarray, ...]:  # fmt: skip
     from wedge_env.training.figures import binned
 
     beta = np.concatenate([e["beta_seen"] for e in episodes])
     on = np.concatenate([e["direction_seen"] for e in episodes]) == 1
-    values = np.concatenate([e[key] for e in episodes])
+    values = np.concatenate([_control_value(e, key) for e in episodes])
+    on &= np.isfinite(values)  # the cut share of a step where neither ski cuts
     return binned(beta[on] * DEG, values[on] * scale, edges)
 
 
@@ -471,6 +527,7 @@ def markdown_report(report: dict[str, Any], doc: dict[str, Any], v2: Any, v1: An
         parts += [
             "## What the controls do per slope and speed (L* 4.5 m, seeds "
             f"{', '.join(map(str, report['control_seeds']))})\n",
+            CONTROL_NOTE,
             controls,
         ]
     return "\n".join(parts)

@@ -91,3 +91,34 @@ def test_the_control_summary_reads_the_fitted_textbooks_load_and_wedge():
     wedge = np.concatenate([e["gamma_right"] - e["gamma_left"] for e in episodes])
     assert s["wedge_deg"] == pytest.approx(np.degrees(np.nanmean(wedge)))
     assert s["kappa"] == pytest.approx(s["edge_sum_deg"] / s["wedge_deg"])
+    # The fitted textbook is mirror-symmetric, and Eqs. 22-34 flatten the inside edge at the
+    # fall line (Psi -> 0), so the outside ski makes the whole cut there.
+    assert s["outside_load_left_turns"] == pytest.approx(s["outside_load_right_turns"], abs=0.02)
+    assert s["outside_cut_share"] == pytest.approx(1.0, abs=0.02)
+
+
+def _fall_line_episode(load_left, psi_left, psi_right, direction):
+    n = len(load_left)
+    return {"gamma_left": np.full(n, -0.3), "gamma_right": np.full(n, 0.3),
+            "psi_left": np.asarray(psi_left), "psi_right": np.asarray(psi_right),
+            "load_left": np.asarray(load_left), "beta_seen": np.zeros(n),
+            "direction_seen": np.asarray(direction, float)}  # fmt: skip
+
+
+def test_the_cut_share_sees_through_load_on_a_flat_ski():
+    # Left turns (outside: right ski) with 0.8 of the load outside; right turns (outside: left
+    # ski) with 0.7 of the load on the flat inside ski: the load split differs, the cut does not.
+    psi20 = np.radians(20.0)
+    left = _fall_line_episode([0.2, 0.2], [0.0, 0.0], [psi20, psi20], [1, 1])
+    right = _fall_line_episode([0.3, 0.3], [psi20, psi20], [0.0, 0.0], [-1, -1])
+    s = generalist.control_summary([left, right])
+    assert s["outside_load_left_turns"] == pytest.approx(0.8)
+    assert s["outside_load_right_turns"] == pytest.approx(0.3)
+    assert s["outside_load"] == pytest.approx(0.55)
+    assert s["outside_cut_share"] == pytest.approx(1.0)
+    # An edged inside ski takes its part of the cut: equal edges, 0.75 of the load outside.
+    both = _fall_line_episode([0.25], [psi20], [psi20], [1])
+    assert generalist.control_summary([both])["outside_cut_share"] == pytest.approx(0.75)
+    # No cut at all (both skis flat): no share, and no warning.
+    flat = _fall_line_episode([0.5], [0.0], [0.0], [1])
+    assert np.isnan(generalist.control_summary([flat])["outside_cut_share"])
