@@ -448,6 +448,20 @@ class RunPolicy:
         finally:
             env.close()
 
+    @property
+    def action_repeat(self) -> int:
+        """Env steps per decision on the run's own env (config.yaml's ``action_repeat``,
+        jax_train's): ``predict`` repeats each action that many steps."""
+        return int(self.config.get("action_repeat", 1))
+
+    @functools.cached_property
+    def _decisions(self) -> _Decisions:
+        return _Decisions(self)
+
+    @functools.cached_property
+    def _repeated(self) -> DecisionInterval:
+        return DecisionInterval(self._decisions, self.action_repeat)
+
     def predict(
         self,
         observation: np.ndarray,
@@ -455,9 +469,25 @@ class RunPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        if self.obs_stats is not None:
-            observation = self.obs_stats.normalize_obs(np.asarray(observation))
-        return self.model.predict(observation, state, episode_start, deterministic)
+        """SB3's ``predict``; a run with ``action_repeat`` k > 1 decides on every k-th call
+        per row and repeats its action in between (:class:`DecisionInterval`: pass
+        ``episode_start`` so that a new episode starts with a decision)."""
+        decider = self._repeated if self.action_repeat > 1 else self._decisions
+        return decider.predict(observation, state, episode_start, deterministic)
+
+
+class _Decisions:
+    """A run's network on the observation normalised with its frozen statistics: each call
+    a decision."""
+
+    def __init__(self, run: RunPolicy) -> None:
+        self.run = run
+
+    def predict(self, observation: Any, *args: Any) -> Any:
+        run = self.run
+        if run.obs_stats is not None:
+            observation = run.obs_stats.normalize_obs(np.asarray(observation))
+        return run.model.predict(observation, *args)
 
 
 #: The env arguments that set a run's control interval (dropped on the default task).

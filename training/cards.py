@@ -161,6 +161,9 @@ def what_it_is(folder: Path, config: dict[str, Any]) -> str:
     rows = [
         ["algorithm", algorithm],
         ["env", f"`{config['env_id']}`, kwargs `{json.dumps(config.get('env_kwargs') or {})}`"],
+        *([["decides", f"every {k} steps of the env, its action repeated in between "
+                       "(trained so; `load_run`'s `predict` repeats it)"]]
+          if (k := config.get("action_repeat", 1)) > 1 else []),
         ["seed", config["seed"]],
         ["trained", training],
         ["model kept", kept(folder, config)],
@@ -237,11 +240,6 @@ def vec_line(env_id: str, kwargs: dict[str, Any]) -> str:
     joined = " " * 12 + ", ".join(args)
     inner = joined if len(joined) <= 100 else "\n".join(" " * 12 + a + "," for a in args)
     return f"venv = DummyVecEnv(\n    [\n        lambda: gym.make(\n{inner}\n        )\n    ]\n)"
-
-
-def decided(row: dict[str, Any]) -> str:
-    k = row.get("decision_interval", 1)
-    return f"; trained at a longer dt, it acts there every {k} steps of 0.02 s" if k > 1 else ""
 
 
 def card(folder: Path, docs: dict[str, dict[str, Any] | None]) -> str:

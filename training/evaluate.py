@@ -153,8 +153,9 @@ class Policy:
 
     @property
     def decision_interval(self) -> int:
-        """Env steps per decision (a run acting on the default task, ``--default-task``)."""
-        return getattr(self.agent, "k", 1)
+        """Env steps per decision (a run acting on the default task, ``--default-task``, or
+        trained with ``action_repeat``)."""
+        return getattr(self.agent, "k", None) or getattr(self.agent, "action_repeat", 1)
 
     def row(self) -> dict[str, Any]:
         """Where the policy ran, as the comparison's row starts."""

@@ -24,6 +24,11 @@ every 0.04 s for 24M decisions, then every 0.02 s, the registered task's step, f
 names the env of its stage (checkpoints and best/ of the first stage act every 2 steps on the
 default task, those of the second every step).
 
+``action_repeat: k`` trains on the run's env with each action repeated for k of its steps
+(the rewards summed): a policy that decides every k × 0.02 s on the registered task's own
+dynamics, where ``dt = k × 0.02 s`` trains on coarser ones (:func:`action_repeat_class`).
+config.yaml records it, and ``load_run``'s policy repeats its actions so too.
+
 Training runs as ``--chunks`` calls of rejax's jitted ``train``, each continuing the last
 one's train state.  Each stage is compiled once, ahead of time, and its compile time is
 measured on its own (a finetune stage: chunks of about the same size, compiled when the stage
@@ -105,9 +110,11 @@ JSON = Annotated[
 #: to 0 over the run's updates (rejax takes a float; optax takes the schedule in its place).
 #: ``finetune``: a second stage (PPO only) that goes on from the first one's networks and
 #: observation and reward statistics with the entry's keys it sets (env_kwargs merged over the
-#: first stage's, --env-kwargs over both): :func:`finetune_setup`.
+#: first stage's, --env-kwargs over both): :func:`finetune_setup`.  ``action_repeat: k``
+#: trains a policy that decides every k steps of the run's env (:func:`action_repeat_class`);
+#: its config.yaml says so, and ``load_run`` returns it deciding every k steps.
 RUN_KEYS = ("total_timesteps", "env_kwargs", "log_std_init", "action_mean_scale",
-            "learning_rate_schedule", "finetune")  # fmt: skip
+            "learning_rate_schedule", "finetune", "action_repeat")  # fmt: skip
 #: Keys a ``finetune`` stage may not set: the initial actor's (the stage starts from a trained
 #: one), the observation normalisation (its statistics are carried over, and the exported
 #: policy carries them), the network, and ``finetune`` itself.  ``--hyperparams`` replaces a
@@ -116,7 +123,7 @@ RUN_KEYS = ("total_timesteps", "env_kwargs", "log_std_init", "action_mean_scale"
 #: ``num_envs`` too: rejax's reward statistics keep one running return per env.
 INITIAL_ACTOR_KEYS = ("log_std_init", "action_mean_scale")
 FINETUNE_FIXED = (*INITIAL_ACTOR_KEYS, "normalize_observations", "agent_kwargs", "num_envs",
-                  "finetune")  # fmt: skip
+                  "finetune", "action_repeat")  # fmt: skip
 SCHEDULES = ("constant", "linear")
 #: The activation rejax uses when ``agent_kwargs`` names none.
 DEFAULT_ACTIVATION = {"ppo": "swish", "sac": "relu"}
@@ -178,6 +185,10 @@ class Setup:
         return int(self.hp["total_timesteps"])
 
     @property
+    def action_repeat(self) -> int:
+        return int(self.hp.get("action_repeat", 1))
+
+    @property
     def stages(self) -> list[Setup]:
         return [self] if self.finetune is None else [self, self.finetune]
 
@@ -232,6 +243,10 @@ def check_args(args: JaxTrainArgs) -> Setup:
     if activation not in ACTIVATIONS:
         raise UserError(f"agent_kwargs.activation must be one of {', '.join(ACTIVATIONS)}")
     check_schedule(path, args.env_id, hp)
+    repeat = hp.get("action_repeat", 1)
+    if type(repeat) is not int or repeat < 1:
+        raise UserError(f"{path} [{args.env_id}]: action_repeat must be an int >= 1, got "
+                        f"{repeat!r}")  # fmt: skip
     file_env_kwargs = hp.get("env_kwargs") or {}
     hp.update(total_timesteps=total, env_kwargs=env_kwargs)
     setup = Setup(path, env_kwargs, hp, rejax_config, activation)
@@ -280,9 +295,10 @@ def finetune_setup(
     return Setup(first.path, env_kwargs, hp, rejax_config, first.activation)
 
 
-def make_env(env_id: str, env_kwargs: dict[str, Any]) -> tuple[Any, Any]:
+def make_env(env_id: str, env_kwargs: dict[str, Any], action_repeat: int = 1) -> tuple[Any, Any]:
     """The WedgeTurnJax of ``env_id`` with ``env_kwargs`` and its EnvParams (the time limit
-    from ``max_episode_steps`` or the id's registration)."""
+    from ``max_episode_steps`` or the id's registration, in the env's own steps), repeating
+    each action ``action_repeat`` times (:func:`action_repeat_class`) where that is > 1."""
     from wedge_env.jax_env import WedgeTurnJax
 
     spec = gym.spec(env_id)
@@ -292,7 +308,76 @@ def make_env(env_id: str, env_kwargs: dict[str, Any]) -> tuple[Any, Any]:
         env = WedgeTurnJax(**kwargs)
     except (TypeError, ValueError) as exc:
         raise UserError(f"--env-kwargs: {env_id} refused them: {one_line(exc)}") from None
-    return env, env.default_params.replace(max_steps_in_episode=limit)
+    params = env.default_params.replace(max_steps_in_episode=limit)
+    return (action_repeat_class()(env, action_repeat) if action_repeat > 1 else env), params
+
+
+@functools.cache
+def action_repeat_class() -> type:
+    """A gymnax env that repeats each action for ``k`` steps of the env it wraps: a policy
+    that decides every k steps of the registered task (its physics, rate limits, validity
+    and reward every 0.02 s), where a run at ``dt = k × 0.02 s`` trains on coarser dynamics
+    (a held control reaches its rate-limited value at once and holds it for the whole
+    interval, and the validity sees each ski's yaw averaged over it).
+
+    The k steps run in a ``lax.scan``; once one ends the episode, the rest leave the state
+    as it ended.  The reward, and each ``reward_<name>`` of the info, is the sum over the
+    steps taken; the other info entries are the last step's.  gymnax's ``step`` resets
+    after the repeated step, as after any step."""
+    import jax
+    import jax.numpy as jnp
+    from gymnax.environments import environment
+
+    class ActionRepeat(environment.Environment):
+        def __init__(self, env: Any, k: int) -> None:
+            super().__init__()
+            self.env, self.k = env, k
+
+        @property
+        def default_params(self) -> Any:
+            return self.env.default_params
+
+        @property
+        def name(self) -> str:
+            return f"{self.env.name}-repeat{self.k}"
+
+        @property
+        def num_actions(self) -> int:
+            return self.env.num_actions
+
+        def action_space(self, params: Any = None) -> Any:
+            return self.env.action_space(params)
+
+        def observation_space(self, params: Any = None) -> Any:
+            return self.env.observation_space(params)
+
+        def reset_env(self, key: Any, params: Any) -> Any:
+            return self.env.reset_env(key, params)
+
+        def get_obs(self, state: Any, params: Any = None, key: Any = None) -> Any:
+            return self.env.get_obs(state, params, key)
+
+        def is_terminal(self, state: Any, params: Any) -> Any:
+            return self.env.is_terminal(state, params)
+
+        def step_env(self, key: Any, state: Any, action: Any, params: Any) -> Any:
+            first = self.env.step_env(key, state, action, params)
+
+            def body(carry: Any, _: Any) -> Any:
+                obs, st, total, done, info = carry
+                o, s, r, d, i = self.env.step_env(key, st, action, params)
+                keep = lambda old, new: jax.lax.select(done, old, new)  # noqa: E731
+                summed = {name: keep(v, v + i[name]) if name.startswith("reward_")
+                          else keep(v, i[name]) for name, v in info.items()}  # fmt: skip
+                out = (keep(obs, o), jax.tree.map(keep, st, s), keep(total, total + r),
+                       done | d, summed)  # fmt: skip
+                return out, None
+
+            out, _ = jax.lax.scan(body, first, None, length=self.k - 1)
+            obs, st, total, done, info = out
+            return obs, st, jnp.asarray(total, jnp.float32), done, info
+
+    return ActionRepeat
 
 
 def no_evaluation(algo: Any, ts: Any, rng: Any) -> tuple[()]:
@@ -538,6 +623,7 @@ def run_config(args: JaxTrainArgs, setup: Setup) -> dict[str, Any]:
         "algo": args.algo,
         "env_id": args.env_id,
         "env_kwargs": setup.env_kwargs,
+        **({"action_repeat": setup.action_repeat} if setup.action_repeat > 1 else {}),
         "eval_env_id": args.eval_env_id or args.env_id,
         "seed": args.seed,
         "n_timesteps": sum(stage.total for stage in setup.stages),
@@ -593,12 +679,12 @@ class Progress:
     task_steps: float = 0.0
 
 
-def task_interval(env_id: str, env_kwargs: dict[str, Any]) -> int | None:
+def task_interval(env_id: str, env_kwargs: dict[str, Any], action_repeat: int = 1) -> int | None:
     """The stage's decision interval in steps of the default task, or None."""
     from wedge_env.agents.run import interval_of
 
     try:
-        return interval_of(env_id, env_kwargs)[0]
+        return interval_of(env_id, env_kwargs)[0] * action_repeat
     except ValueError:
         return None
 
@@ -661,7 +747,7 @@ def train_loop(
     p.ts, step = compile_training(algos[0][0], args.seed, clock, setup.hp)
     print(f"compiled in {clock.compile_s:.1f} s", flush=True)
     p.config = setup.config
-    p.interval = task_interval(args.env_id, setup.env_kwargs)
+    p.interval = task_interval(args.env_id, setup.env_kwargs, setup.action_repeat)
     p.policy = exported(args.algo, setup.activation, algos[0][0], p.ts)
     stop.training = True
     n = 0
@@ -672,7 +758,7 @@ def train_loop(
                 return
             with clock.timing("compile"):
                 p.ts, step = compile_chunk(algo, carried_over(algo, p.ts))
-            p.interval = task_interval(args.env_id, stage.env_kwargs)
+            p.interval = task_interval(args.env_id, stage.env_kwargs, stage.action_repeat)
             print(f"finetune stage compiled; {clock.compile_s:.1f} s of compiles", flush=True)
         for _ in range(chunks):
             if stop.signum:
@@ -698,7 +784,7 @@ def main(args: JaxTrainArgs, after: Any = None) -> int:
     device = device_of(args.device)
     algos = []
     for stage in setup.stages:  # every stage's env and algorithm checked before training
-        env, params = make_env(args.env_id, stage.env_kwargs)
+        env, params = make_env(args.env_id, stage.env_kwargs, stage.action_repeat)
         chunks = args.chunks if not algos else math.ceil(stage.total * args.chunks / setup.total)
         with jax.default_device(device):
             algos.append((make_algo(args, stage, env, params, chunks)[0], chunks))

@@ -97,8 +97,9 @@ def test_bad_policy_file_is_refused() -> None:
         policy_from_npz(export, Path(POLICY))
 
 
-def hand_made_run(folder: Path) -> Path:
-    """A rejax run folder as jax_train writes it, without training."""
+def hand_made_run(folder: Path, **config_entries: object) -> Path:
+    """A rejax run folder as jax_train writes it, without training (``config_entries`` added
+    to its config.yaml)."""
     folder.mkdir()
     data = export_policy(
         "ppo",
@@ -109,7 +110,8 @@ def hand_made_run(folder: Path) -> Path:
         np.ones(ACT),
     )
     (folder / POLICY).write_bytes(data)
-    config = {"library": "rejax", "algo": "ppo", "env_id": "WedgeTurn-v1", "env_kwargs": {}}
+    config = {"library": "rejax", "algo": "ppo", "env_id": "WedgeTurn-v1", "env_kwargs": {},
+              **config_entries}  # fmt: skip
     (folder / CONFIG).write_text(yaml.safe_dump(config))
     (folder / CHECKSUMS).write_text(checksums_text(folder, [CONFIG, POLICY]))
     return folder
@@ -297,6 +299,69 @@ def test_sac_export_matches_rejax() -> None:
     )
 
 
+def test_a_run_trained_with_action_repeat_decides_every_k_steps(tmp_path: Path) -> None:
+    """config.yaml's action_repeat: load_run's predict decides on every k-th call per row and
+    repeats that action in between; episode_start restarts a row's count; the comparison
+    records the interval."""
+    from wedge_env.training.evaluate import Policy
+
+    run = load_run(hand_made_run(tmp_path / "run", action_repeat=3))
+    assert run.action_repeat == 3
+    calls = []
+    network = run.model.predict
+    run.model.predict = lambda obs, *a: (calls.append(np.array(obs)), network(obs, *a))[1]
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(7, 2, OBS))
+    actions = [run.predict(obs[i], episode_start=np.array([i == 0, i == 4]))[0] for i in range(7)]
+    np.testing.assert_array_equal(actions[1], actions[0])
+    np.testing.assert_array_equal(actions[2], actions[0])
+    assert not np.array_equal(actions[3][0], actions[2][0])  # row 0: its 4th step decides
+    np.testing.assert_array_equal(actions[4][0], actions[3][0])
+    assert not np.array_equal(actions[4][1], actions[3][1])  # row 1: restarted at step 4
+    assert len(calls) == 4  # steps 0, 3 (row 0), 4 (row 1), 6 (row 0)
+    assert Policy("r", "run", run, "WedgeTurn-v1", {}).decision_interval == 3
+    plain = load_run(hand_made_run(tmp_path / "plain"))
+    assert plain.action_repeat == 1 and Policy("p", "run", plain, "x", {}).decision_interval == 1
+
+
+@needs_jax
+def test_action_repeat_steps_the_env_k_times_and_stops_at_the_episodes_end() -> None:
+    """ActionRepeat's step is k steps of the env with the same action: the same state, the
+    rewards (and each reward component) summed; a step that ends the episode inside the k
+    leaves the state where it ended."""
+    import jax
+    import jax.numpy as jnp
+
+    from wedge_env.training.jax_train import make_env
+
+    env, params = make_env("WedgeTurnRandomized-v2", {})
+    repeated, params4 = make_env("WedgeTurnRandomized-v2", {}, 3)
+    assert params4 == params and repeated.action_space(params).shape == (5,)
+    key = jax.random.PRNGKey(3)
+    _, state = env.reset_env(key, params)
+    action = jnp.array([0.3, -0.2, 0.5, 0.1, -0.4])
+    step = jax.jit(env.step_env)
+    s, total, parts = state, 0.0, {}
+    for _ in range(3):
+        obs, s, r, _, info = step(key, s, action, params)
+        total += float(r)
+        for k, v in info.items():
+            parts[k] = parts.get(k, 0.0) + float(v) if k.startswith("reward_") else v
+    obs3, s3, r3, done3, info3 = jax.jit(repeated.step_env)(key, state, action, params)
+    assert int(s3.time) == 3 and not bool(done3)
+    np.testing.assert_allclose(np.asarray(obs3), np.asarray(obs), atol=1e-6)
+    np.testing.assert_allclose(float(r3), total, rtol=1e-5)
+    for k, v in parts.items():
+        np.testing.assert_allclose(np.asarray(info3[k], float), np.asarray(v, float), atol=1e-6)
+    near_end = state.replace(time=jnp.asarray(params.max_steps_in_episode - 1, jnp.int32))
+    _, s_end, r_end, d_end, i_end = jax.jit(repeated.step_env)(key, near_end, action, params)
+    _, s_one, r_one, *_ = step(key, near_end, action, params)
+    assert bool(d_end) and bool(i_end["truncated"])
+    assert int(s_end.time) == params.max_steps_in_episode
+    np.testing.assert_allclose(float(r_end), float(r_one), rtol=1e-6)
+    np.testing.assert_array_equal(np.asarray(s_end.task.phys.x), np.asarray(s_one.task.phys.x))
+
+
 @needs_jax
 def test_bad_hyperparams_and_a_missing_device_are_one_line(tmp_path: Path) -> None:
     """Refused before any compile or run folder: a key rejax does not know, an uneven PPO
@@ -309,6 +374,8 @@ def test_bad_hyperparams_and_a_missing_device_are_one_line(tmp_path: Path) -> No
     for hp, message in ((
         {"no_such_key": 1}, "refused it"), ({"num_minibatches": 7}, "refused it"),
         ({"agent_kwargs": {"activation": "gelu"}}, "activation must be one of"),
+        ({"action_repeat": 0}, "action_repeat must be an int >= 1"),
+        ({"action_repeat": 2.5}, "action_repeat must be an int >= 1"),
     ):  # fmt: skip
         with pytest.raises(UserError, match=message):
             main(JaxTrainArgs(out=tmp_path, hyperparams=json.dumps(hp)))
@@ -501,6 +568,7 @@ def test_the_finetune_stage_carries_the_networks_and_statistics_over() -> None:
         ("ppo", {**FINETUNE, "log_std_init": -1.0}, "log_std_init cannot change"),
         ("ppo", {**FINETUNE, "normalize_observations": False}, "normalize_observations cannot"),
         ("ppo", {**FINETUNE, "num_envs": 16}, "num_envs cannot change"),
+        ("ppo", {**FINETUNE, "action_repeat": 2}, "action_repeat cannot change"),
         ("ppo", {**FINETUNE, "learning_rate_schedule": "cosine"}, "learning_rate_schedule must"),
         ("ppo", {**FINETUNE, "num_minibatches": 7}, "refused it"),
         ("ppo", {**FINETUNE, "env_kwargs": {"dt": -1.0}}, "refused them"),
