@@ -18,8 +18,13 @@
 # 0.882 (seed 2; results/generalist/tuning.md). It now runs 1.8M decisions: with rejax's
 # replay sampler, at 600k the five scored 0.72-0.86 on the registered task's grid, at 1.2M
 # 0.88-0.94; with jax_train's (sac_class: twice as fast), 0.82-0.93 at 1.2M and 0.87-0.93 at
-# 1.8M, in 508-565 s of wall a seed (one core, the other busy). The JAX SAC generalists
-# gen_jsac_s0..s4 (results/models/) ran it.
+# 1.8M, in 508-565 s of wall a seed (one core, the other busy). Those runs decided every
+# 0.08 s on an env of dt 0.08 s, where a held control reaches its rate-limited value at once
+# and the validity sees each ski's yaw averaged over the step; on the registered task (every
+# 0.02 s) they scored 0.06-0.09 lower and were valid 1.4-2.6 points less often. The entry now
+# decides every 4 steps of the registered task's own dynamics (action_repeat: 4, jax_train's
+# ActionRepeat): 0.92-0.98 on the grid, 96.6-99.2 % valid, 616-641 s of wall a seed. The JAX
+# SAC generalists gen_jsac_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
   total_timesteps: 1800000
   num_envs: 16
@@ -33,7 +38,8 @@ WedgeTurnRandomized-v2:
   normalize_observations: true
   hidden_layer_sizes: [128, 128]
   agent_kwargs: {activation: relu}
-  env_kwargs: {dt: 0.08, n_substeps: 4, max_episode_steps: 375}
+  action_repeat: 4
+  env_kwargs: {dt: 0.02, n_substeps: 1, max_episode_steps: 1500}
 
 WedgeTurn-v2:
   total_timesteps: 600000

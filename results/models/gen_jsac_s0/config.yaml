@@ -2,9 +2,10 @@ library: rejax
 algo: sac
 env_id: WedgeTurnRandomized-v2
 env_kwargs:
-  dt: 0.08
-  n_substeps: 4
-  max_episode_steps: 375
+  dt: 0.02
+  n_substeps: 1
+  max_episode_steps: 1500
+action_repeat: 4
 eval_env_id: WedgeTurnRandomized-v2
 seed: 0
 n_timesteps: 1800000
@@ -30,23 +31,24 @@ hyperparams:
   agent_kwargs:
     activation: relu
   env_kwargs:
-    dt: 0.08
-    n_substeps: 4
-    max_episode_steps: 375
+    dt: 0.02
+    n_substeps: 1
+    max_episode_steps: 1500
+  action_repeat: 4
 wedge_env_version: 0.7.0
-git_commit: 71750ff733284880caac69bdb2b35648071ee74e
+git_commit: ad05c12c7f30028181baf641a52d25f544b295ce
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-25T12:20:49+0000
+created: 2026-12-25T14:06:02+0000
 result:
   num_timesteps: 1800000
   stopped_by: null
-  compile_s: 26.835
-  compile_cpu_s: 26.493
-  train_s: 491.269
-  train_cpu_s: 487.741
-  eval_s: 28.567
-  last_eval_return: 105.569
+  compile_s: 24.35
+  compile_cpu_s: 24.247
+  train_s: 568.723
+  train_cpu_s: 526.196
+  eval_s: 39.181
+  last_eval_return: 110.747

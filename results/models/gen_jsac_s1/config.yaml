@@ -2,9 +2,10 @@ library: rejax
 algo: sac
 env_id: WedgeTurnRandomized-v2
 env_kwargs:
-  dt: 0.08
-  n_substeps: 4
-  max_episode_steps: 375
+  dt: 0.02
+  n_substeps: 1
+  max_episode_steps: 1500
+action_repeat: 4
 eval_env_id: WedgeTurnRandomized-v2
 seed: 1
 n_timesteps: 1800000
@@ -30,23 +31,24 @@ hyperparams:
   agent_kwargs:
     activation: relu
   env_kwargs:
-    dt: 0.08
-    n_substeps: 4
-    max_episode_steps: 375
+    dt: 0.02
+    n_substeps: 1
+    max_episode_steps: 1500
+  action_repeat: 4
 wedge_env_version: 0.7.0
-git_commit: 71750ff733284880caac69bdb2b35648071ee74e
+git_commit: 28fd1c7cdca0a08f30340afd4ed7ff5bfd88001f
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-25T12:50:45+0000
+created: 2026-12-25T14:31:42+0000
 result:
   num_timesteps: 1800000
   stopped_by: null
-  compile_s: 22.86
-  compile_cpu_s: 22.72
-  train_s: 492.874
-  train_cpu_s: 489.546
-  eval_s: 28.5
-  last_eval_return: 109.805
+  compile_s: 33.192
+  compile_cpu_s: 27.911
+  train_s: 635.245
+  train_cpu_s: 590.199
+  eval_s: 41.139
+  last_eval_return: 110.5

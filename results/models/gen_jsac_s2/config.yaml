@@ -2,9 +2,10 @@ library: rejax
 algo: sac
 env_id: WedgeTurnRandomized-v2
 env_kwargs:
-  dt: 0.08
-  n_substeps: 4
-  max_episode_steps: 375
+  dt: 0.02
+  n_substeps: 1
+  max_episode_steps: 1500
+action_repeat: 4
 eval_env_id: WedgeTurnRandomized-v2
 seed: 2
 n_timesteps: 1800000
@@ -30,23 +31,24 @@ hyperparams:
   agent_kwargs:
     activation: relu
   env_kwargs:
-    dt: 0.08
-    n_substeps: 4
-    max_episode_steps: 375
+    dt: 0.02
+    n_substeps: 1
+    max_episode_steps: 1500
+  action_repeat: 4
 wedge_env_version: 0.7.0
-git_commit: 71750ff733284880caac69bdb2b35648071ee74e
+git_commit: ad05c12c7f30028181baf641a52d25f544b295ce
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-25T12:41:38+0000
+created: 2026-12-25T14:18:19+0000
 result:
   num_timesteps: 1800000
   stopped_by: null
-  compile_s: 21.196
-  compile_cpu_s: 20.948
-  train_s: 461.316
-  train_cpu_s: 456.969
-  eval_s: 26.957
-  last_eval_return: 104.15
+  compile_s: 42.817
+  compile_cpu_s: 29.837
+  train_s: 636.042
+  train_cpu_s: 509.607
+  eval_s: 41.264
+  last_eval_return: 112.14

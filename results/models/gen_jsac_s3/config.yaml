@@ -2,9 +2,10 @@ library: rejax
 algo: sac
 env_id: WedgeTurnRandomized-v2
 env_kwargs:
-  dt: 0.08
-  n_substeps: 4
-  max_episode_steps: 375
+  dt: 0.02
+  n_substeps: 1
+  max_episode_steps: 1500
+action_repeat: 4
 eval_env_id: WedgeTurnRandomized-v2
 seed: 3
 n_timesteps: 1800000
@@ -29,24 +30,25 @@ hyperparams:
   - 128
   agent_kwargs:
     activation: relu
+  action_repeat: 4
   env_kwargs:
-    dt: 0.08
-    n_substeps: 4
-    max_episode_steps: 375
+    dt: 0.02
+    n_substeps: 1
+    max_episode_steps: 1500
 wedge_env_version: 0.7.0
-git_commit: 71750ff733284880caac69bdb2b35648071ee74e
+git_commit: 28fd1c7cdca0a08f30340afd4ed7ff5bfd88001f
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-25T12:41:37+0000
+created: 2026-12-25T14:44:45+0000
 result:
   num_timesteps: 1800000
   stopped_by: null
-  compile_s: 18.971
-  compile_cpu_s: 18.696
-  train_s: 455.028
-  train_cpu_s: 452.016
-  eval_s: 26.853
-  last_eval_return: 108.542
+  compile_s: 25.062
+  compile_cpu_s: 24.867
+  train_s: 544.619
+  train_cpu_s: 540.49
+  eval_s: 36.646
+  last_eval_return: 110.616

@@ -2,9 +2,10 @@ library: rejax
 algo: sac
 env_id: WedgeTurnRandomized-v2
 env_kwargs:
-  dt: 0.08
-  n_substeps: 4
-  max_episode_steps: 375
+  dt: 0.02
+  n_substeps: 1
+  max_episode_steps: 1500
+action_repeat: 4
 eval_env_id: WedgeTurnRandomized-v2
 seed: 4
 n_timesteps: 1800000
@@ -29,24 +30,25 @@ hyperparams:
   - 128
   agent_kwargs:
     activation: relu
+  action_repeat: 4
   env_kwargs:
-    dt: 0.08
-    n_substeps: 4
-    max_episode_steps: 375
+    dt: 0.02
+    n_substeps: 1
+    max_episode_steps: 1500
 wedge_env_version: 0.7.0
-git_commit: 71750ff733284880caac69bdb2b35648071ee74e
+git_commit: 28fd1c7cdca0a08f30340afd4ed7ff5bfd88001f
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-25T12:50:43+0000
+created: 2026-12-25T14:42:59+0000
 result:
   num_timesteps: 1800000
   stopped_by: null
-  compile_s: 21.382
-  compile_cpu_s: 21.262
-  train_s: 504.761
-  train_cpu_s: 500.164
-  eval_s: 30.655
-  last_eval_return: 108.649
+  compile_s: 29.095
+  compile_cpu_s: 28.633
+  train_s: 561.483
+  train_cpu_s: 555.784
+  eval_s: 37.921
+  last_eval_return: 108.889
