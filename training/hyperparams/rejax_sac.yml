@@ -23,7 +23,7 @@
 # and the validity sees each ski's yaw averaged over the step; on the registered task (every
 # 0.02 s) they scored 0.06-0.09 lower and were valid 1.4-2.6 points less often. The entry now
 # decides every 4 steps of the registered task's own dynamics (action_repeat: 4, jax_train's
-# ActionRepeat): 0.92-0.98 on the grid, 96.6-99.2 % valid, 616-641 s of wall a seed. The JAX
+# ActionRepeat): 0.92-0.98 on the grid, 96.6-99.2 % valid, 596-641 s of wall a seed. The JAX
 # SAC generalists gen_jsac_s0..s4 (results/models/) ran it.
 WedgeTurnRandomized-v2:
   total_timesteps: 1800000

@@ -30,25 +30,25 @@ hyperparams:
   - 128
   agent_kwargs:
     activation: relu
+  action_repeat: 4
   env_kwargs:
     dt: 0.02
     n_substeps: 1
     max_episode_steps: 1500
-  action_repeat: 4
 wedge_env_version: 0.7.0
-git_commit: ad05c12c7f30028181baf641a52d25f544b295ce
+git_commit: aa2b4e1b8263eaea64ccf4dd635a3df5d66c52d4
 versions:
   python: 3.11.7
   jax: 0.10.2
   rejax: '?'
   gymnasium: 1.4.0
-created: 2026-12-25T14:06:02+0000
+created: 2026-12-25T15:18:10+0000
 result:
   num_timesteps: 1800000
   stopped_by: null
-  compile_s: 24.35
-  compile_cpu_s: 24.247
-  train_s: 568.723
-  train_cpu_s: 526.196
-  eval_s: 39.181
+  compile_s: 24.03
+  compile_cpu_s: 23.886
+  train_s: 527.957
+  train_cpu_s: 523.997
+  eval_s: 34.329
   last_eval_return: 110.747
