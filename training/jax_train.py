@@ -361,11 +361,12 @@ def action_repeat_class() -> type:
             return self.env.is_terminal(state, params)
 
         def step_env(self, key: Any, state: Any, action: Any, params: Any) -> Any:
-            first = self.env.step_env(key, state, action, params)
+            keys = jax.random.split(key, self.k)  # a key per step (WedgeTurnJax draws none)
+            first = self.env.step_env(keys[0], state, action, params)
 
-            def body(carry: Any, _: Any) -> Any:
+            def body(carry: Any, step_key: Any) -> Any:
                 obs, st, total, done, info = carry
-                o, s, r, d, i = self.env.step_env(key, st, action, params)
+                o, s, r, d, i = self.env.step_env(step_key, st, action, params)
                 keep = lambda old, new: jax.lax.select(done, old, new)  # noqa: E731
                 summed = {name: keep(v, v + i[name]) if name.startswith("reward_")
                           else keep(v, i[name]) for name, v in info.items()}  # fmt: skip
@@ -373,7 +374,7 @@ def action_repeat_class() -> type:
                        done | d, summed)  # fmt: skip
                 return out, None
 
-            out, _ = jax.lax.scan(body, first, None, length=self.k - 1)
+            out, _ = jax.lax.scan(body, first, keys[1:])
             obs, st, total, done, info = out
             return obs, st, jnp.asarray(total, jnp.float32), done, info
 
