@@ -11,7 +11,9 @@
 # (seeds 0-4, one core each, 2026-12-24): the paper textbook beaten after 340k-540k decisions,
 # 73-78 s of training for the two seeds timed on a quiet machine; v1's values needed
 # 200k-440k decisions but 93-214 s (results/benchmarks.md, --beat-sac; these seconds are
-# from before jax_train's replay sampler, which trains about twice as fast).
+# from before jax_train's replay sampler, which trains about twice as fast). With that sampler
+# (its draws differ), `benchmark --beat-sac` on 2026-12-25 saw seeds 0, 1 and 3 beat it after
+# 360k-600k decisions (51-87 s of training) and seeds 2 and 4 not within the 600k.
 # WedgeTurnRandomized-v2 (the task distribution): WedgeTurn-v2's entry with 2 gradient steps per
 # 16 decisions (SB3 SAC's update-to-data ratio, hyperparams/sac.yml): over 600k decisions,
 # with 1 five seeds scored 0.686 on the evaluation grid (0.54-0.80), with 2 the weakest of them
