@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from wedge_env import grid
+from wedge_env.physics import SkiControls, ski_terms
 from wedge_env.training.cli import UserError, run_cli
 from wedge_env.training.report import (
     fmt,
@@ -64,6 +65,8 @@ REFERENCE_ROWS = ("fitted", "textbook", "straight")
 #: levels (at the paper's turn size, L* 4.5 m).
 CONTROL_SLOPES = grid.LEVELS["slope_deg"]
 DEG = 180 / math.pi
+#: The controls of :class:`~wedge_env.physics.SkiControls`, an episode's step keys too.
+SKI_CONTROL_FIELDS = SkiControls._fields
 #: |β| below this counts as "at the fall line" in the control summary [°].
 FALL_LINE_DEG = 5.0
 
@@ -322,14 +325,14 @@ def control_episodes(
     return [{**e, "task": task} for task, e in zip(labels, episodes, strict=True)]
 
 
-def right_cut_share(load_left: Any, psi_left: Any, psi_right: Any) -> Any:
-    """The right ski's share of the cut, (1 − A_N^(l)) tanΨ^(r) / Σ A_N tanΨ (Eq. 8; the
-    outside ski in a left turn); nan where neither ski cuts."""
-    load_left = np.asarray(load_left)
-    cut_l, cut_r = load_left * np.tan(psi_left), (1 - load_left) * np.tan(psi_right)
-    total = cut_l + cut_r
+def right_cut_share(controls: Any) -> Any:
+    """The right ski's share of the cut A_N tanΨ of :func:`~wedge_env.physics.ski_terms`
+    (the outside ski in a left turn) for :class:`~wedge_env.physics.SkiControls` of arrays;
+    nan where neither ski cuts."""
+    terms = ski_terms(SkiControls(*(np.asarray(c, float) for c in controls)))
+    total = terms.cut_left + terms.cut_right
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(total > 0, cut_r / total, np.nan)
+        return np.where(total > 0, terms.cut_right / total, np.nan)
 
 
 def control_summary(episodes: list[dict[str, Any]]) -> dict[str, float]:
@@ -350,7 +353,7 @@ def control_summary(episodes: list[dict[str, Any]]) -> dict[str, float]:
     left_turn = pool["direction_seen"] > 0
     load_l = pool["load_left"]
     outside = np.where(left_turn, 1 - load_l, load_l)
-    right_share = right_cut_share(load_l, pool["psi_left"], pool["psi_right"])
+    right_share = right_cut_share(tuple(pool[f] for f in SKI_CONTROL_FIELDS))
     cut_share = np.where(left_turn, right_share, 1 - right_share)
     near = np.abs(pool["beta_seen"] * DEG) < FALL_LINE_DEG
     with warnings.catch_warnings():  # a policy without a fall-line step: nan, not a warning
@@ -448,7 +451,7 @@ def _control_value(source: Any, key: str) -> Any:
     :data:`CUT_ROW` included."""
     get = source.get if isinstance(source, dict) else lambda k: getattr(source, k)
     if key == CUT_ROW[0]:
-        return right_cut_share(get("load_left"), get("psi_left"), get("psi_right"))
+        return right_cut_share(tuple(get(f) for f in SKI_CONTROL_FIELDS))
     return get(key)
 
 
